@@ -12,9 +12,14 @@ Absolute times on a shared machine drift from run to run; the ratios are measure
 one run, each figure being the best of several repetitions. ``make bench`` runs it (about a
 minute).
 
-The floor: the time numpy needs to stream the inputs and the output of an operation once,
-``(bytes read + bytes written) / bandwidth``, the bandwidth being measured at the same N with
-``np.add(a, b, out=c)`` over float64 arrays of 2N entries (64 bytes per state for ``torque``).
+Two floors, both measured at the same N right next to the row:
+
+- ``x floor``: the time numpy needs to stream the operation's own inputs and output once with a
+  chain of ``np.add(..., out=...)`` over those very arrays (for ``torque``:
+  ``np.add(q, dq, out=tau); np.add(tau, ddq, out=tau)``; see :func:`chain`);
+- ``x bytes``: a stricter one, ``(bytes read + bytes written) / bandwidth``, the bandwidth being
+  that of a single ``np.add(a, b, out=c)`` over float64 arrays of 2N entries (64 bytes per state
+  for ``torque``; at N = 1e6 this smaller working set still half fits in the L3 cache).
 """
 
 from __future__ import annotations
@@ -101,6 +106,37 @@ def machine() -> str:
     )
 
 
+def chain(args: list[np.ndarray], out: np.ndarray):
+    """A chain of ``np.add(..., out=...)`` reading each argument once and writing ``out``.
+
+    Three arguments of 2 entries per state into 2 (torque, forward_dynamics): the first two
+    added into ``out``, then the third added to it. One argument into 2 (fk, gravity): added to
+    zero. Into 4 entries per state (inertia, jacobian, coriolis): the two contiguous halves of
+    ``out`` written from the argument(s), so one argument is read twice.
+    """
+    flat = out.reshape(-1)
+    half = flat.size // 2
+    lo, hi = flat[:half], flat[half:]
+    zero = np.zeros(())
+    if len(args) == 3:
+        a, b, c = args
+        return lambda: (np.add(a, b, out=out), np.add(out, c, out=out))
+    if flat.size == args[0].size:
+        (a,) = args
+        return lambda: np.add(a, zero, out=out)
+    a = args[0].reshape(-1)
+    b = args[-1].reshape(-1)
+    return lambda: (np.add(a, zero, out=lo), np.add(b, zero, out=hi))
+
+
+def floors(args: list[np.ndarray], out: np.ndarray) -> tuple[float, float]:
+    """ns per state of the chain floor and of the byte floor (see the module docstring)."""
+    n = args[0].shape[0]
+    chained = best(chain(args, out)) / n * 1e9
+    nbytes = sum(a[0].nbytes for a in args) + out[0].nbytes
+    return chained, nbytes / bandwidth(n) * 1e9
+
+
 def bandwidth(n: int) -> float:
     """Bytes per second of ``np.add`` over three float64 arrays of 2n entries."""
     a, b, c = np.ones(2 * n), np.ones(2 * n), np.empty(2 * n)
@@ -166,7 +202,7 @@ class Pinocchio:
 def table(rng, ref: Pinocchio) -> dict:
     header = (
         f"{'operation':17s} {'N':>9s} {'ns/state':>9s} {'states/s':>10s} "
-        f"{'x rnea':>7s} {'x rneaPar':>9s} {'x floor':>8s} {'x pin same':>10s}"
+        f"{'x rnea':>7s} {'x rneaPar':>9s} {'x floor':>8s} {'x bytes':>8s} {'x pin same':>10s}"
     )
     print(header)
     print("-" * len(header))
@@ -180,12 +216,13 @@ def table(rng, ref: Pinocchio) -> dict:
             out = np.empty((n, 2, 2) if nout == 4 else (n, 2))
             rnea, parallel = ref.per_call("rnea"), ref.parallel()
             ns = best(lambda fn=fn, args=args, out=out: fn(*args, out=out)) / n * 1e9
-            floor = (2 * len(kinds) + nout) * 8 / bandwidth(n) * 1e9
+            floor, byte_floor = floors(args, out)
             found[(name, n)] = ns
             found[("refs", name, n)] = rnea, parallel
+            found[("floor", name, n)] = floor
             print(
                 f"{name:17s} {n:9.0e} {ns:9.2f} {1e9 / ns:10.3g} {rnea / ns:7.1f} "
-                f"{parallel / ns:9.1f} {ns / floor:8.2f} {same / ns:10.1f}"
+                f"{parallel / ns:9.1f} {ns / floor:8.2f} {ns / byte_floor:8.2f} {same / ns:10.1f}"
             )
             del s, args, out
     return found
@@ -243,9 +280,11 @@ def workers(rng) -> None:
                 kw = {"out": out, "backend": backend, "workers": w}
                 times[w].append(best(lambda a=args, kw=kw: A.torque(*a, **kw), 0.1, 2))
         t1, t2 = min(times[1]), min(times[2])
+        floor = best(chain(args, out)) / n
         print(
             f"workers=2, torque, {backend}, N = {n:.0e}: {t1 / n * 1e9:.2f} -> "
-            f"{t2 / n * 1e9:.2f} ns/state, speed-up {t1 / t2:.2f}x (2 CPUs shared with others)"
+            f"{t2 / n * 1e9:.2f} ns/state, speed-up {t1 / t2:.2f}x (2 CPUs shared with others); "
+            f"x floor {t1 / n / floor:.2f} -> {t2 / n / floor:.2f}"
         )
         del s, args, out
 
@@ -263,8 +302,9 @@ def numba_backend(rng, numpy_ns: dict, ref: Pinocchio) -> None:
         f"numba backend (the optional extra 'fast'): first call {first:.2f} s (import numba, "
         "load the loop from the disk cache or compile it); same columns, x numpy = numpy / numba"
     )
+    flat: list[float] = []
     for name, (kinds, nout, _) in OPS.items():
-        sizes = (1_000, 10_000, 1_000_000, BIG) if name == "torque" else (1_000_000,)
+        sizes = (*SIZES, BIG) if name == "torque" else (1_000_000,)
         fn = getattr(A, name)
         for n in sizes:
             s = states(n, rng)
@@ -272,13 +312,17 @@ def numba_backend(rng, numpy_ns: dict, ref: Pinocchio) -> None:
             out = np.empty((n, 2, 2) if nout == 4 else (n, 2))
             rnea, parallel = ref.per_call("rnea"), ref.parallel()
             ns = best(lambda fn=fn, a=args, o=out: fn(*a, out=o, backend="numba")) / n * 1e9
-            floor = (2 * len(kinds) + nout) * 8 / bandwidth(n) * 1e9
+            floor, byte_floor = floors(args, out)
             np_ns = numpy_ns.get((name, n), float("nan"))
+            if name == "torque":
+                flat.append(ns)
             print(
                 f"{name:17s} {n:9.0e} {ns:9.2f} {1e9 / ns:10.3g} {rnea / ns:7.1f} "
-                f"{parallel / ns:9.1f} {ns / floor:8.2f}  x numpy {np_ns / ns:4.1f}"
+                f"{parallel / ns:9.1f} {ns / floor:8.2f} {ns / byte_floor:8.2f}  "
+                f"x numpy {np_ns / ns:4.1f}"
             )
             del s, args, out
+    print(f"numba torque ns/state from N = 1e3 to 1e7: max/min = {max(flat) / min(flat):.2f}")
 
 
 def peak_memory(rng) -> None:

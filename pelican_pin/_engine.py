@@ -2,14 +2,22 @@
 
 :func:`evaluate` runs one quantity of :mod:`pelican_pin._kernels` over a batch:
 
-1. structural checks (type, dtype kind, last axis, broadcastable batches) cost O(1); when one
-   fails, the reference validators of :mod:`pelican_pin._validate` run and raise their usual
-   :class:`PelicanError`, so messages (and which argument is named first) are unchanged;
-2. a single state (every argument one-dimensional) takes the scalar path: plain floats, the same
+1. the common case (C-contiguous float64 arrays of one batch shape, ``workers=1``) skips the
+   general machinery: on the numpy backend a batch of at most :data:`BLOCK` states is one block
+   computed directly; on the numba backend one compiled call checks the shapes and runs the
+   loop over the whole batch (:func:`_numba_whole`, about 2 µs per call);
+2. otherwise, structural checks (type, dtype kind, last axis, broadcastable batches) cost O(1);
+   when one fails, the reference validators of :mod:`pelican_pin._validate` run and raise their
+   usual :class:`PelicanError`, so messages (and which argument is named first) are unchanged;
+3. a single state (every argument one-dimensional) takes the scalar path: plain floats, the same
    operations as the numpy blocks, a few microseconds per call;
-3. otherwise the states are processed in blocks of :data:`BLOCK` (scratch space bounded and in
-   cache); the NaN/inf check runs block by block inside the same loop, so the inputs are read once;
-4. ``workers > 1`` splits the blocks over threads (numpy's ufuncs and the numba kernels release
+4. larger batches are processed in blocks of :data:`BLOCK` (scratch space bounded and in
+   cache). NaN and inf are looked for block by block in the same pass: for a quantity that reads
+   every input entry, in its result (one check instead of one per input: a NaN or inf input
+   always reaches the result), and only when that is not finite in the inputs, which tells bad
+   input (raised) from an overflow of finite input (returned, as IEEE arithmetic gives it);
+   for the others, in the inputs first;
+5. ``workers > 1`` splits the blocks over threads (numpy's ufuncs and the numba kernels release
    the GIL); the numbers do not depend on the number of workers.
 """
 
@@ -125,7 +133,7 @@ def _scalar(op: Op, K: Consts, arrays: list[np.ndarray], values, out):
     lists = [a.tolist() for a in arrays]
     if not math.isfinite(sum(map(sum, lists))):  # NaN or inf, or finite values overflowing
         _reference_check(op, values)  # raises for NaN and inf
-    res = op.body(K, scalar_trig(lists[0][0], lists[0][1], op.q2_only), *lists)
+    res = op.body(K, scalar_trig(lists[0][0], lists[0][1], op.trig), *lists)
     if out is not None:
         out.reshape(-1)[:] = res
         return out
@@ -142,9 +150,20 @@ class _Run:
         self.kernel = kernel  # the compiled loop, or None for the numpy blocks
         self.block = BLOCK
         self.stop = False
+        # Every input entry the quantity reads reaches its result through arithmetic that keeps
+        # NaN and inf (no comparisons, no division by an input), so a finite result proves finite
+        # inputs; a non-finite one (or an overflow) sends the block to the check of the inputs.
+        # Quantities that ignore an entry (q1 for those of q2 only) check their inputs first.
+        self.after = op.reads_all
 
     def blocks(self, b0: int, b1: int) -> bool:
         """Blocks ``b0 <= b < b1``; False as soon as one holds a NaN or inf."""
+        if self.after:  # a NaN or inf input is computed on before it is found: no warning then
+            with np.errstate(invalid="ignore"):
+                return self._blocks(b0, b1)
+        return self._blocks(b0, b1)
+
+    def _blocks(self, b0: int, b1: int) -> bool:
         n_total = self.res2.shape[0]
         ws = _workspace(min(self.block, n_total))
         for b in range(b0, b1):
@@ -157,12 +176,19 @@ class _Run:
             ws.n = i1 - i0
             if self.kernel is not None and self._numba_block(ins, out, ws):
                 continue
-            for blk, done in zip(ins, self.checked):
-                if not done and not _finite(blk, ws):
-                    self.stop = True
-                    return False
-            self.op.numpy(self.K.arrays, ins, out, ws)
+            if self.after:  # compute, then look at the result: one check instead of one per input
+                self.op.numpy(self.K.arrays, ins, out, ws)
+                if _finite(out, ws) or self._inputs_finite(ins, ws):
+                    continue
+            elif self._inputs_finite(ins, ws):
+                self.op.numpy(self.K.arrays, ins, out, ws)
+                continue
+            self.stop = True
+            return False
         return True
+
+    def _inputs_finite(self, ins, ws) -> bool:
+        return all(done or _finite(blk, ws) for blk, done in zip(ins, self.checked))
 
     def _numba_block(self, ins, out, ws) -> bool:
         """Run the compiled kernel; False when the block needs the numpy path (NaN, big angles)."""
@@ -207,6 +233,15 @@ def evaluate(
     backend: str = "numpy",
 ):
     """Evaluate ``op`` on the arguments ``values`` (see the module docstring)."""
+    if type(workers) is int and workers == 1:  # the common case, with the least overhead
+        if backend == "numpy":
+            res = _numpy_single(op, values, params, out)
+        elif backend == "numba":
+            res = _numba_whole(op, values, params, out)
+        else:
+            res = None
+        if res is not None:
+            return res
     if not isinstance(params, PelicanParams):
         check_params(params)  # raises the usual error
     arrays, batch = _structure(op, values)
@@ -235,6 +270,111 @@ def evaluate(
             np.copyto(out, res)
         return out
     return res if batch else res[()]
+
+
+_F64 = np.dtype(np.float64)
+
+
+def _plain(op: Op, values: Sequence[Any], params: Any, out: Any):
+    """``(inputs, result)`` in the common case, else None.
+
+    The common case: C-contiguous float64 arrays of one batch shape (no broadcasting), the arm
+    a :class:`PelicanParams`, ``out`` absent or a fitting array that overlaps no input. Its
+    checks cost a few attribute reads per argument; anything else takes the general path.
+    """
+    if type(params) is not PelicanParams:
+        return None
+    batch = None
+    flats = []
+    for (_, size), v in zip(op.args, values):
+        if (
+            type(v) is not np.ndarray
+            or v.dtype != _F64
+            or not v.flags.c_contiguous
+            or not v.ndim
+            or v.shape[-1] != size
+        ):
+            return None
+        if batch is None:
+            batch = v.shape[:-1]
+        elif v.shape[:-1] != batch:
+            return None
+        flats.append(v)
+    if not batch:
+        return None  # a single state: the scalar path
+    shape = (*batch, *op.tail)
+    if out is None:
+        res = np.empty(shape)
+    elif (
+        type(out) is np.ndarray
+        and out.dtype == _F64
+        and out.shape == shape
+        and out.flags.c_contiguous
+        and out.flags.writeable
+        and not any(np.may_share_memory(out, f) for f in flats)
+    ):
+        res = out
+    else:
+        return None
+    return flats, res
+
+
+def _numba_whole(op: Op, values: Sequence[Any], params: Any, out: Any):
+    """The common case on the compiled backend in one compiled call, or None.
+
+    2-D C-contiguous float64 inputs ``(N, size)`` and ``out`` absent or a fitting writeable
+    array overlapping no input: the compiled wrapper (:func:`pelican_pin._numba.whole`) checks
+    the shapes and the overlap and runs the loop, which reads each input once and writes the
+    result once, with no block loop in Python (a couple of microseconds per call). Anything
+    else (other types are a TypeError of the wrapper), and a batch holding a NaN, an inf or a
+    huge angle, returns None: the general path then does the work or raises.
+    """
+    if type(params) is not PelicanParams:
+        return None
+    for v in values:
+        if type(v) is not np.ndarray:
+            return None
+    if values[0].ndim != 2:
+        return None
+    shape = (values[0].shape[0], *op.tail)
+    if out is None:
+        res = np.empty(shape)
+    elif type(out) is np.ndarray and out.shape == shape:
+        res = out
+    else:
+        return None
+    try:
+        code = _numba().whole(op)(_bound(params).vector, *values, res)
+    except TypeError:  # not the types it was compiled for
+        return None
+    return res if code == 0 else None
+
+
+def _numpy_single(op: Op, values: Sequence[Any], params: Any, out: Any):
+    """The common case (:func:`_plain`) of at most one block on the numpy backend, without the
+    block machinery. None when the result is not finite (the general path then finds the NaN
+    or inf input and raises, or returns the overflow) or when the batch is larger."""
+    plain = _plain(op, values, params, out)
+    if plain is None:
+        return None
+    flats, res = plain
+    n = res.size // op.ncomp
+    if n > BLOCK or not n:
+        return None if n else res
+    ins = [f if f.ndim == 2 else f.reshape(n, size) for f, (_, size) in zip(flats, op.args)]
+    res2 = res.reshape(n, op.ncomp)
+    ws = _workspace(n)
+    ws.n = n
+    if op.reads_all:
+        with np.errstate(invalid="ignore"):
+            op.numpy(_bound(params).arrays, ins, res2, ws)
+        if not _finite(res2, ws):
+            return None
+    else:
+        if not all(_finite(x, ws) for x in ins):
+            return None
+        op.numpy(_bound(params).arrays, ins, res2, ws)
+    return res
 
 
 def _run_blocks(op, K, arrays, batch, values, res2, workers, kernel) -> None:

@@ -10,12 +10,15 @@ Each quantity has two implementations of the *same* sequence of floating-point o
   4-tuple, the result a tuple in row-major order). The scalar path of the analytic face runs it
   in Python; the optional numba backend compiles it into a fused loop.
 
-``T = (s1, c1, s2, c2, s12, c12)`` are the sines and cosines of ``q1``, ``q2`` and ``q1 + q2``.
-On the numpy path they come from one half-angle tangent per angle, ``t = tan(q/2)``,
-``sin q = 2t/(1 + t²)``, ``cos q = (1 - t²)/(1 + t²)``: numpy's SIMD ``tan`` costs about 2 ns
-per value where its ``sin`` and ``cos`` cost about 10 ns each (x86-64 with AVX-512), and the
-formulas are accurate to a few ulps at any angle. The scalar path computes ``t`` with the same
-``numpy.tan``, so a single state gives bit-for-bit the numbers of a batch.
+``T = (s1, c1, s2, c2, s12, c12)`` are the sines and cosines of ``q1``, ``q2`` and ``q1 + q2``
+(each quantity computes only the angles it reads: :attr:`Op.trig`). On the numpy path they
+come from one half-angle tangent per angle, ``t = tan(q/2)``, ``sin q = 2t/(1 + t²)``,
+``cos q = (1 - t²)/(1 + t²)``: numpy's SIMD ``tan`` costs about 1.5 ns per value where its
+``sin`` and ``cos`` cost about 11 ns each (x86-64 with AVX-512), and the formulas are accurate
+to a few ulps at any angle. When both joint angles are needed, ``q1 + q2`` comes from the
+addition formulas (three products cost less than a third ``tan``). The scalar path computes
+``t`` with the same ``numpy.tan`` and the same operations, so a single state gives
+bit-for-bit the numbers of a batch.
 
 ``K`` holds the combinations of Table 5.1 that the formulas use: with ``h = b sin q2``,
 ``M11 = a + 2b cos q2``, ``M12 = d + b cos q2``, ``M22 = d``, ``g1 = k1 sin q1 + k2 sin(q1+q2)``,
@@ -33,7 +36,19 @@ import numpy as np
 
 from .params import PelicanParams
 
-__all__ = ["OPS", "Bound", "Consts", "Op", "Workspace", "bound", "consts", "scalar_trig"]
+__all__ = [
+    "ALL",
+    "OPS",
+    "PAIR",
+    "Q2",
+    "Bound",
+    "Consts",
+    "Op",
+    "Workspace",
+    "bound",
+    "consts",
+    "scalar_trig",
+]
 
 # Ufuncs with the output passed positionally, constants as 0-d arrays: both skip per-call
 # argument conversions that would cost more than the arithmetic on a small block.
@@ -162,75 +177,91 @@ class Workspace:
 # Angle rows: 0 -> q1, 1 -> q2, 2 -> q1 + q2.
 
 
-def _trig_np(
-    q: np.ndarray, which: tuple[int, ...], ws: Workspace, sin: bool = True, cos: bool | int = True
-) -> tuple[np.ndarray, np.ndarray]:
-    """Sines and cosines ``(m, n)`` of the angle rows ``which`` of a block ``q`` (n, 2).
+# The angles a quantity reads, and the rows of the arrays _trig_np returns for them.
+Q2 = "q2"  # [q2]
+PAIR = "q1, q1 + q2"  # [q1, q1 + q2]
+ALL = "q1, q2, q1 + q2"  # [q1, q2, q1 + q2]
 
-    ``sin=False`` skips the sines; ``cos=False`` the cosines, ``cos=j`` computes only row ``j``'s
-    (the rows not asked for hold garbage).
+
+def _trig_np(
+    q: np.ndarray, which: str, ws: Workspace, sin: bool = True, cos: bool = True
+) -> tuple[np.ndarray, np.ndarray]:
+    """Sines and cosines ``(m, n)`` of the angles ``which`` of a block ``q`` (n, 2).
+
+    ``which`` is :data:`Q2`, :data:`PAIR` or :data:`ALL`. An angle computed directly costs one
+    ``tan`` of its half, then ``sin = 2t/(1 + t²)``, ``cos = (1 - t²)/(1 + t²)``; for
+    :data:`ALL` the sum comes from the addition formulas instead (``sin q12 = s1 c2 + c1 s2``,
+    ``cos q12 = c1 c2 - s1 s2``: three products cost less than a third ``tan``, and the sum is
+    then that of the exact angles). ``sin=False`` / ``cos=False`` skip what is not needed
+    (those rows hold garbage); for :data:`ALL` they concern the sum only (the addition
+    formulas need both functions of ``q1`` and ``q2``).
     """
-    m = len(which)
-    t = ws.rows("t", m)
-    if which[:2] == (0, 1):  # both joint angles: halve them in one call
-        _mul(q[:, :2].T, _HALF, t[:2])
-    else:
-        for j, r in enumerate(which):
-            if r < 2:
-                _mul(q[:, r], _HALF, t[j])
-    if which[-1] == 2:  # (q1 + q2)/2 = q1/2 + q2/2 exactly (halving is exact)
-        if m == 3:
-            _add(t[0], t[1], t[2])
-        else:
-            _mul(q[:, 1], _HALF, t[-1])
-            _add(t[0], t[-1], t[-1])
-    np.tan(t, t)
+    both = which == ALL
+    m = 1 if which == Q2 else 2  # the angles computed directly
+    t = ws.rows("t", m + both)
+    c = ws.rows("c", m + both)
     tt = ws.rows("tt", m)
-    c = ws.rows("c", m)
-    _mul(t, t, tt)
-    if cos is not False:
-        rows = slice(None) if cos is True else slice(cos, cos + 1)
-        _sub(_ONE, tt[rows], c[rows])
-        _add(tt, _ONE, tt)
-        _div(c[rows], tt[rows], c[rows])
+    tm, cm = t[:m], c[:m]
+    if m == 1:
+        _mul(q[:, 1], _HALF, t[0])
     else:
-        _add(tt, _ONE, tt)
-    if sin:
-        _add(t, t, t)
-        _div(t, tt, t)
+        _mul(q[:, :2].T, _HALF, tm)
+        if not both:  # q1 and q1 + q2: (q1 + q2)/2 = q1/2 + q2/2 exactly
+            _add(t[0], t[1], t[1])
+    np.tan(tm, tm)
+    _mul(tm, tm, tt)
+    if cos or both:
+        _sub(_ONE, tt, cm)
+    _add(tt, _ONE, tt)
+    if cos or both:
+        _div(cm, tt, cm)
+    if sin or both:
+        _add(tm, tm, tm)
+        _div(tm, tt, tm)
+    if both:
+        u = ws.row("tu")
+        if sin:
+            _mul(t[0], c[1], t[2])
+            _mul(c[0], t[1], u)
+            _add(t[2], u, t[2])
+        if cos:
+            _mul(c[0], c[1], c[2])
+            _mul(t[0], t[1], u)
+            _sub(c[2], u, c[2])
     return t, c
 
 
+def _scalar_sc(h: float) -> tuple[float, float]:
+    t = float(np.tan(h))
+    tt = t * t
+    den = tt + 1.0
+    return (t + t) / den, (1.0 - tt) / den
+
+
 def scalar_trig(
-    q1: float, q2: float, q2_only: bool = False
+    q1: float, q2: float, which: str
 ) -> tuple[float, float, float, float, float, float]:
     """``T`` for one state, with the same operations as the numpy blocks (bit-for-bit).
 
-    ``q2_only``: only ``sin q2`` and ``cos q2`` are computed (the other entries are 0).
+    ``which`` as in :func:`_trig_np`; the entries of angles not asked for are 0.
     """
-    h2 = q2 * 0.5
-    t = float(np.tan(h2))
-    tt = t * t
-    den = tt + 1.0
-    s2, c2 = (t + t) / den, (1.0 - tt) / den
-    if q2_only:
+    if which == Q2:
+        s2, c2 = _scalar_sc(q2 * 0.5)
         return 0.0, 0.0, s2, c2, 0.0, 0.0
     h1 = q1 * 0.5
-    t = float(np.tan(h1))
-    tt = t * t
-    den = tt + 1.0
-    s1, c1 = (t + t) / den, (1.0 - tt) / den
-    t = float(np.tan(h1 + h2))
-    tt = t * t
-    den = tt + 1.0
-    return s1, c1, s2, c2, (t + t) / den, (1.0 - tt) / den
+    s1, c1 = _scalar_sc(h1)
+    if which == PAIR:
+        s12, c12 = _scalar_sc(h1 + q2 * 0.5)
+        return s1, c1, 0.0, 0.0, s12, c12
+    s2, c2 = _scalar_sc(q2 * 0.5)
+    return s1, c1, s2, c2, s1 * c2 + c1 * s2, c1 * c2 - s1 * s2
 
 
 # --- kinematics (5.1) ----------------------------------------------------------------------------
 
 
 def fk_np(K, ins, out, ws):
-    s, c = _trig_np(ins[0], (0, 2), ws)
+    s, c = _trig_np(ins[0], PAIR, ws)
     u, v = ws.row("u"), ws.row("v")
     _mul(s[0], K.l1, u)
     _mul(s[1], K.l2, v)
@@ -246,7 +277,7 @@ def fk_body(K, T, q):
 
 
 def jacobian_np(K, ins, out, ws):
-    s, c = _trig_np(ins[0], (0, 2), ws)
+    s, c = _trig_np(ins[0], PAIR, ws)
     u = ws.row("u")
     _mul(c[1], K.l2, out[:, 1])
     _mul(c[0], K.l1, u)
@@ -264,7 +295,7 @@ def jacobian_body(K, T, q):
 
 
 def jacobian_dot_np(K, ins, out, ws):
-    s, c = _trig_np(ins[0], (0, 2), ws)
+    s, c = _trig_np(ins[0], PAIR, ws)
     w1, w2 = ins[1][:, 0], ins[1][:, 1]
     w12, u = ws.row("w12"), ws.row("u")
     _add(w1, w2, w12)
@@ -290,7 +321,7 @@ def jacobian_dot_body(K, T, q, dq):
 
 
 def det_jacobian_np(K, ins, out, ws):
-    s, _ = _trig_np(ins[0], (1,), ws, cos=False)
+    s, _ = _trig_np(ins[0], Q2, ws, cos=False)
     _mul(s[0], K.l1l2, out[:, 0])
 
 
@@ -302,7 +333,7 @@ def det_jacobian_body(K, T, q):
 
 
 def inertia_np(K, ins, out, ws):
-    _, c = _trig_np(ins[0], (1,), ws, sin=False)
+    _, c = _trig_np(ins[0], Q2, ws, sin=False)
     u = ws.row("u")
     _mul(c[0], K.b2, u)
     _add(u, K.a, out[:, 0])
@@ -319,7 +350,7 @@ def inertia_body(K, T, q):
 
 
 def inertia_dot_np(K, ins, out, ws):
-    s, _ = _trig_np(ins[0], (1,), ws, cos=False)
+    s, _ = _trig_np(ins[0], Q2, ws, cos=False)
     _mul(s[0], K.nb, out[:, 1])
     _mul(out[:, 1], ins[1][:, 1], out[:, 1])  # -h q̇2
     out[:, 2] = out[:, 1]
@@ -333,7 +364,7 @@ def inertia_dot_body(K, T, q, dq):
 
 
 def coriolis_np(K, ins, out, ws):
-    s, _ = _trig_np(ins[0], (1,), ws, cos=False)
+    s, _ = _trig_np(ins[0], Q2, ws, cos=False)
     w1, w2 = ins[1][:, 0], ins[1][:, 1]
     hn, u = ws.row("hn"), ws.row("u")
     _mul(s[0], K.nb, hn)  # -h
@@ -353,7 +384,7 @@ def coriolis_body(K, T, q, dq):
 
 
 def coriolis_exercise_np(K, ins, out, ws):
-    s, _ = _trig_np(ins[0], (1,), ws, cos=False)
+    s, _ = _trig_np(ins[0], Q2, ws, cos=False)
     u = ws.row("u")
     _mul(s[0], K.nb, u)
     _mul(u, ins[1][:, 1], out[:, 1])  # -h q̇2
@@ -370,7 +401,7 @@ def coriolis_exercise_body(K, T, q, dq):
 
 
 def gravity_np(K, ins, out, ws):
-    s, _ = _trig_np(ins[0], (0, 2), ws, cos=False)
+    s, _ = _trig_np(ins[0], PAIR, ws, cos=False)
     u = ws.row("u")
     _mul(s[1], K.k2, out[:, 1])
     _mul(s[0], K.k1, u)
@@ -383,7 +414,7 @@ def gravity_body(K, T, q):
 
 
 def _nle_np(K, s, w1, w2, n1, n2, ws):
-    """``C q̇ + g`` into ``n1``, ``n2`` from the sines ``s`` of the rows (0, 1, 2)."""
+    """``C q̇ + g`` into ``n1``, ``n2`` from the sines ``s`` of :data:`ALL`."""
     hs, u, v = ws.row("hs"), ws.row("u"), ws.row("v")
     _mul(s[1], K.b, hs)  # h
     _mul(w1, w1, u)
@@ -410,7 +441,7 @@ def _nle_body(K, T, w1, w2):
 
 
 def nonlinear_effects_np(K, ins, out, ws):
-    s, _ = _trig_np(ins[0], (0, 1, 2), ws, cos=False)
+    s, _ = _trig_np(ins[0], ALL, ws, cos=False)
     _nle_np(K, s, ins[1][:, 0], ins[1][:, 1], out[:, 0], out[:, 1], ws)
 
 
@@ -419,7 +450,7 @@ def nonlinear_effects_body(K, T, q, dq):
 
 
 def torque_np(K, ins, out, ws):
-    s, c = _trig_np(ins[0], (0, 1, 2), ws, cos=1)
+    s, c = _trig_np(ins[0], ALL, ws, cos=False)
     w1, w2 = ins[1][:, 0], ins[1][:, 1]
     a1, a2 = ins[2][:, 0], ins[2][:, 1]
     sa, sw, bc, bs, t2, u = (ws.row(k) for k in ("sa", "sw", "bc", "bs", "t2", "u"))
@@ -464,7 +495,7 @@ def torque_body(K, T, q, dq, ddq):
 
 def _fd_np(K, q, w1, w2, tau, o1, o2, ws):
     """``q̈ = M⁻¹ (τ - C q̇ - g)`` into ``o1``, ``o2`` (closed-form 2×2 inverse)."""
-    s, c = _trig_np(q, (0, 1, 2), ws, cos=1)
+    s, c = _trig_np(q, ALL, ws, cos=False)
     r1, r2, bc, m11, det, u = (ws.row(k) for k in ("r1", "r2", "bc", "m11", "det", "u"))
     _nle_np(K, s, w1, w2, r1, r2, ws)
     _sub(tau[:, 0], r1, r1)
@@ -550,7 +581,7 @@ def _potential_body(K, c1, c12):
 
 
 def kinetic_energy_np(K, ins, out, ws):
-    _, c = _trig_np(ins[0], (1,), ws, sin=False)
+    _, c = _trig_np(ins[0], Q2, ws, sin=False)
     _kinetic_np(K, c[0], ins[1][:, 0], ins[1][:, 1], out[:, 0], ws)
 
 
@@ -559,7 +590,7 @@ def kinetic_energy_body(K, T, q, dq):
 
 
 def potential_energy_np(K, ins, out, ws):
-    _, c = _trig_np(ins[0], (0, 2), ws, sin=False)
+    _, c = _trig_np(ins[0], PAIR, ws, sin=False)
     _potential_np(K, c[0], c[1], out[:, 0], ws)
 
 
@@ -568,7 +599,7 @@ def potential_energy_body(K, T, q):
 
 
 def _energy_np(K, ins, out, ws, combine):
-    _, c = _trig_np(ins[0], (0, 1, 2), ws, sin=False)
+    _, c = _trig_np(ins[0], ALL, ws, sin=False)
     k, u = ws.row("ek"), ws.row("eu")
     _kinetic_np(K, c[1], ins[1][:, 0], ins[1][:, 1], k, ws)
     _potential_np(K, c[0], c[2], u, ws)
@@ -601,7 +632,8 @@ class Op(NamedTuple):
     args: tuple[tuple[str, int], ...]
     tail: tuple[int, ...]
     ncomp: int
-    q2_only: bool  # the body reads only sin q2 and cos q2 from T
+    trig: str  # the angles it reads: Q2, PAIR or ALL (see _trig_np)
+    reads_all: bool  # the result depends on every input entry (not so when trig is Q2)
     numpy: Callable
     body: Callable
 
@@ -614,34 +646,34 @@ _ARGS = {
     "x,tau": (("x", 4), ("tau", 2)),
 }
 _TABLE = {
-    "fk": ("q", (2,)),
-    "jacobian": ("q", (2, 2)),
-    "jacobian_dot": ("q,dq", (2, 2)),
-    "det_jacobian": ("q", ()),
-    "inertia": ("q", (2, 2)),
-    "inertia_dot": ("q,dq", (2, 2)),
-    "coriolis": ("q,dq", (2, 2)),
-    "coriolis_exercise": ("q,dq", (2, 2)),
-    "gravity": ("q", (2,)),
-    "nonlinear_effects": ("q,dq", (2,)),
-    "torque": ("q,dq,ddq", (2,)),
-    "forward_dynamics": ("q,dq,tau", (2,)),
-    "state_derivative": ("x,tau", (4,)),
-    "kinetic_energy": ("q,dq", ()),
-    "potential_energy": ("q", ()),
-    "total_energy": ("q,dq", ()),
-    "lagrangian": ("q,dq", ()),
+    "fk": ("q", (2,), PAIR),
+    "jacobian": ("q", (2, 2), PAIR),
+    "jacobian_dot": ("q,dq", (2, 2), PAIR),
+    "det_jacobian": ("q", (), Q2),
+    "inertia": ("q", (2, 2), Q2),
+    "inertia_dot": ("q,dq", (2, 2), Q2),
+    "coriolis": ("q,dq", (2, 2), Q2),
+    "coriolis_exercise": ("q,dq", (2, 2), Q2),
+    "gravity": ("q", (2,), PAIR),
+    "nonlinear_effects": ("q,dq", (2,), ALL),
+    "torque": ("q,dq,ddq", (2,), ALL),
+    "forward_dynamics": ("q,dq,tau", (2,), ALL),
+    "state_derivative": ("x,tau", (4,), ALL),
+    "kinetic_energy": ("q,dq", (), Q2),
+    "potential_energy": ("q", (), PAIR),
+    "total_energy": ("q,dq", (), ALL),
+    "lagrangian": ("q,dq", (), ALL),
 }
-_Q2_ONLY = ("det_jacobian", "inertia", "inertia_dot", "coriolis", "coriolis_exercise")
 OPS: dict[str, Op] = {
     name: Op(
         name,
         _ARGS[args],
         tail,
         math.prod(tail),
-        name in (*_Q2_ONLY, "kinetic_energy"),
+        trig,
+        trig != Q2,
         globals()[f"{name}_np"],
         globals()[f"{name}_body"],
     )
-    for name, (args, tail) in _TABLE.items()
+    for name, (args, tail, trig) in _TABLE.items()
 }

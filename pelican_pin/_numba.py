@@ -8,7 +8,12 @@ read once and nothing else touches memory. The sines and cosines come from an in
 ``r¹⁵`` and of ``cos`` to ``r¹⁶`` on ``|r| <= π/4`` (truncation below 5e-17), all of it plain
 arithmetic that LLVM vectorises. It agrees with ``numpy.sin``/``cos`` to a few ulps for
 ``|q| <= 1e6`` rad; a block holding a larger angle, a NaN or an inf is handed back to the numpy
-path (which then computes it or raises the usual error). Compiled loops are cached on disk.
+path (which then computes it or raises the usual error). As on the numpy path, each loop
+computes only the angles its quantity reads, ``q1 + q2`` from the addition formulas when both
+joint angles are needed. :func:`whole` wraps a loop in a compiled call that also checks the
+shapes and the overlap of ``out`` with the inputs, so that a whole batch costs one call with
+no Python work per argument. Compiled code is cached on disk (the cache key holds the digest of
+the formulas, :func:`_stamp`).
 """
 
 from __future__ import annotations
@@ -20,7 +25,7 @@ from pathlib import Path
 from . import _kernels
 from .errors import PelicanError
 
-__all__ = ["kernel", "require", "sincos"]
+__all__ = ["kernel", "require", "sincos", "whole"]
 
 try:
     import numba as _nb
@@ -78,12 +83,21 @@ def sincos(x: float) -> tuple[float, float]:
 if _nb is not None:
     _sincos = _nb.njit(inline="always", cache=True)(sincos)
 
+    # The angles each quantity needs, as on the numpy path (see _kernels._trig_np): the sum
+    # from the addition formulas when both joint angles are needed, directly otherwise. The
+    # mode is a constant of each loop (a plain int: closure contents are part of the cache
+    # key, and a compiled function there would make it differ in every process).
     @_nb.njit(inline="always", cache=True)
-    def _trig(q1, q2):
+    def _trig(q1, q2, mode):
+        if mode == 2:  # Q2: q2 only
+            s2, c2 = _sincos(q2)
+            return (0.0, 0.0, s2, c2, 0.0, 0.0)
         s1, c1 = _sincos(q1)
+        if mode == 1:  # PAIR: q1 and q1 + q2
+            s12, c12 = _sincos(q1 + q2)
+            return (s1, c1, 0.0, 0.0, s12, c12)
         s2, c2 = _sincos(q2)
-        s12, c12 = _sincos(q1 + q2)
-        return (s1, c1, s2, c2, s12, c12)
+        return (s1, c1, s2, c2, s1 * c2 + c1 * s2, c1 * c2 - s1 * s2)
 
     @_nb.njit(inline="always", cache=True)
     def _angles_ok(q1, q2):
@@ -127,14 +141,13 @@ def _stamp() -> str:
     return hashlib.sha256(Path(_kernels.__file__).read_bytes()).hexdigest()[:16]
 
 
-def _loop_q(body, nout, stamp):
-    @_nb.njit(**_LOOP_OPTIONS)
+def _loop_q(body, mode, nout, stamp):
     def loop(k, q, out):
         K = _unpack(k)
         bad = stamp == ""
         for i in range(out.shape[0] // nout):
             q1, q2 = q[2 * i], q[2 * i + 1]
-            r = body(K, _trig(q1, q2), (q1, q2))
+            r = body(K, _trig(q1, q2, mode), (q1, q2))
             for j in range(nout):
                 out[nout * i + j] = r[j]
             bad |= not _angles_ok(q1, q2)
@@ -143,15 +156,14 @@ def _loop_q(body, nout, stamp):
     return loop
 
 
-def _loop_q_v(body, nout, stamp):
-    @_nb.njit(**_LOOP_OPTIONS)
+def _loop_q_v(body, mode, nout, stamp):
     def loop(k, q, v, out):
         K = _unpack(k)
         bad = stamp == ""
         for i in range(out.shape[0] // nout):
             q1, q2 = q[2 * i], q[2 * i + 1]
             v1, v2 = v[2 * i], v[2 * i + 1]
-            r = body(K, _trig(q1, q2), (q1, q2), (v1, v2))
+            r = body(K, _trig(q1, q2, mode), (q1, q2), (v1, v2))
             for j in range(nout):
                 out[nout * i + j] = r[j]
             bad |= not (_angles_ok(q1, q2) and _ok(v1) and _ok(v2))
@@ -160,8 +172,7 @@ def _loop_q_v(body, nout, stamp):
     return loop
 
 
-def _loop_q_v_w(body, nout, stamp):
-    @_nb.njit(**_LOOP_OPTIONS)
+def _loop_q_v_w(body, mode, nout, stamp):
     def loop(k, q, v, w, out):
         K = _unpack(k)
         bad = stamp == ""
@@ -169,7 +180,7 @@ def _loop_q_v_w(body, nout, stamp):
             q1, q2 = q[2 * i], q[2 * i + 1]
             v1, v2 = v[2 * i], v[2 * i + 1]
             w1, w2 = w[2 * i], w[2 * i + 1]
-            r = body(K, _trig(q1, q2), (q1, q2), (v1, v2), (w1, w2))
+            r = body(K, _trig(q1, q2, mode), (q1, q2), (v1, v2), (w1, w2))
             for j in range(nout):
                 out[nout * i + j] = r[j]
             bad |= not (_angles_ok(q1, q2) and _ok(v1) and _ok(v2) and _ok(w1) and _ok(w2))
@@ -178,15 +189,14 @@ def _loop_q_v_w(body, nout, stamp):
     return loop
 
 
-def _loop_x_w(body, nout, stamp):
-    @_nb.njit(**_LOOP_OPTIONS)
+def _loop_x_w(body, mode, nout, stamp):
     def loop(k, x, w, out):
         K = _unpack(k)
         bad = stamp == ""
         for i in range(out.shape[0] // nout):
             q1, q2, v1, v2 = x[4 * i], x[4 * i + 1], x[4 * i + 2], x[4 * i + 3]
             w1, w2 = w[2 * i], w[2 * i + 1]
-            r = body(K, _trig(q1, q2), (q1, q2, v1, v2), (w1, w2))
+            r = body(K, _trig(q1, q2, mode), (q1, q2, v1, v2), (w1, w2))
             for j in range(nout):
                 out[nout * i + j] = r[j]
             bad |= not (_angles_ok(q1, q2) and _ok(v1) and _ok(v2) and _ok(w1) and _ok(w2))
@@ -203,7 +213,95 @@ _LOOPS = {
 }
 
 
+# --- one call for a whole batch ------------------------------------------------------------------
+
+if _nb is not None:
+
+    @_nb.njit(inline="always", cache=True)
+    def _apart(x, y):
+        """The memory of ``x`` and ``y`` does not overlap (both C-contiguous float64)."""
+        xa, ya = x.ctypes.data, y.ctypes.data
+        return xa + 8 * x.size <= ya or ya + 8 * y.size <= xa
+
+
+def _whole(run, sizes, ndim_out, stamp):
+    """``whole(k, *inputs, out) -> code``: ``run`` (the loop) over a whole batch, after the checks
+    the Python side would otherwise make. Compiled for 2-D C-contiguous float64 inputs
+    ``(N, size)`` and a C-contiguous writeable float64 ``out`` of ``N`` rows only: anything else
+    is a TypeError (compilation is disabled). The caller checks ``out.shape``. Code 0: done;
+    1: a NaN, inf or huge angle; 2: inputs of other sizes; 3: ``out`` overlaps an input.
+    ``stamp`` (the digest of the formulas) sits in the closure so that it keys the disk cache."""
+    arr2 = _nb.types.Array(_nb.float64, 2, "C")
+    vec = _nb.types.Array(_nb.float64, 1, "C")
+    out_t = _nb.types.Array(_nb.float64, ndim_out, "C")
+    if len(sizes) == 1:
+        (s0,) = sizes
+
+        def whole1(k, a, out):
+            if stamp == "" or a.shape[0] != out.shape[0] or a.shape[1] != s0:
+                return 2
+            if not _apart(a, out):
+                return 3
+            return 1 if run(k, a.reshape(a.size), out.reshape(out.size)) else 0
+
+        fn, sig = whole1, (vec, arr2, out_t)
+    elif len(sizes) == 2:
+        s0, s1 = sizes
+
+        def whole2(k, a, b, out):
+            n = out.shape[0]
+            if stamp == "" or a.shape[0] != n or b.shape[0] != n:
+                return 2
+            if a.shape[1] != s0 or b.shape[1] != s1:
+                return 2
+            if not (_apart(a, out) and _apart(b, out)):
+                return 3
+            return 1 if run(k, a.reshape(a.size), b.reshape(b.size), out.reshape(out.size)) else 0
+
+        fn, sig = whole2, (vec, arr2, arr2, out_t)
+    else:
+        s0, s1, s2 = sizes
+
+        def whole3(k, a, b, c, out):
+            n = out.shape[0]
+            if stamp == "" or a.shape[0] != n or b.shape[0] != n or c.shape[0] != n:
+                return 2
+            if a.shape[1] != s0 or b.shape[1] != s1 or c.shape[1] != s2:
+                return 2
+            if not (_apart(a, out) and _apart(b, out) and _apart(c, out)):
+                return 3
+            flat = (a.reshape(a.size), b.reshape(b.size), c.reshape(c.size))
+            return 1 if run(k, flat[0], flat[1], flat[2], out.reshape(out.size)) else 0
+
+        fn, sig = whole3, (vec, arr2, arr2, arr2, out_t)
+    compiled = _nb.njit(_nb.int64(*sig), **_LOOP_OPTIONS)(fn)
+    compiled.disable_compile()
+    return compiled
+
+
+_MODES = {_kernels.ALL: 0, _kernels.PAIR: 1, _kernels.Q2: 2}  # Op.trig -> mode of _trig
+_RUNS: dict = {}
 _KERNELS: dict = {}
+_WHOLE: dict = {}
+
+
+def _run(op):
+    """The loop of ``op`` as a plain function (callable from compiled code), made once."""
+    run = _RUNS.get(op.name)
+    if run is None:
+        body = _nb.extending.register_jitable(inline="always")(op.body)
+        make = _LOOPS[tuple(size for _, size in op.args)]
+        run = make(body, _MODES[op.trig], op.ncomp, _stamp())
+        # A module attribute of its own name: the wrapper of _whole holds it in its closure,
+        # whose contents are part of the disk cache's key, and a function reachable by name
+        # is serialised by reference (by value it would drag in compiled functions that differ
+        # in every process, and the cache would never be hit).
+        run.__name__ = run.__qualname__ = f"_run_{op.name}"
+        run.__module__ = __name__
+        globals()[run.__name__] = run
+        _nb.extending.register_jitable(run)
+        _RUNS[op.name] = run
+    return run
 
 
 def kernel(op):
@@ -212,7 +310,15 @@ def kernel(op):
     require()
     loop = _KERNELS.get(op.name)
     if loop is None:
-        body = _nb.extending.register_jitable(inline="always")(op.body)
-        loop = _LOOPS[tuple(size for _, size in op.args)](body, op.ncomp, _stamp())
-        _KERNELS[op.name] = loop
+        loop = _KERNELS[op.name] = _nb.njit(**_LOOP_OPTIONS)(_run(op))
     return loop
+
+
+def whole(op):
+    """The compiled whole-batch call of ``op`` (see :func:`_whole`)."""
+    require()
+    fn = _WHOLE.get(op.name)
+    if fn is None:
+        sizes = tuple(size for _, size in op.args)
+        fn = _WHOLE[op.name] = _whole(_run(op), sizes, 1 + len(op.tail), _stamp())
+    return fn

@@ -15,6 +15,7 @@ import math
 import subprocess
 import sys
 import tracemalloc
+import warnings
 
 import numpy as np
 import pytest
@@ -340,21 +341,34 @@ def test_out_is_filled_and_returned(name, rng):
         (lambda s: np.empty(s, int), "int"),
     ],
 )
-def test_a_wrong_out_raises_pelican_error(bad, why, rng):
+@pytest.mark.parametrize("backend", ["numpy", "numba"])
+def test_a_wrong_out_raises_pelican_error(bad, why, backend, rng):
+    if backend == "numba":
+        pytest.importorskip("numba")
     q, dq, ddq = (make(k, (6,), rng) for k in ("q", "dq", "ddq"))
     shape = (6, 2, 2)
     with pytest.raises(PelicanError, match=r"^out must be a writeable, C-contiguous float64 array"):
-        A.coriolis(q, dq, out=bad(shape))
+        A.coriolis(q, dq, out=bad(shape), backend=backend)
     with pytest.raises(PelicanError, match=r"of shape \(6, 2\)"):
-        A.torque(q, dq, ddq, out=bad((6, 2)))
+        A.torque(q, dq, ddq, out=bad((6, 2)), backend=backend)
+    if why != "fortran":  # a 1-D array is both C- and Fortran-ordered
+        with pytest.raises(PelicanError, match=r"of shape \(6,\)"):
+            A.kinetic_energy(q, dq, out=bad((6,)), backend=backend)
 
 
-def test_a_read_only_or_misshapen_out(rng):
+@pytest.mark.parametrize("backend", ["numpy", "numba"])
+def test_a_read_only_or_misshapen_out(backend, rng):
+    if backend == "numba":
+        pytest.importorskip("numba")
     q = make("q", (6,), rng)
     ro = np.empty((6, 2))
     ro.flags.writeable = False
     with pytest.raises(PelicanError, match="read-only"):
-        A.gravity(q, out=ro)
+        A.gravity(q, out=ro, backend=backend)
+    with pytest.raises(PelicanError, match=r"shape \(6, 2, 2\)"):
+        A.inertia(q, out=np.empty((6, 4, 1)), backend=backend)  # as many entries, other shape
+    with pytest.raises(PelicanError, match=r"shape \(6, 2\)"):
+        A.fk(q, out=np.empty((7, 2)), backend=backend)
     with pytest.raises(PelicanError, match=r"shape \(\)"):
         A.potential_energy(q[0], out=np.empty(1))
     out = np.empty(())
@@ -362,22 +376,26 @@ def test_a_read_only_or_misshapen_out(rng):
     assert out == A.potential_energy(q[0])
 
 
-def test_out_may_be_an_input(rng):
-    n = 2 * BLOCK + 1
+@pytest.mark.parametrize("n", [40, 2 * BLOCK + 1])
+@pytest.mark.parametrize("backend", ["numpy", "numba"])
+def test_out_may_be_an_input(backend, n, rng):
+    if backend == "numba":
+        pytest.importorskip("numba")
+    kw = {"backend": backend}
     q, dq, ddq = (make(k, (n,), rng) for k in ("q", "dq", "ddq"))
-    want = A.torque(q, dq, ddq)
-    got = A.torque(q, dq, ddq, out=ddq)
+    want = A.torque(q, dq, ddq, **kw)
+    got = A.torque(q, dq, ddq, out=ddq, **kw)
     assert got is ddq
     np.testing.assert_array_equal(ddq, want)
     # The state derivative's first half is q̇: written in place it would clobber q.
     x = np.concatenate([q, dq], -1)
-    want = A.state_derivative(x, ddq)
-    assert A.state_derivative(x, ddq, out=x) is x
+    want = A.state_derivative(x, ddq, **kw)
+    assert A.state_derivative(x, ddq, out=x, **kw) is x
     np.testing.assert_array_equal(x, want)
     # Shifted by one state: each block would overwrite the first state of the next one.
     buf = np.concatenate([q, q[:1]])
-    want = A.fk(buf[:-1])
-    A.fk(buf[:-1], out=buf[1:])
+    want = A.fk(buf[:-1], **kw)
+    A.fk(buf[:-1], out=buf[1:], **kw)
     np.testing.assert_array_equal(buf[1:], want)
 
 
@@ -460,6 +478,44 @@ def test_nan_in_a_late_block_raises_the_usual_error(backend, workers, rng):
     x[BLOCK + 1, 3] = -np.inf
     with pytest.raises(PelicanError, match=r"^x contains NaN or inf"):
         A.state_derivative(x, tau[:, :], **kw)
+
+
+SIZES = {"x": 4, "tau": 2, "q": 2, "dq": 2, "ddq": 2}
+
+
+@pytest.mark.parametrize("n", [57, 2 * BLOCK + 5])
+@pytest.mark.parametrize("backend", ["numpy", "numba"])
+@pytest.mark.parametrize("name", NAMES)
+def test_any_nan_or_inf_entry_raises_and_warns_nothing(name, backend, n, rng):
+    """Every entry of every argument, at a random state: the usual error, and no RuntimeWarning.
+
+    The numpy path of most quantities computes first and looks at the result (a NaN or inf input
+    always reaches it); this is the test that it misses none, and that computing on the bad
+    entry warns of nothing before the error is raised.
+    """
+    if backend == "numba":
+        pytest.importorskip("numba")
+    kinds = KINDS[name]
+    for j, kind in enumerate(kinds):
+        for col in range(SIZES[kind]):
+            for bad in (np.nan, np.inf, -np.inf):
+                args = [make(k, (n,), rng) for k in kinds]
+                args[j][rng.integers(n), col] = bad
+                with warnings.catch_warnings():
+                    warnings.simplefilter("error")
+                    with pytest.raises(PelicanError, match=rf"^{kind} contains NaN or inf"):
+                        call(name, args, backend=backend)
+
+
+@pytest.mark.parametrize("n", [57, 2 * BLOCK + 5])
+def test_an_overflow_of_finite_inputs_is_returned_not_raised(n, rng):
+    """A non-finite result from finite inputs (q̇1² overflows) is IEEE's answer, not bad input."""
+    q, ddq = make("q", (n,), rng), make("ddq", (n,), rng)
+    dq = np.full((n, 2), 1e200)
+    with np.errstate(over="ignore", invalid="ignore"):
+        tau = A.torque(q, dq, ddq)
+    assert not np.isfinite(tau).all()
+    np.testing.assert_array_equal(np.isfinite(tau[:, 0]), False)
 
 
 def test_nan_in_a_broadcast_argument(rng):
@@ -561,3 +617,24 @@ def test_import_is_light():
     )
     res = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True)
     assert res.stdout.strip() == ""
+
+
+def test_numba_code_comes_from_the_disk_cache_in_a_new_process():
+    """A second process loads the compiled loop and whole-batch wrapper instead of compiling
+    them (their cache key must not hold anything that differs from process to process)."""
+    pytest.importorskip("numba")
+    code = (
+        "import numpy as np\n"
+        "from pelican_pin import analytic, _numba, _kernels\n"
+        "q = np.zeros((3 * 16384, 2))\n"
+        "analytic.torque(q, q, q, backend='numba')\n"  # the whole-batch wrapper
+        "analytic.torque(q[::2], q[::2], q[::2], backend='numba')\n"  # the loop, by blocks
+        "op = _kernels.OPS['torque']\n"
+        "stats = [_numba.whole(op).stats, _numba.kernel(op).stats]\n"
+        "print(*(sum(s.cache_hits.values()) for s in stats), "
+        "*(sum(s.cache_misses.values()) for s in stats))\n"
+    )
+    run = [sys.executable, "-c", code]
+    subprocess.run(run, capture_output=True, text=True, check=True)  # compiles if need be
+    res = subprocess.run(run, capture_output=True, text=True, check=True)
+    assert res.stdout.split() == ["1", "1", "0", "0"]

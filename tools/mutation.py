@@ -313,23 +313,13 @@ EQUIVALENT: list[tuple[str, str, str]] = [
     ),
     (
         "pelican_pin/_kernels.py",
-        r"^(if which\[:2\] == \(0, 1\):|if m == 3:)",
-        "a shortcut of the angle halving: the general branch computes the same numbers",
-    ),
-    (
-        "pelican_pin/_kernels.py",
-        r"t\[-1\]\) \| `-1`: drop unary -$",
-        "on this branch there are two angle rows, so t[1] is t[-1]",
-    ),
-    (
-        "pelican_pin/_kernels.py",
-        r"^rows = slice\(None\) if cos is True else slice\(cos, cos \+ 1\) \| `1`: 1 -> 2$",
-        "one more cosine row computed than asked for; rows not asked for are scratch",
-    ),
-    (
-        "pelican_pin/_kernels.py",
         r"^return 0\.0, 0\.0, s2, c2, 0\.0, 0\.0 \| `0\.0`: 0\.0 -> 1\.0$",
         "placeholders of a q2-only quantity: its body never reads them",
+    ),
+    (
+        "pelican_pin/_kernels.py",
+        r"^return s1, c1, 0\.0, 0\.0, s12, c12 \| `0\.0`: 0\.0 -> 1\.0$",
+        "placeholders of a quantity of q1 and q1 + q2: its body never reads sin q2 and cos q2",
     ),
     (
         "pelican_pin/_kernels.py",
