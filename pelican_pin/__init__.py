@@ -4,8 +4,8 @@ Two faces of one model share function names: :mod:`pelican_pin.analytic` (the bo
 form, batched numpy) and :mod:`pelican_pin.pin_face` (the same quantities from Pinocchio on the
 URDF, in the book frame). ``pelican-pin verify`` proves they agree and match Table 5.1.
 
-Sub-modules with heavy dependencies (``viz``: meshcat; ``sim``, ``control``, ``properties``,
-``trajectory``) are imported on first attribute access, so ``import pelican_pin`` stays light.
+Sub-modules with heavy dependencies (``viz``: meshcat; ``mujoco_sim``: MuJoCo; ``sim``,
+``control``, ``properties``, ``trajectory``) are imported on first attribute access, so ``import pelican_pin`` stays light.
 """
 
 from __future__ import annotations
@@ -22,7 +22,7 @@ from .urdf import urdf_path, urdf_string, write_urdf
 
 __version__ = "0.1.0"
 
-_LAZY = ("pin_face", "verify", "properties", "trajectory", "viz", "sim", "control")
+_LAZY = ("pin_face", "verify", "properties", "trajectory", "viz", "sim", "mujoco_sim", "control")
 
 __all__ = [
     "__version__",

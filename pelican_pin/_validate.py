@@ -9,7 +9,7 @@ import numpy as np
 from .errors import PelicanError
 from .params import PelicanParams
 
-__all__ = ["as_float_array", "as_vectors", "broadcast_vectors", "check_params"]
+__all__ = ["as_float_array", "as_vectors", "broadcast_vectors", "check_params", "positive_time"]
 
 
 def as_float_array(name: str, value: Any) -> np.ndarray:
@@ -72,3 +72,11 @@ def check_params(params: Any) -> None:
     """Raise unless ``params`` is a :class:`PelicanParams`."""
     if not isinstance(params, PelicanParams):
         raise PelicanError(f"params must be a PelicanParams, got {type(params).__name__}")
+
+
+def positive_time(name: str, value: Any) -> float:
+    """``value`` as a float, which must be a finite number of seconds > 0."""
+    arr = as_float_array(name, value)
+    if arr.ndim != 0 or not float(arr) > 0.0:
+        raise PelicanError(f"{name} must be a number > 0 (seconds), got {value!r}")
+    return float(arr)

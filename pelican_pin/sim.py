@@ -15,9 +15,7 @@ fixed step), ``"euler"`` (semi-implicit: ``q̇`` first, then ``q`` with the new 
 Energy: :func:`energy` gives ``E = K + U`` along a run; :func:`power_residual` the balance
 ``E(t) - E(0) - ∫₀ᵗ q̇ᵀ τ ds`` (zero for the exact solution, since ``dE/dt = q̇ᵀ τ``).
 
-MuJoCo: :func:`mujoco_model` loads the shipped URDF into MuJoCo for the independent
-cross-check, with the three differences of its URDF reader neutralised (see its docstring);
-:func:`mujoco_simulate` runs it.
+The independent cross-check of this simulator in MuJoCo is :mod:`pelican_pin.mujoco_sim`.
 """
 
 from __future__ import annotations
@@ -25,7 +23,6 @@ from __future__ import annotations
 import argparse
 import json
 import math
-import re
 from collections.abc import Callable
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -33,7 +30,7 @@ from typing import Any
 
 import numpy as np
 
-from ._validate import as_float_array, broadcast_vectors, check_params
+from ._validate import broadcast_vectors, check_params, positive_time
 from .control import Controller, as_controller
 from .errors import PelicanError
 from .params import PELICAN, PELICAN_LIMITS, JointLimits, PelicanParams
@@ -44,8 +41,6 @@ __all__ = [
     "Saturation",
     "SimResult",
     "energy",
-    "mujoco_model",
-    "mujoco_simulate",
     "power",
     "power_residual",
     "register_cli",
@@ -306,13 +301,6 @@ def _pinocchio_dynamics(params: PelicanParams, model: Any) -> Dynamics:
 # --- simulate -----------------------------------------------------------------------------------
 
 
-def _positive(name: str, value: Any) -> float:
-    arr = as_float_array(name, value)
-    if arr.ndim != 0 or not float(arr) > 0.0:
-        raise PelicanError(f"{name} must be a number > 0 (seconds), got {value!r}")
-    return float(arr)
-
-
 class _Monitor:
     """Counts limit exceedances of the commanded torque at the grid instants."""
 
@@ -388,8 +376,8 @@ def simulate(
     check_params(params)
     if not isinstance(limits, JointLimits):
         raise PelicanError(f"limits must be a JointLimits, got {type(limits).__name__}")
-    t_final = _positive("t_final", t_final)
-    dt = _positive("dt", dt)
+    t_final = positive_time("t_final", t_final)
+    dt = positive_time("dt", dt)
     if (
         isinstance(record_every, bool)
         or not isinstance(record_every, (int, np.integer))
@@ -652,118 +640,6 @@ def _run_dop853(ctrl, fd, clip, q0, dq0, z0, grid, rtol, atol):
         bad = np.flatnonzero(~np.isfinite(x).reshape(len(grid), -1).all(axis=1))[0]
         raise _diverged(float(grid[bad]))
     return x[..., :2], x[..., 2:4], (x[..., 4 : 4 + nz] if nz else None), x[..., -1]
-
-
-# --- MuJoCo -------------------------------------------------------------------------------------
-
-_INTEGRATORS = ("rk4", "euler", "implicit", "implicitfast")
-
-
-def mujoco_model(
-    urdf: str | Path | None = None,
-    *,
-    timestep: float = 1e-3,
-    integrator: str = "rk4",
-    contacts: bool = False,
-    joint_limits: bool = False,
-    inertia_from_geometry: bool = False,
-) -> Any:
-    """The Pelican URDF (the shipped file by default) as a ``mujoco.MjModel``.
-
-    MuJoCo's URDF reader differs from Pinocchio's in ways that change the dynamics, so the
-    defaults here undo them (each can be restored with its argument):
-
-    * ``inertia_from_geometry=False``: links without ``<inertial>`` get mass from their
-      collision geometry (density 1000 kg/m³) under MuJoCo's ``inertiafromgeom="auto"``. The
-      shipped URDF gives ``tip`` an explicit zero mass for this reason; for other files (say,
-      one without it, whose 15 mm tip sphere would add 14.1 g to link 2) a
-      ``<compiler inertiafromgeom="false"/>`` is injected.
-    * ``contacts=False``: all collision geometry collides (``contype = conaffinity = 1``), and
-      parent–child filtering does not apply to the world body, into which ``base_link`` is
-      fused; the shoulder housing overlaps link 1's bar at every configuration.
-    * ``joint_limits=False``: the URDF's ``±π`` position limits become limit constraints;
-      the book's model (and ``aba``) has none.
-
-    Read the same way by both: ``world`` is MuJoCo's world body, fixed joints are fused
-    (``base_link`` becomes a rotated frame, ``tip`` part of ``link2``), gravity is the default
-    ``(0, 0, -9.81)``, damping, friction loss and armature are zero, velocity limits are
-    ignored, and effort limits become ``actuatorfrcrange`` (only for actuators; there are
-    none, and applied forces ``qfrc_applied`` are not clipped). ``timestep`` and
-    ``integrator`` replace MuJoCo's defaults (2 ms, semi-implicit Euler).
-    """
-    import mujoco
-
-    from .urdf import urdf_path
-
-    if integrator not in _INTEGRATORS:
-        raise PelicanError(
-            f"unknown MuJoCo integrator {integrator!r}; known: {', '.join(_INTEGRATORS)}"
-        )
-    timestep = _positive("timestep", timestep)
-    path = Path(urdf) if urdf is not None else urdf_path()
-    try:
-        text = path.read_text(encoding="utf-8")
-    except (OSError, UnicodeDecodeError) as exc:
-        raise PelicanError(f"cannot read URDF file {path}: {exc}") from exc
-    if not inertia_from_geometry:
-        text, n = re.subn(
-            r"(<robot\b[^>]*>)",
-            r'\1\n  <mujoco>\n    <compiler inertiafromgeom="false"/>\n  </mujoco>',
-            text,
-            count=1,
-        )
-        if n != 1:
-            raise PelicanError(f"{path} has no <robot> element")
-    try:
-        m = mujoco.MjModel.from_xml_string(text)
-    except ValueError as exc:
-        raise PelicanError(f"MuJoCo cannot load {path}: {exc}") from exc
-    m.opt.timestep = timestep
-    m.opt.integrator = {
-        "rk4": mujoco.mjtIntegrator.mjINT_RK4,
-        "euler": mujoco.mjtIntegrator.mjINT_EULER,
-        "implicit": mujoco.mjtIntegrator.mjINT_IMPLICIT,
-        "implicitfast": mujoco.mjtIntegrator.mjINT_IMPLICITFAST,
-    }[integrator]
-    flags = 0
-    if not contacts:
-        flags |= int(mujoco.mjtDisableBit.mjDSBL_CONTACT)
-    if not joint_limits:
-        flags |= int(mujoco.mjtDisableBit.mjDSBL_LIMIT)
-    m.opt.disableflags = flags
-    return m
-
-
-def mujoco_simulate(
-    q0: Any,
-    dq0: Any,
-    t_final: float,
-    tau: Any = (0.0, 0.0),
-    model: Any = None,
-) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """One MuJoCo run from ``(q0, dq0)`` under a constant applied torque: ``(t, q, dq)``.
-
-    ``model`` defaults to :func:`mujoco_model` (RK4, 1 ms). The torque goes to
-    ``qfrc_applied``; the step count is ``round(t_final / timestep)``.
-    """
-    import mujoco
-
-    q0, dq0, tau = broadcast_vectors({"q0": q0, "dq0": dq0, "tau": tau})
-    if q0.ndim != 1:
-        raise PelicanError(
-            f"mujoco_simulate runs one state: q0 must have shape (2,), got {q0.shape}"
-        )
-    t_final = _positive("t_final", t_final)
-    m = mujoco_model() if model is None else model
-    d = mujoco.MjData(m)
-    d.qpos[:], d.qvel[:], d.qfrc_applied[:] = q0, dq0, tau
-    n = max(1, round(t_final / m.opt.timestep))
-    qs, vs, ts = np.empty((n + 1, 2)), np.empty((n + 1, 2)), np.empty(n + 1)
-    qs[0], vs[0], ts[0] = d.qpos, d.qvel, d.time
-    for k in range(1, n + 1):
-        mujoco.mj_step(m, d)
-        qs[k], vs[k], ts[k] = d.qpos, d.qvel, d.time
-    return ts, qs, vs
 
 
 # --- command line -------------------------------------------------------------------------------

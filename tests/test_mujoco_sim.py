@@ -2,7 +2,8 @@
 
 MuJoCo has its own URDF reader and its own dynamics; where it agrees with the book's closed
 form (pelican_pin.analytic) and with pelican_pin.sim, neither shares a bug with the other.
-The first tests pin down how MuJoCo reads the URDF by default (what sim.mujoco_model undoes).
+The first tests pin down how MuJoCo reads the URDF by default (what mujoco_sim.mujoco_model
+undoes).
 """
 
 import math
@@ -12,7 +13,7 @@ import numpy as np
 import pytest
 
 import book
-from pelican_pin import analytic, control, sim, urdf_path
+from pelican_pin import analytic, control, mujoco_sim, sim, urdf_path
 
 STATE = (np.array([1.0, -0.5]), np.array([0.5, 2.0]))  # swings over ±1.5 rad in 1 s
 
@@ -53,14 +54,14 @@ def test_default_reading_differs_from_the_urdf(raw):
     # so a passive run read this way (contacts on) is far from the book's arm
     rk4 = mujoco.MjModel.from_xml_path(str(urdf_path()))
     rk4.opt.integrator, rk4.opt.timestep = mujoco.mjtIntegrator.mjINT_RK4, 1e-3
-    _, q, _ = sim.mujoco_simulate(*STATE, 1.0, model=rk4)
+    _, q, _ = mujoco_sim.mujoco_simulate(*STATE, 1.0, model=rk4)
     ours = sim.simulate(control.Passive(), *STATE, 1.0)
     assert np.abs(q - ours.q).max() > 0.5
 
 
 @pytest.fixture(scope="module")
 def mj():
-    return sim.mujoco_model()
+    return mujoco_sim.mujoco_model()
 
 
 def test_mujoco_model_is_the_book_arm(mj):
@@ -93,7 +94,7 @@ def test_forward_dynamics_agree_at_many_states(mj, rng):
 
 
 def test_passive_motion_agrees_over_one_second(mj):
-    t, q, dq = sim.mujoco_simulate(*STATE, 1.0, model=mj)
+    t, q, dq = mujoco_sim.mujoco_simulate(*STATE, 1.0, model=mj)
     ours = sim.simulate(control.Passive(), *STATE, 1.0, dt=1e-3, method="rk4")
     ref = sim.simulate(control.Passive(), *STATE, 1.0, dt=1e-3, method="dop853")
     assert np.allclose(t, ours.t, atol=1e-12)
@@ -107,15 +108,15 @@ def test_passive_motion_agrees_over_one_second(mj):
     assert np.abs(q - ref.q).max() < 1e-8
     # with a constant torque (held over each step by both) the agreement is the same
     tau = np.array([4.0, -0.5])
-    t, q, _ = sim.mujoco_simulate(*STATE, 1.0, tau=tau, model=mj)
+    t, q, _ = mujoco_sim.mujoco_simulate(*STATE, 1.0, tau=tau, model=mj)
     ours = sim.simulate(lambda t, q, dq: tau, *STATE, 1.0)
     assert np.abs(q - ours.q).max() < 1e-10
 
 
 def test_semi_implicit_euler_is_the_same_scheme():
     """MuJoCo's default integrator is semi-implicit Euler, the same as method='euler'."""
-    m = sim.mujoco_model(integrator="euler")
-    _, q, _ = sim.mujoco_simulate(*STATE, 1.0, model=m)
+    m = mujoco_sim.mujoco_model(integrator="euler")
+    _, q, _ = mujoco_sim.mujoco_simulate(*STATE, 1.0, model=m)
     ours = sim.simulate(control.Passive(), *STATE, 1.0, method="euler")
     assert np.abs(q - ours.q).max() < 1e-10  # measured 5e-14 rad
     ref = sim.simulate(control.Passive(), *STATE, 1.0, method="dop853")
@@ -124,12 +125,14 @@ def test_semi_implicit_euler_is_the_same_scheme():
 
 def test_each_correction_matters():
     ref = sim.simulate(control.Passive(), *STATE, 1.0, method="dop853")
-    _, q, _ = sim.mujoco_simulate(*STATE, 1.0, model=sim.mujoco_model(contacts=True))
+    _, q, _ = mujoco_sim.mujoco_simulate(*STATE, 1.0, model=mujoco_sim.mujoco_model(contacts=True))
     assert np.abs(q - ref.q).max() > 0.5
     # limits only matter when a joint reaches ±π: a start near the limit shows it
     start = (np.array([0.0, 3.0]), np.array([0.0, 3.0]))
-    _, q_lim, _ = sim.mujoco_simulate(*start, 0.5, model=sim.mujoco_model(joint_limits=True))
-    _, q_free, _ = sim.mujoco_simulate(*start, 0.5, model=sim.mujoco_model())
+    _, q_lim, _ = mujoco_sim.mujoco_simulate(
+        *start, 0.5, model=mujoco_sim.mujoco_model(joint_limits=True)
+    )
+    _, q_free, _ = mujoco_sim.mujoco_simulate(*start, 0.5, model=mujoco_sim.mujoco_model())
     assert np.abs(q_free[:, 1]).max() > math.pi + 0.1
     assert np.abs(q_lim[:, 1]).max() < math.pi + 0.05 and np.abs(q_free - q_lim).max() > 0.1
 
@@ -143,19 +146,21 @@ def test_inertia_from_geometry_matters_for_a_tip_without_inertial(tmp_path):
     stripped = tmp_path / "no_tip_inertial.urdf"
     stripped.write_text(text[:start] + text[end:], encoding="utf-8")
     sphere = 1000.0 * 4.0 / 3.0 * math.pi * 0.015**3
-    auto = sim.mujoco_model(stripped, inertia_from_geometry=True)
+    auto = mujoco_sim.mujoco_model(stripped, inertia_from_geometry=True)
     assert auto.body_mass[2] == pytest.approx(book.M2 + sphere, rel=1e-12)
-    np.testing.assert_array_equal(sim.mujoco_model(stripped).body_mass, [0.0, book.M1, book.M2])
+    np.testing.assert_array_equal(
+        mujoco_sim.mujoco_model(stripped).body_mass, [0.0, book.M1, book.M2]
+    )
 
 
 def test_mujoco_helpers_reject_bad_input():
     from pelican_pin import PelicanError
 
     with pytest.raises(PelicanError, match="unknown MuJoCo integrator"):
-        sim.mujoco_model(integrator="rk45")
+        mujoco_sim.mujoco_model(integrator="rk45")
     with pytest.raises(PelicanError, match="timestep must be a number > 0"):
-        sim.mujoco_model(timestep=0.0)
+        mujoco_sim.mujoco_model(timestep=0.0)
     with pytest.raises(PelicanError, match="cannot read URDF file"):
-        sim.mujoco_model("no/such/file.urdf")
+        mujoco_sim.mujoco_model("no/such/file.urdf")
     with pytest.raises(PelicanError, match="runs one state"):
-        sim.mujoco_simulate(np.zeros((3, 2)), np.zeros(2), 1.0)
+        mujoco_sim.mujoco_simulate(np.zeros((3, 2)), np.zeros(2), 1.0)

@@ -1,0 +1,129 @@
+"""The Pelican in MuJoCo: the independent cross-check of :mod:`pelican_pin.sim`.
+
+MuJoCo has its own URDF reader and its own dynamics. :func:`mujoco_model` loads the shipped
+URDF with the three differences of that reader neutralised (see its docstring), so that MuJoCo
+simulates the book's arm; :func:`mujoco_simulate` runs it from one state under a constant
+applied torque. Needs the optional extra ``sim`` (``pip install 'pelican-pin[sim]'``).
+"""
+
+from __future__ import annotations
+
+import re
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from ._validate import broadcast_vectors, positive_time
+from .errors import PelicanError
+
+__all__ = ["mujoco_model", "mujoco_simulate"]
+
+_INTEGRATORS = ("rk4", "euler", "implicit", "implicitfast")
+
+
+def mujoco_model(
+    urdf: str | Path | None = None,
+    *,
+    timestep: float = 1e-3,
+    integrator: str = "rk4",
+    contacts: bool = False,
+    joint_limits: bool = False,
+    inertia_from_geometry: bool = False,
+) -> Any:
+    """The Pelican URDF (the shipped file by default) as a ``mujoco.MjModel``.
+
+    MuJoCo's URDF reader differs from Pinocchio's in ways that change the dynamics, so the
+    defaults here undo them (each can be restored with its argument):
+
+    * ``inertia_from_geometry=False``: links without ``<inertial>`` get mass from their
+      collision geometry (density 1000 kg/m³) under MuJoCo's ``inertiafromgeom="auto"``. The
+      shipped URDF gives ``tip`` an explicit zero mass for this reason; for other files (say,
+      one without it, whose 15 mm tip sphere would add 14.1 g to link 2) a
+      ``<compiler inertiafromgeom="false"/>`` is injected.
+    * ``contacts=False``: all collision geometry collides (``contype = conaffinity = 1``), and
+      parent–child filtering does not apply to the world body, into which ``base_link`` is
+      fused; the shoulder housing overlaps link 1's bar at every configuration.
+    * ``joint_limits=False``: the URDF's ``±π`` position limits become limit constraints;
+      the book's model (and ``aba``) has none.
+
+    Read the same way by both: ``world`` is MuJoCo's world body, fixed joints are fused
+    (``base_link`` becomes a rotated frame, ``tip`` part of ``link2``), gravity is the default
+    ``(0, 0, -9.81)``, damping, friction loss and armature are zero, velocity limits are
+    ignored, and effort limits become ``actuatorfrcrange`` (only for actuators; there are
+    none, and applied forces ``qfrc_applied`` are not clipped). ``timestep`` and
+    ``integrator`` replace MuJoCo's defaults (2 ms, semi-implicit Euler).
+    """
+    import mujoco
+
+    from .urdf import urdf_path
+
+    if integrator not in _INTEGRATORS:
+        raise PelicanError(
+            f"unknown MuJoCo integrator {integrator!r}; known: {', '.join(_INTEGRATORS)}"
+        )
+    timestep = positive_time("timestep", timestep)
+    path = Path(urdf) if urdf is not None else urdf_path()
+    try:
+        text = path.read_text(encoding="utf-8")
+    except (OSError, UnicodeDecodeError) as exc:
+        raise PelicanError(f"cannot read URDF file {path}: {exc}") from exc
+    if not inertia_from_geometry:
+        text, n = re.subn(
+            r"(<robot\b[^>]*>)",
+            r'\1\n  <mujoco>\n    <compiler inertiafromgeom="false"/>\n  </mujoco>',
+            text,
+            count=1,
+        )
+        if n != 1:
+            raise PelicanError(f"{path} has no <robot> element")
+    try:
+        m = mujoco.MjModel.from_xml_string(text)
+    except ValueError as exc:
+        raise PelicanError(f"MuJoCo cannot load {path}: {exc}") from exc
+    m.opt.timestep = timestep
+    m.opt.integrator = {
+        "rk4": mujoco.mjtIntegrator.mjINT_RK4,
+        "euler": mujoco.mjtIntegrator.mjINT_EULER,
+        "implicit": mujoco.mjtIntegrator.mjINT_IMPLICIT,
+        "implicitfast": mujoco.mjtIntegrator.mjINT_IMPLICITFAST,
+    }[integrator]
+    flags = 0
+    if not contacts:
+        flags |= int(mujoco.mjtDisableBit.mjDSBL_CONTACT)
+    if not joint_limits:
+        flags |= int(mujoco.mjtDisableBit.mjDSBL_LIMIT)
+    m.opt.disableflags = flags
+    return m
+
+
+def mujoco_simulate(
+    q0: Any,
+    dq0: Any,
+    t_final: float,
+    tau: Any = (0.0, 0.0),
+    model: Any = None,
+) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """One MuJoCo run from ``(q0, dq0)`` under a constant applied torque: ``(t, q, dq)``.
+
+    ``model`` defaults to :func:`mujoco_model` (RK4, 1 ms). The torque goes to
+    ``qfrc_applied``; the step count is ``round(t_final / timestep)``.
+    """
+    import mujoco
+
+    q0, dq0, tau = broadcast_vectors({"q0": q0, "dq0": dq0, "tau": tau})
+    if q0.ndim != 1:
+        raise PelicanError(
+            f"mujoco_simulate runs one state: q0 must have shape (2,), got {q0.shape}"
+        )
+    t_final = positive_time("t_final", t_final)
+    m = mujoco_model() if model is None else model
+    d = mujoco.MjData(m)
+    d.qpos[:], d.qvel[:], d.qfrc_applied[:] = q0, dq0, tau
+    n = max(1, round(t_final / m.opt.timestep))
+    qs, vs, ts = np.empty((n + 1, 2)), np.empty((n + 1, 2)), np.empty(n + 1)
+    qs[0], vs[0], ts[0] = d.qpos, d.qvel, d.time
+    for k in range(1, n + 1):
+        mujoco.mj_step(m, d)
+        qs[k], vs[k], ts[k] = d.qpos, d.qvel, d.time
+    return ts, qs, vs
