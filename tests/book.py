@@ -16,6 +16,18 @@ M2 = 2.0458  # kg, mass of link 2
 I1 = 0.1213  # kg m², inertia relative to the centre of mass (link 1)
 I2 = 0.0116  # kg m², inertia relative to the centre of mass (link 2)
 G = 9.81  # m/s², gravity acceleration
+#: The same numbers by parameter name (the keyword arguments of PelicanParams).
+TABLE_5_1 = {
+    "l1": L1,
+    "l2": L2,
+    "lc1": LC1,
+    "lc2": LC2,
+    "m1": M1,
+    "m2": M2,
+    "I1": I1,
+    "I2": I2,
+    "g": G,
+}
 
 # Table 5.2: numeric values of the bound constants, as printed (4 significant figures).
 LAMBDA_MAX_M = 0.7193  # kg m²

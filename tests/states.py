@@ -4,6 +4,13 @@ import math
 
 import numpy as np
 
+#: An asymmetric arm unlike the Pelican (keyword arguments of PelicanParams): a formula that is
+#: right only for the book's numbers fails on it.
+VARIANT = {
+    "l1": 0.31, "l2": 0.23, "lc1": 0.11, "lc2": 0.07, "m1": 5.0, "m2": 2.5, "I1": 0.09, "I2": 0.02,
+    "g": 7.5,
+}  # fmt: skip
+
 # Every function of a face -> the kinds of its positional arguments.
 ARG_KINDS = {
     "fk": ("q",),

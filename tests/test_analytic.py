@@ -22,30 +22,9 @@ from hypothesis import strategies as st
 import book
 from pelican_pin import PELICAN, PelicanError, PelicanParams
 from pelican_pin import analytic as A  # noqa: N812
-from states import ARG_KINDS, make_arg
+from states import ARG_KINDS, VARIANT, make_arg
 
-BOOK = {
-    "l1": book.L1,
-    "l2": book.L2,
-    "lc1": book.LC1,
-    "lc2": book.LC2,
-    "m1": book.M1,
-    "m2": book.M2,
-    "I1": book.I1,
-    "I2": book.I2,
-    "g": book.G,
-}
-VARIANT = {
-    "l1": 0.31,
-    "l2": 0.23,
-    "lc1": 0.11,
-    "lc2": 0.07,
-    "m1": 5.0,
-    "m2": 2.5,
-    "I1": 0.09,
-    "I2": 0.02,
-    "g": 7.5,
-}
+BOOK = book.TABLE_5_1
 VARIANT_PARAMS = PelicanParams(**VARIANT)
 PI = math.pi
 HAND_Q = [

@@ -23,25 +23,14 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 import book
+import states
 from pelican_pin import PELICAN, AnalyticFace, PelicanError, PelicanParams
 from pelican_pin import analytic as A  # noqa: N812
 from pelican_pin._engine import BLOCK
 from states import ARG_KINDS
 
-VARIANT = PelicanParams(
-    l1=0.31, l2=0.23, lc1=0.11, lc2=0.07, m1=5.0, m2=2.5, I1=0.09, I2=0.02, g=7.5
-)
-BOOK = {
-    "l1": book.L1,
-    "l2": book.L2,
-    "lc1": book.LC1,
-    "lc2": book.LC2,
-    "m1": book.M1,
-    "m2": book.M2,
-    "I1": book.I1,
-    "I2": book.I2,
-    "g": book.G,
-}
+VARIANT = PelicanParams(**states.VARIANT)
+BOOK = book.TABLE_5_1
 ARMS = [pytest.param(None, BOOK, id="book"), pytest.param(VARIANT, VARIANT.as_dict(), id="variant")]
 PROPERTY = settings(max_examples=60, derandomize=True, database=None, deadline=None)
 

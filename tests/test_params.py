@@ -10,11 +10,7 @@ from pelican_pin import PELICAN, PELICAN_LIMITS, JointLimits, PelicanError, Peli
 
 
 def test_pelican_is_table_5_1():
-    expected = {
-        "l1": book.L1, "l2": book.L2, "lc1": book.LC1, "lc2": book.LC2,
-        "m1": book.M1, "m2": book.M2, "I1": book.I1, "I2": book.I2, "g": book.G,
-    }  # fmt: skip
-    assert PELICAN.as_dict() == expected
+    assert PELICAN.as_dict() == book.TABLE_5_1
 
 
 def test_params_are_frozen_and_hashable():

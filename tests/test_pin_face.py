@@ -13,15 +13,14 @@ import pinocchio as pin
 import pytest
 
 import pelican_pin
+import states
 from pelican_pin import PELICAN, PelicanError, PelicanParams, pin_face
 from pelican_pin import analytic as A  # noqa: N812
 from pelican_pin import pin_face as P  # noqa: N812
 from states import make_arg
 
 PI = math.pi
-VARIANT = PelicanParams(
-    l1=0.31, l2=0.23, lc1=0.11, lc2=0.07, m1=5.0, m2=2.5, I1=0.09, I2=0.02, g=7.5
-)
+VARIANT = PelicanParams(**states.VARIANT)
 HAND_Q = [
     (0.0, 0.0),
     (PI / 2, 0.0),
