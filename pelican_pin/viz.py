@@ -22,6 +22,7 @@ import contextlib
 import io
 import os
 import queue
+import re
 import shutil
 import subprocess
 import sys
@@ -53,6 +54,7 @@ __all__ = [
     "animate",
     "export_html",
     "find_chromium",
+    "in_order",
     "register_cli",
     "screenshot",
     "show",
@@ -530,10 +532,11 @@ class Viewer:
         """The scene (and its animation, if any) as one self-contained HTML page.
 
         The page embeds meshcat's viewer script and every drawing command: it opens from disk
-        or in a notebook ``<iframe srcdoc=...>`` with no server running.
+        or in a notebook ``<iframe srcdoc=...>`` with no server running. The commands run in
+        the order they were given (:func:`in_order`).
         """
         with self._talking():
-            return self.meshcat.static_html()
+            return in_order(self.meshcat.static_html())
 
     def export_html(self, path: str | os.PathLike[str]) -> Path:
         """Write :meth:`static_html` to ``path`` and return it as a ``Path``."""
@@ -559,6 +562,41 @@ class Viewer:
         state = "closed" if self._closed else self.url
         owner = f"server pid {self.server_pid}" if self.owns_server else f"attached {self.zmq_url}"
         return f"<pelican_pin.viz.Viewer {state} ({owner})>"
+
+
+# meshcat's static page hands each drawing command to the viewer through its own
+# ``fetch("data:...")``; those promises settle in any order (a short command can overtake a
+# mesh of 800 kB), so a later placement could land before an earlier one, or an animation's
+# keyframes before the pose they replace.
+_FETCHED_COMMAND = re.compile(
+    r'fetch\("data:application/octet-binary;base64,([A-Za-z0-9+/=]*)"\)\s*'
+    r"\.then\(res => res\.arrayBuffer\(\)\)\s*"
+    r"\.then\(buffer => viewer\.handle_command_bytearray\(new Uint8Array\(buffer\)\)\);"
+)
+_IN_ORDER_JS = """function pelicanCommand(b64) {  // one drawing command, now, in page order
+    const text = atob(b64);
+    const bytes = new Uint8Array(text.length);
+    for (let i = 0; i < text.length; i++) bytes[i] = text.charCodeAt(i);
+    viewer.handle_command_bytearray(bytes);
+}
+"""
+
+
+def in_order(page: str) -> str:
+    """meshcat's static ``page`` with its drawing commands run synchronously, in order.
+
+    Each ``fetch`` of a command becomes a call that decodes it and hands it to the viewer at
+    once. Raises :class:`PelicanError` if the page holds command fetches of another form (a
+    meshcat whose export this does not know).
+    """
+    found = _FETCHED_COMMAND.findall(page)
+    if page.count('fetch("data:application/octet-binary') != len(found):
+        raise PelicanError("meshcat's static page has command fetches of an unknown form")
+    if not found:
+        return page
+    first = _FETCHED_COMMAND.search(page).start()
+    page = page[:first] + _IN_ORDER_JS + page[first:]
+    return _FETCHED_COMMAND.sub(lambda m: f'pelicanCommand("{m.group(1)}");', page)
 
 
 def _output_path(path: Any) -> Path:

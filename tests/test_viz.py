@@ -32,7 +32,7 @@ from pelican_pin.urdf import COLORS
 
 VISUALS = ("base_link_0", "link1_0", "link2_0", "link2_1", "tip_0")  # Pinocchio: <link>_<index>
 Q = np.array([math.pi / 4, math.pi / 3])
-BLOB = re.compile(r'fetch\("data:application/octet-binary;base64,([A-Za-z0-9+/=]+)"\)')
+BLOB = re.compile(r'pelicanCommand\("([A-Za-z0-9+/=]+)"\)')
 
 
 def commands(page: str) -> list[dict]:
@@ -121,10 +121,35 @@ def test_static_page_is_self_contained(still_page):
     # No external script, stylesheet or fetch: everything is inline or a data: URL.
     assert not re.search(r"<script[^>]+src=", still_page, re.I)
     assert not re.search(r"<link[^>]+href=", still_page, re.I)
-    fetched = re.findall(r'fetch\("([a-z]+):', still_page)
-    assert fetched and set(fetched) == {"data"}
+    assert not re.findall(r'fetch\("([a-z]+):', still_page)  # commands run inline, in order
+    assert commands(still_page)
     assert "new MeshCat.Viewer" in still_page  # the viewer script is embedded, not linked
     assert len(still_page) > 500_000  # meshcat's bundled three.js (~0.85 MB) is in the page
+
+
+def _meshcat_page(payloads: list[bytes]) -> str:
+    """A page in meshcat's export form: one fetch per command."""
+    fetches = "".join(
+        f'fetch("data:application/octet-binary;base64,{base64.b64encode(p).decode()}")\n'
+        "    .then(res => res.arrayBuffer())\n"
+        "    .then(buffer => viewer.handle_command_bytearray(new Uint8Array(buffer)));\n"
+        for p in payloads
+    )
+    return f"<script>var viewer = new MeshCat.Viewer(x);\n{fetches}</script>"
+
+
+def test_commands_run_in_the_order_given():
+    """meshcat's fetches settle in any order (in headless Chromium an 800 kB mesh was seen
+    to land after a later placement); the page runs them synchronously, in order."""
+    payloads = [umsgpack.packb({"type": "set_transform", "k": k}) for k in range(5)]
+    page = viz.in_order(_meshcat_page(payloads))
+    assert "fetch(" not in page and page.count("function pelicanCommand(") == 1
+    assert [c["k"] for c in commands(page)] == list(range(5))
+    assert page.index("function pelicanCommand(") < page.index('pelicanCommand("')
+    assert viz.in_order("<p>no commands</p>") == "<p>no commands</p>"
+    other = _meshcat_page(payloads[:1]).replace("res.arrayBuffer()", "res.blob()")
+    with pytest.raises(PelicanError, match="command fetches of an unknown form"):
+        viz.in_order(other)
 
 
 def test_static_page_holds_the_geometry_in_colour(still_page):
