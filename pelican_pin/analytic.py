@@ -1,32 +1,29 @@
-"""Face 1: the book's closed-form model of the Pelican (Kelly et al., chapter 5), batched numpy.
+"""Face 1: the book's closed-form model of the Pelican (Kelly et al., chapter 5), batched.
 
-Every function takes numpy arrays (or anything array-like) with a leading batch shape
-``(..., 2)``; batch shapes of several arguments broadcast. Results are float64 with the same
-batch shape: ``(..., 2)`` vectors, ``(..., 2, 2)`` matrices, ``(...)`` energies (a numpy scalar
-for a single state). Integers and float32 are upcast to float64. Bad input (wrong last axis,
-unbroadcastable batches, NaN/inf, non-numeric) raises :class:`PelicanError` naming the argument.
-Positions, velocities and Jacobians are in the book frame (``x`` horizontal, ``y`` up).
+Every function takes numpy arrays (or anything array-like, or dask arrays) with a leading batch
+shape ``(..., 2)``; batch shapes of several arguments broadcast. Results are float64 with the
+same batch shape: ``(..., 2)`` vectors, ``(..., 2, 2)`` matrices, ``(...)`` energies (a numpy
+scalar for a single state). Integers and float32 are upcast to float64. Bad input (wrong last
+axis, unbroadcastable batches, NaN/inf, non-numeric) raises :class:`PelicanError` naming the
+argument. Positions, velocities and Jacobians are in the book frame (``x`` horizontal, ``y`` up).
 
-Speed (every function except :func:`ik` and :func:`is_singular` takes these keyword arguments):
+Each function evaluates one formula of :mod:`pelican_pin.formulas` (the book's equations,
+written once), listed in :mod:`pelican_pin.quantities`. Keyword arguments (all but :func:`ik`
+and :func:`is_singular`):
 
 - ``out=``: a writeable, C-contiguous float64 array of the result's shape to write into (it is
   returned); anything else raises :class:`PelicanError`. It may overlap an input.
-- ``workers=``: threads sharing the blocks of a large batch (default 1; numpy's ufuncs and the
-  compiled loops release the GIL). The numbers do not depend on it.
-- ``backend=``: ``"numpy"`` (default) or ``"numba"`` (the optional ``fast`` extra: one compiled,
-  fused loop per quantity, compiled on first use and cached on disk). The two agree to about
-  1e-15 relative to the largest entry of a result (the tests ask for 1e-12). On the numpy
-  backend a single state is bit-for-bit the corresponding element of a batch.
+- ``workers=``: threads sharing a large batch (default 1); the numbers do not depend on it.
+- ``backend=``: ``"auto"`` (default): a quantity is compiled by numba (cached on disk) once a
+  call has 16,384 states or after 200 calls, and from then on every call of it, single states
+  included, runs the compiled loop; before that, and with ``"numpy"``, the same formula runs on
+  numpy arrays without compiling. ``"numba"`` compiles at once. All paths give the same bits:
+  the sines and cosines are :func:`pelican_pin.formulas.sincos` (within 5 ulps of the C library's for
+  ``|q| <= 1e6`` rad; beyond that numpy's own are used).
 
-Batches are evaluated in cache-sized blocks (:mod:`pelican_pin._engine`): peak memory is the
-inputs, the output and a fixed scratch space (under 6 MiB per thread), whatever the batch size,
-and NaN/inf are looked for block by block in the same pass. Copies are made only where a rule
-needs them. The float32 rule: integer, float16 and float32 (any non-float64) inputs are upcast
-to a float64 copy first, and every computation is in float64, so a float32 array gives exactly
-the numbers of its float64 conversion. An argument whose batch axes cannot be flattened without
-copying (Fortran order with two or more batch axes, or broadcast against another argument
-along a different axis) is copied once. Strided, Fortran-ordered, reversed and broadcast inputs
-give the same numbers as contiguous ones.
+A dask array argument gives a lazy dask array (the optional ``dask`` extra), whose blocks are
+evaluated as above. Strided, Fortran-ordered, reversed and broadcast inputs give the same
+numbers as contiguous ones (they are copied to contiguous memory first).
 """
 
 from __future__ import annotations
@@ -35,8 +32,9 @@ from typing import Literal
 
 import numpy as np
 
+from ._engine import compile_now as _compile_now
 from ._engine import evaluate as _evaluate
-from ._kernels import OPS as _OPS
+from .quantities import QUANTITIES as _Q
 from ._validate import as_vectors, check_params
 from .errors import PelicanError
 from .params import PELICAN, PelicanParams
@@ -59,12 +57,13 @@ __all__ = [
     "lagrangian",
     "nonlinear_effects",
     "potential_energy",
+    "precompile",
     "state_derivative",
     "torque",
     "total_energy",
 ]
 
-Backend = Literal["numpy", "numba"]
+Backend = Literal["auto", "numba", "numpy"]
 
 
 def _vec(a1: np.ndarray, a2: np.ndarray) -> np.ndarray:
@@ -80,10 +79,10 @@ def fk(
     *,
     out: np.ndarray | None = None,
     workers: int = 1,
-    backend: Backend = "numpy",
+    backend: Backend = "auto",
 ) -> np.ndarray:
     """Tip position ``[x, y]`` in the book frame (direct kinematics, Sect. 5.1), shape (..., 2)."""
-    return _evaluate(_OPS["fk"], (q,), params, out, workers, backend)
+    return _evaluate(_Q["fk"], (q,), params, out, workers, backend)
 
 
 def jacobian(
@@ -92,10 +91,10 @@ def jacobian(
     *,
     out: np.ndarray | None = None,
     workers: int = 1,
-    backend: Backend = "numpy",
+    backend: Backend = "auto",
 ) -> np.ndarray:
     """Analytic Jacobian ``J(q) = ∂φ/∂q`` with ``ẋ = J q̇`` (Sect. 5.1), shape (..., 2, 2)."""
-    return _evaluate(_OPS["jacobian"], (q,), params, out, workers, backend)
+    return _evaluate(_Q["jacobian"], (q,), params, out, workers, backend)
 
 
 def jacobian_dot(
@@ -105,10 +104,10 @@ def jacobian_dot(
     *,
     out: np.ndarray | None = None,
     workers: int = 1,
-    backend: Backend = "numpy",
+    backend: Backend = "auto",
 ) -> np.ndarray:
     """Time derivative ``J̇(q, q̇)``, so that ``ẍ = J̇ q̇ + J q̈``; shape (..., 2, 2)."""
-    return _evaluate(_OPS["jacobian_dot"], (q, dq), params, out, workers, backend)
+    return _evaluate(_Q["jacobian_dot"], (q, dq), params, out, workers, backend)
 
 
 def det_jacobian(
@@ -117,10 +116,10 @@ def det_jacobian(
     *,
     out: np.ndarray | None = None,
     workers: int = 1,
-    backend: Backend = "numpy",
+    backend: Backend = "auto",
 ) -> np.ndarray:
     """``det J(q) = l1 l2 sin q2``: zero when stretched out or bent over (Fig. 5.4); shape (...)."""
-    return _evaluate(_OPS["det_jacobian"], (q,), params, out, workers, backend)
+    return _evaluate(_Q["det_jacobian"], (q,), params, out, workers, backend)
 
 
 def is_singular(q: np.ndarray, tol: float = 1e-9, params: PelicanParams = PELICAN) -> np.ndarray:
@@ -200,10 +199,10 @@ def inertia(
     *,
     out: np.ndarray | None = None,
     workers: int = 1,
-    backend: Backend = "numpy",
+    backend: Backend = "auto",
 ) -> np.ndarray:
     """Inertia matrix ``M(q)`` (compact form of (5.3)–(5.4)), shape (..., 2, 2)."""
-    return _evaluate(_OPS["inertia"], (q,), params, out, workers, backend)
+    return _evaluate(_Q["inertia"], (q,), params, out, workers, backend)
 
 
 def inertia_dot(
@@ -213,10 +212,10 @@ def inertia_dot(
     *,
     out: np.ndarray | None = None,
     workers: int = 1,
-    backend: Backend = "numpy",
+    backend: Backend = "auto",
 ) -> np.ndarray:
     """``Ṁ(q, q̇) = Σ_k ∂M/∂q_k q̇_k``: ``Ṁ11 = -2h q̇2``, ``Ṁ12 = Ṁ21 = -h q̇2``, ``Ṁ22 = 0``."""
-    return _evaluate(_OPS["inertia_dot"], (q, dq), params, out, workers, backend)
+    return _evaluate(_Q["inertia_dot"], (q, dq), params, out, workers, backend)
 
 
 def coriolis(
@@ -226,14 +225,14 @@ def coriolis(
     *,
     out: np.ndarray | None = None,
     workers: int = 1,
-    backend: Backend = "numpy",
+    backend: Backend = "auto",
 ) -> np.ndarray:
     """Centrifugal and Coriolis matrix ``C(q, q̇)`` from the Christoffel symbols, (..., 2, 2).
 
     ``C11 = -h q̇2``, ``C12 = -h (q̇1 + q̇2)``, ``C21 = h q̇1``, ``C22 = 0``; ``Ṁ - 2C`` is
     skew-symmetric and ``Ṁ = C + Cᵀ``.
     """
-    return _evaluate(_OPS["coriolis"], (q, dq), params, out, workers, backend)
+    return _evaluate(_Q["coriolis"], (q, dq), params, out, workers, backend)
 
 
 def coriolis_exercise(
@@ -243,13 +242,13 @@ def coriolis_exercise(
     *,
     out: np.ndarray | None = None,
     workers: int = 1,
-    backend: Backend = "numpy",
+    backend: Backend = "auto",
 ) -> np.ndarray:
     """The chapter exercise's alternative ``C``: same ``C q̇``, but ``½Ṁ - C`` not skew-symmetric.
 
     ``C11 = -2h q̇2``, ``C12 = -h q̇2``, ``C21 = h q̇1``, ``C22 = 0``.
     """
-    return _evaluate(_OPS["coriolis_exercise"], (q, dq), params, out, workers, backend)
+    return _evaluate(_Q["coriolis_exercise"], (q, dq), params, out, workers, backend)
 
 
 def gravity(
@@ -258,10 +257,10 @@ def gravity(
     *,
     out: np.ndarray | None = None,
     workers: int = 1,
-    backend: Backend = "numpy",
+    backend: Backend = "auto",
 ) -> np.ndarray:
     """Gravity torques ``g(q) = ∂U/∂q`` (5.3)–(5.4), shape (..., 2)."""
-    return _evaluate(_OPS["gravity"], (q,), params, out, workers, backend)
+    return _evaluate(_Q["gravity"], (q,), params, out, workers, backend)
 
 
 def nonlinear_effects(
@@ -271,10 +270,10 @@ def nonlinear_effects(
     *,
     out: np.ndarray | None = None,
     workers: int = 1,
-    backend: Backend = "numpy",
+    backend: Backend = "auto",
 ) -> np.ndarray:
     """``C(q, q̇) q̇ + g(q)``, shape (..., 2) (Pinocchio's ``nonLinearEffects``)."""
-    return _evaluate(_OPS["nonlinear_effects"], (q, dq), params, out, workers, backend)
+    return _evaluate(_Q["nonlinear_effects"], (q, dq), params, out, workers, backend)
 
 
 def torque(
@@ -285,10 +284,10 @@ def torque(
     *,
     out: np.ndarray | None = None,
     workers: int = 1,
-    backend: Backend = "numpy",
+    backend: Backend = "auto",
 ) -> np.ndarray:
     """Inverse dynamics ``τ = M(q) q̈ + C(q, q̇) q̇ + g(q)`` (5.3)–(5.4), shape (..., 2)."""
-    return _evaluate(_OPS["torque"], (q, dq, ddq), params, out, workers, backend)
+    return _evaluate(_Q["torque"], (q, dq, ddq), params, out, workers, backend)
 
 
 def forward_dynamics(
@@ -299,13 +298,13 @@ def forward_dynamics(
     *,
     out: np.ndarray | None = None,
     workers: int = 1,
-    backend: Backend = "numpy",
+    backend: Backend = "auto",
 ) -> np.ndarray:
     """Forward dynamics ``q̈ = M(q)⁻¹ (τ - C(q, q̇) q̇ - g(q))``, shape (..., 2).
 
     ``M`` is 2×2 and positive definite, so the solve is the closed-form inverse.
     """
-    return _evaluate(_OPS["forward_dynamics"], (q, dq, tau), params, out, workers, backend)
+    return _evaluate(_Q["forward_dynamics"], (q, dq, tau), params, out, workers, backend)
 
 
 def state_derivative(
@@ -315,10 +314,10 @@ def state_derivative(
     *,
     out: np.ndarray | None = None,
     workers: int = 1,
-    backend: Backend = "numpy",
+    backend: Backend = "auto",
 ) -> np.ndarray:
     """State-space form ``d/dt [q; q̇] = [q̇; M⁻¹(τ - C q̇ - g)]`` with ``x = [q, q̇]``, (..., 4)."""
-    return _evaluate(_OPS["state_derivative"], (x, tau), params, out, workers, backend)
+    return _evaluate(_Q["state_derivative"], (x, tau), params, out, workers, backend)
 
 
 # --- energies (5.1), (5.2) ----------------------------------------------------------------------
@@ -331,10 +330,10 @@ def kinetic_energy(
     *,
     out: np.ndarray | None = None,
     workers: int = 1,
-    backend: Backend = "numpy",
+    backend: Backend = "auto",
 ) -> np.ndarray:
     """Kinetic energy ``K = ½ q̇ᵀ M(q) q̇``, J, shape (...)."""
-    return _evaluate(_OPS["kinetic_energy"], (q, dq), params, out, workers, backend)
+    return _evaluate(_Q["kinetic_energy"], (q, dq), params, out, workers, backend)
 
 
 def potential_energy(
@@ -343,10 +342,10 @@ def potential_energy(
     *,
     out: np.ndarray | None = None,
     workers: int = 1,
-    backend: Backend = "numpy",
+    backend: Backend = "auto",
 ) -> np.ndarray:
     """Potential energy ``U = -(m1 lc1 + m2 l1) g cos q1 - m2 lc2 g cos(q1+q2)`` (zero at y = 0)."""
-    return _evaluate(_OPS["potential_energy"], (q,), params, out, workers, backend)
+    return _evaluate(_Q["potential_energy"], (q,), params, out, workers, backend)
 
 
 def total_energy(
@@ -356,10 +355,10 @@ def total_energy(
     *,
     out: np.ndarray | None = None,
     workers: int = 1,
-    backend: Backend = "numpy",
+    backend: Backend = "auto",
 ) -> np.ndarray:
     """Total mechanical energy ``E = K + U``, J, shape (...)."""
-    return _evaluate(_OPS["total_energy"], (q, dq), params, out, workers, backend)
+    return _evaluate(_Q["total_energy"], (q, dq), params, out, workers, backend)
 
 
 def lagrangian(
@@ -369,10 +368,19 @@ def lagrangian(
     *,
     out: np.ndarray | None = None,
     workers: int = 1,
-    backend: Backend = "numpy",
+    backend: Backend = "auto",
 ) -> np.ndarray:
     """Lagrangian ``L = K - U`` (Sect. 5.3), J, shape (...)."""
-    return _evaluate(_OPS["lagrangian"], (q, dq), params, out, workers, backend)
+    return _evaluate(_Q["lagrangian"], (q, dq), params, out, workers, backend)
+
+
+def precompile(*names: str) -> None:
+    """Compile (or load from numba's disk cache) the loops of ``names``, default all, now."""
+    unknown = [n for n in names if n not in _Q]
+    if unknown:
+        raise PelicanError(f"unknown quantities {unknown}; known: {', '.join(_Q)}")
+    for name in names or tuple(_Q):
+        _compile_now(_Q[name])
 
 
 class AnalyticFace:

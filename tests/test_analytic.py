@@ -677,7 +677,7 @@ def as_list(result):
 
 
 def test_batch_cases_cover_the_face():
-    assert set(BATCH_CASES) == set(A.__all__) - {"AnalyticFace"}
+    assert set(BATCH_CASES) == set(A.__all__) - {"AnalyticFace", "precompile"}
 
 
 @pytest.mark.parametrize("name", list(BATCH_CASES))

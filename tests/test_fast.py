@@ -185,7 +185,7 @@ BATCHES = [(), (1,), (7,), (3, 4), (2, 3, 5), (3 * BLOCK + 17,)]
 
 
 def test_every_fast_function_is_covered():
-    assert set(KINDS) == set(A.__all__) - {"AnalyticFace", "ik", "is_singular"}
+    assert set(KINDS) == set(A.__all__) - {"AnalyticFace", "precompile", "ik", "is_singular"}
 
 
 @pytest.mark.parametrize("name", NAMES)
@@ -440,7 +440,9 @@ def test_bad_workers(workers, rng):
 
 
 def test_bad_backend(rng):
-    with pytest.raises(PelicanError, match=r"backend must be one of \('numpy', 'numba'\)"):
+    with pytest.raises(
+        PelicanError, match=r"backend must be one of \('auto', 'numba', 'numpy'\)"
+    ):
         A.fk(make("q", (4,), rng), backend="cuda")
 
 
@@ -504,7 +506,9 @@ def test_an_overflow_of_finite_inputs_is_returned_not_raised(n, rng):
     with np.errstate(over="ignore", invalid="ignore"):
         tau = A.torque(q, dq, ddq)
     assert not np.isfinite(tau).all()
-    np.testing.assert_array_equal(np.isfinite(tau[:, 0]), False)
+    # Where h = b sin q2 is not tiny, h (q̇1 + q̇2) q̇2 overflows (at q2 = 0 it is exactly 0).
+    bent = np.abs(np.sin(q[:, 1])) > 1e-3
+    np.testing.assert_array_equal(np.isfinite(tau[bent, 0]), False)
 
 
 def test_nan_in_a_broadcast_argument(rng):
@@ -522,26 +526,61 @@ def test_large_but_finite_values_are_not_mistaken_for_inf(rng):
     close(got, Ref(BOOK).inertia_dot(q, dq))
 
 
-# --- the numba backend ---------------------------------------------------------------------------
+# --- the compiled and the numpy paths ------------------------------------------------------------
 
 
 @pytest.mark.parametrize("name", NAMES)
-def test_numba_backend_equals_numpy(name, rng):
-    pytest.importorskip("numba")
-    for batch in [(), (3,), (2, 5), (2 * BLOCK + 9,)]:
+def test_compiled_and_numpy_paths_give_the_same_bits(name, rng):
+    """Both evaluate the same formula with the same sine and cosine: equal bits, whatever the
+    batch shape, memory layout or number of workers (the issue asks for 1e-13 relative)."""
+    for batch in [(), (3,), (2, 5), (4, 3, 2), (2 * BLOCK + 9,)]:
         args = [make(k, batch, rng) for k in KINDS[name]]
-        want = call(name, args)
-        close(call(name, args, backend="numba"), want)
-        close(call(name, args, backend="numba", workers=2), want)
-    # Angles up to the kernel's range limit, and beyond it (handed to the numpy path).
+        want = call(name, args, backend="numpy")
+        close(want, getattr(Ref(BOOK), name)(*[np.asarray(a) for a in args]))
+        for kw in ({"backend": "numba"}, {"backend": "numba", "workers": 2}, {}):
+            np.testing.assert_array_equal(call(name, args, **kw), want)
+        if batch and len(batch) < 3:
+            for pos in range(len(args)):
+                for label, other in layouts(args[pos].reshape(-1, args[pos].shape[-1])).items():
+                    moved = [a.reshape(-1, a.shape[-1]) for a in args]
+                    moved[pos] = other
+                    got = call(name, moved, backend="numba")
+                    assert np.array_equal(got, want.reshape(got.shape)), (pos, label)
+    # Angles up to the sine's range limit, and beyond it (numpy's sine and cosine there).
     for scale in (1e3, 1e6, 1e9):
         args = [make(k, (1000,), rng) for k in KINDS[name]]
         args[0][..., :2] = rng.uniform(-scale, scale, (1000, 2))
-        close(call(name, args, backend="numba"), call(name, args))
+        want = call(name, args, backend="numpy")
+        np.testing.assert_array_equal(call(name, args, backend="numba"), want)
+        if scale < 1e6:  # beyond, the reference's rounded q1 + q2 is off by ~ulp(q) ~ 1e-10
+            close(want, getattr(Ref(BOOK), name)(*args))
+
+
+def test_auto_compiles_large_batches_and_then_serves_single_states(rng):
+    from pelican_pin import _engine
+    from pelican_pin.quantities import QUANTITIES
+
+    q = make("q", (_engine.COMPILE_AT,), rng)
+    A.gravity(q)
+    assert "gravity" in _engine._KERNELS
+    kern = _engine._KERNELS["gravity"]
+    calls = []
+
+    def spy(*args):
+        calls.append(len(args))
+        return kern(*args)
+
+    _engine._KERNELS["gravity"] = spy
+    try:
+        got = A.gravity(q[0])
+    finally:
+        _engine._KERNELS["gravity"] = kern
+    assert calls == [3]  # one compiled call for one state
+    np.testing.assert_array_equal(got, A.gravity(q[:1], backend="numpy")[0])
+    assert QUANTITIES["gravity"].formula is not None
 
 
 def test_numba_out_and_workers(rng):
-    pytest.importorskip("numba")
     q, dq, ddq = (make(k, (3 * BLOCK + 1,), rng) for k in ("q", "dq", "ddq"))
     out = np.empty_like(q)
     assert A.torque(q, dq, ddq, out=out, backend="numba") is out
@@ -549,33 +588,25 @@ def test_numba_out_and_workers(rng):
     np.testing.assert_array_equal(A.torque(q, dq, ddq, out=q, backend="numba"), out)
 
 
-def test_numba_sincos_matches_numpy():
-    """The kernel's sine and cosine (plain Python here, the same code numba compiles)."""
-    from pelican_pin._numba import sincos
-
-    rng = np.random.default_rng(5)
-    xs = np.concatenate(
-        [
-            np.array([*SPECIAL_Q, 3 * math.pi / 2, math.pi / 4, 1e6, -2e6, 5e-324]),
-            np.arange(-40, 41) * (math.pi / 4),
-            rng.uniform(-10, 10, 3000),
-            rng.uniform(-2e6, 2e6, 3000),
-        ]
-    )
-    got = np.array([sincos(x) for x in xs])
-    # A few ulps of 1: the Taylor truncation is below 5e-17, rounding adds ~2 ulps.
-    np.testing.assert_allclose(got[:, 0], np.sin(xs), rtol=0, atol=5e-16)
-    np.testing.assert_allclose(got[:, 1], np.cos(xs), rtol=0, atol=5e-16)
-    assert sincos(0.0) == (0.0, 1.0)
-
-
 def test_numba_missing_is_a_pelican_error(monkeypatch, rng):
-    from pelican_pin import _numba
+    from pelican_pin import _engine, _numba
 
-    monkeypatch.setattr(_numba, "_nb", None)
+    monkeypatch.setattr(_numba, "nb", None)
     monkeypatch.setattr(_numba, "_IMPORT_ERROR", ImportError("No module named 'numba'"))
-    with pytest.raises(PelicanError, match=r"backend='numba' needs the optional dependency numba"):
+    monkeypatch.setattr(_numba, "_KERNELS", {})
+    monkeypatch.setattr(_engine, "_KERNELS", {})
+    with pytest.raises(PelicanError, match=r"the compiled path needs numba"):
         A.fk(make("q", (4,), rng), backend="numba")
+    assert A.fk(make("q", (4,), rng), backend="numpy").shape == (4, 2)
+
+
+def test_precompile(rng):
+    from pelican_pin import _engine
+
+    A.precompile("fk", "inertia")
+    assert {"fk", "inertia"} <= set(_engine._KERNELS)
+    with pytest.raises(PelicanError, match=r"unknown quantities \['mass'\]"):
+        A.precompile("mass")
 
 
 # --- memory and imports --------------------------------------------------------------------------
@@ -608,22 +639,18 @@ def test_import_is_light():
     assert res.stdout.strip() == ""
 
 
-def test_numba_code_comes_from_the_disk_cache_in_a_new_process():
-    """A second process loads the compiled loop and whole-batch wrapper instead of compiling
-    them (their cache key must not hold anything that differs from process to process)."""
-    pytest.importorskip("numba")
+def test_compiled_code_comes_from_the_disk_cache_in_a_new_process():
+    """A second process loads the compiled loop instead of compiling it (the cache key must not
+    hold anything that differs from process to process)."""
     code = (
         "import numpy as np\n"
-        "from pelican_pin import analytic, _numba, _kernels\n"
-        "q = np.zeros((3 * 16384, 2))\n"
-        "analytic.torque(q, q, q, backend='numba')\n"  # the whole-batch wrapper
-        "analytic.torque(q[::2], q[::2], q[::2], backend='numba')\n"  # the loop, by blocks
-        "op = _kernels.OPS['torque']\n"
-        "stats = [_numba.whole(op).stats, _numba.kernel(op).stats]\n"
-        "print(*(sum(s.cache_hits.values()) for s in stats), "
-        "*(sum(s.cache_misses.values()) for s in stats))\n"
+        "from pelican_pin import analytic, _engine\n"
+        "q = np.zeros((5, 2))\n"
+        "analytic.torque(q, q, q, backend='numba')\n"
+        "s = _engine._KERNELS['torque'].stats\n"
+        "print(sum(s.cache_hits.values()), sum(s.cache_misses.values()))\n"
     )
     run = [sys.executable, "-c", code]
     subprocess.run(run, capture_output=True, text=True, check=True)  # compiles if need be
     res = subprocess.run(run, capture_output=True, text=True, check=True)
-    assert res.stdout.split() == ["1", "1", "0", "0"]
+    assert res.stdout.split() == ["1", "0"]

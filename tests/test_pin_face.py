@@ -75,7 +75,7 @@ FACES = [
 
 
 def test_the_face_has_every_model_quantity_of_the_analytic_face():
-    quantities = set(A.__all__) - {"AnalyticFace"}
+    quantities = set(A.__all__) - {"AnalyticFace", "precompile"}
     assert set(P.FUNCTIONS) == quantities
     assert set(P.FUNCTIONS) <= set(P.__all__)
 

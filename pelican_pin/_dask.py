@@ -1,0 +1,68 @@
+"""Dask arrays in, a lazy dask array out: each block evaluated by the in-memory engine.
+
+Used by :func:`pelican_pin._engine.evaluate` when an argument is a dask array (the optional
+``dask`` extra). Batch axes are broadcast and their chunks aligned; the last axis of every
+argument becomes one chunk. Each output block is the engine's result on the matching input
+blocks (compiled loops in the workers), so the numbers are those of the in-memory call. Bad
+values (NaN, inf) are found when a block is computed, with the usual :class:`PelicanError`.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable, Sequence
+from typing import Any
+
+import numpy as np
+
+from .errors import PelicanError
+from .quantities import Quantity
+
+__all__ = ["evaluate_lazily"]
+
+
+def evaluate_lazily(
+    evaluate: Callable[..., Any],
+    qty: Quantity,
+    values: Sequence[Any],
+    params: Any,
+    backend: str,
+) -> Any:
+    """The lazy dask array of ``qty`` on ``values`` (dask arrays or array-likes)."""
+    try:
+        import dask.array as da
+    except ImportError as exc:
+        raise PelicanError(
+            "dask arrays need the optional extra dask (pip install 'pelican-pin[dask]'); "
+            f"importing it failed: {exc}"
+        ) from exc
+    arrays = [da.asarray(v) for v in values]
+    for name, size, a in zip(qty.args, qty.sizes, arrays):
+        if a.ndim == 0 or a.shape[-1] != size:
+            raise PelicanError(
+                f"{name} must have shape (..., {size}) (last axis: {size} joint values), "
+                f"got shape {a.shape}"
+            )
+        if a.dtype.kind not in "iuf":
+            raise PelicanError(f"{name} must hold real numbers (int or float), got {a.dtype}")
+    try:
+        batch = np.broadcast_shapes(*(a.shape[:-1] for a in arrays))
+    except ValueError:
+        shapes = ", ".join(f"{n} {a.shape}" for n, a in zip(qty.args, arrays))
+        raise PelicanError(
+            f"batch shapes do not match: {shapes}; the leading axes must be equal or broadcastable"
+        ) from None
+    nb = len(batch)
+    index = "".join(chr(ord("a") + i) for i in range(nb))
+    pairs: list[Any] = []
+    for j, (a, size) in enumerate(zip(arrays, qty.sizes)):
+        a = da.broadcast_to(a, (*batch, size)).rechunk({nb: -1})
+        pairs += [a.astype(np.float64), index + chr(ord("p") + j)]
+    tail = "".join(chr(ord("u") + i) for i in range(len(qty.shape)))
+    new_axes = dict(zip(tail, qty.shape))
+
+    def block(*blocks: np.ndarray) -> np.ndarray:
+        return np.asarray(evaluate(qty, blocks, params, None, 1, backend))
+
+    return da.blockwise(
+        block, index + tail, *pairs, new_axes=new_axes, dtype=np.float64, concatenate=True
+    )

@@ -1,0 +1,95 @@
+"""Output files: checked before the work starts, written atomically.
+
+:func:`output_path` is called first, before any long computation, so that a missing folder or
+a read-only location is a :class:`PelicanError` at once rather than a traceback after the work.
+:func:`write_bytes` and :func:`write_text` write to a temporary file in the same folder and
+rename it over the target (``os.replace`` is atomic on POSIX and Windows): an interrupted write
+leaves the old file, or no file, never half of a new one.
+"""
+
+from __future__ import annotations
+
+import io
+import os
+import tempfile
+from pathlib import Path
+from typing import Any
+
+from .errors import PelicanError
+
+__all__ = [
+    "FIGURE_FORMATS",
+    "figure_path",
+    "output_path",
+    "write_bytes",
+    "write_figure",
+    "write_text",
+]
+
+
+def output_path(path: Any, what: str = "output file") -> Path:
+    """``path`` as a :class:`Path` whose folder exists and is writable; else :class:`PelicanError`."""
+    if isinstance(path, bool) or not isinstance(path, (str, os.PathLike)) or str(path) == "":
+        raise PelicanError(f"{what} must be a file path (str or os.PathLike), got {path!r}")
+    target = Path(path).expanduser()
+    if target.is_dir():
+        raise PelicanError(f"{what} {str(target)!r} is a folder; give a file name inside it")
+    folder = target.parent
+    if not folder.is_dir():
+        raise PelicanError(
+            f"cannot write {what} {str(target)!r}: the folder {str(folder)!r} does not exist "
+            "(create it first)"
+        )
+    if not os.access(folder, os.W_OK | os.X_OK):
+        raise PelicanError(f"cannot write {what} {str(target)!r}: the folder is not writable")
+    if target.exists() and not os.access(target, os.W_OK):
+        raise PelicanError(f"cannot write {what} {str(target)!r}: the file is read-only")
+    return target
+
+
+def write_bytes(path: Any, data: bytes, what: str = "output file") -> Path:
+    """Write ``data`` to ``path`` atomically (checked by :func:`output_path`); returns the path."""
+    target = output_path(path, what)
+    fd, tmp = tempfile.mkstemp(prefix=f".{target.name}.", suffix=".tmp", dir=target.parent)
+    try:
+        with os.fdopen(fd, "wb") as fh:
+            fh.write(data)
+            fh.flush()
+            os.fsync(fh.fileno())
+        if target.exists():
+            os.chmod(tmp, target.stat().st_mode & 0o777)
+        else:
+            umask = os.umask(0)
+            os.umask(umask)
+            os.chmod(tmp, 0o666 & ~umask)
+        os.replace(tmp, target)
+    except BaseException:
+        if os.path.exists(tmp):
+            os.unlink(tmp)
+        raise
+    return target
+
+
+def write_text(path: Any, text: str, what: str = "output file") -> Path:
+    """Write ``text`` (UTF-8) to ``path`` atomically; returns the path."""
+    return write_bytes(path, text.encode("utf-8"), what)
+
+
+#: Image formats the figure writers accept, by suffix (matplotlib's format names).
+FIGURE_FORMATS = {".png": "png", ".pdf": "pdf", ".svg": "svg"}
+
+
+def figure_path(path: Any, what: str = "figure") -> Path:
+    """Like :func:`output_path`, and the suffix must be one of :data:`FIGURE_FORMATS`."""
+    target = output_path(path, what)
+    if target.suffix.lower() not in FIGURE_FORMATS:
+        raise PelicanError(f"{what} {str(target)!r} must end in one of {', '.join(FIGURE_FORMATS)}")
+    return target
+
+
+def write_figure(path: Any, figure: Any, dpi: int = 100, what: str = "figure") -> Path:
+    """Render a matplotlib ``figure`` in memory (format from the suffix), then write it atomically."""
+    target = figure_path(path, what)
+    buffer = io.BytesIO()
+    figure.savefig(buffer, format=FIGURE_FORMATS[target.suffix.lower()], dpi=dpi)
+    return write_bytes(target, buffer.getvalue(), what)

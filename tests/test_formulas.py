@@ -1,0 +1,135 @@
+"""The formula module: the sine and cosine, and one function on floats, arrays and in loops.
+
+The formulas themselves are checked against the book (tests/book.py, written out independently)
+through the analytic face in test_analytic.py and test_fast.py, and proven equal to the
+Euler-Lagrange derivation in test_symbolic.py.
+"""
+
+import math
+
+import numpy as np
+import pytest
+
+import book
+from pelican_pin import PELICAN, formulas
+from pelican_pin import analytic as A  # noqa: N812
+from pelican_pin.quantities import QUANTITIES, SIZES
+
+# --- sincos: plain arithmetic that vectorises ------------------------------------------------------
+
+
+def angles_to_test():
+    rng = np.random.default_rng(5)
+    return np.concatenate(
+        [
+            np.arange(-4000, 4001) * (math.pi / 2),  # the multiples of π/2 (their float values)
+            np.arange(-40, 41) * (math.pi / 4),
+            [0.0, -0.0, 5e-324, 1e-300, 1e6, -1e6, np.nextafter(1e6, 0), 3 * math.pi / 2],
+            rng.uniform(-10, 10, 20000),
+            rng.uniform(-1e6, 1e6, 20000),
+            rng.normal(0, 1e-8, 2000),
+        ]
+    )
+
+
+def ulps(got, want):
+    """Error in units of the last place of ``want``."""
+    return np.abs(got - want) / np.spacing(np.abs(want))
+
+
+def test_sincos_is_within_5_ulps_of_the_c_library_up_to_1e6_rad():
+    """Cody-Waite reduction in three parts and Taylor series to r¹⁵/r¹⁶. Away from the zeros of
+    sin and cos, rounding gives at most 2 ulps; at the float multiples of π/2 the values are
+    tiny (k · 6e-17) and the rounding of k·P3 in the reduction (~1e-31) costs up to 5 ulps of
+    their own size (measured: 5 and 2); the absolute error is at most 2.2e-16.
+    The reference is the C library's sin and cos (numpy's own SIMD versions may differ from
+    it by ulps on some processors)."""
+    x = angles_to_test()
+    s, c = formulas.sincos(x)
+    want_s = np.array([math.sin(v) for v in x])
+    want_c = np.array([math.cos(v) for v in x])
+    assert ulps(s, want_s).max() <= 5
+    assert ulps(c, want_c).max() <= 5
+    assert np.abs(s - want_s).max() <= 2.3e-16
+    assert np.abs(c - want_c).max() <= 2.3e-16
+    big_s, big_c = np.abs(want_s) > 1e-3, np.abs(want_c) > 1e-3
+    assert ulps(s[big_s], want_s[big_s]).max() <= 2
+    assert ulps(c[big_c], want_c[big_c]).max() <= 2
+    np.testing.assert_allclose(s, np.sin(x), rtol=0, atol=3e-16)
+    np.testing.assert_allclose(c, np.cos(x), rtol=0, atol=3e-16)
+    assert formulas.sincos(0.0) == (0.0, 1.0)
+
+
+def test_sincos_is_the_same_on_floats_and_arrays():
+    x = angles_to_test()[::97]
+    s, c = formulas.sincos(x)
+    for xi, si, ci in zip(x, s, c):
+        assert formulas.sincos(float(xi)) == (si, ci)
+
+
+def test_compiled_sincos_gives_the_bits_of_the_python_one():
+    """The loops compile the same function: their results equal the numpy path bit for bit
+    (checked for every quantity in test_fast.py); here the bare sine and cosine."""
+    numba = pytest.importorskip("numba")
+    from pelican_pin import _numba
+
+    _numba._register()
+
+    @numba.njit
+    def loop(x, s, c):
+        for i in range(x.size):
+            s[i], c[i] = formulas.sincos(x[i])
+
+    x = angles_to_test()
+    s, c = np.empty_like(x), np.empty_like(x)
+    loop(x, s, c)
+    want_s, want_c = formulas.sincos(x)
+    np.testing.assert_array_equal(s, want_s)
+    np.testing.assert_array_equal(c, want_c)
+
+
+def test_angles_of_the_sum_come_from_the_addition_formulas():
+    rng = np.random.default_rng(7)
+    q1, q2 = rng.uniform(-7, 7, (2, 5000))
+    t = formulas.angles(q1, q2)
+    np.testing.assert_allclose(t.s12, np.sin(q1 + q2), rtol=0, atol=1e-15)
+    np.testing.assert_allclose(t.c12, np.cos(q1 + q2), rtol=0, atol=1e-15)
+
+
+# --- the formulas are plain arithmetic ----------------------------------------------------------
+
+
+def test_combinations_from_table_5_1():
+    k = formulas.combinations(PELICAN)
+    a = book.M1 * book.LC1**2 + book.M2 * (book.L1**2 + book.LC2**2) + book.I1 + book.I2
+    assert k.a == pytest.approx(a, rel=1e-15)
+    assert k.b == pytest.approx(book.M2 * book.L1 * book.LC2, rel=1e-15)
+    assert k.d == pytest.approx(book.M2 * book.LC2**2 + book.I2, rel=1e-15)
+    assert k.k1 == pytest.approx((book.M1 * book.LC1 + book.M2 * book.L1) * book.G, rel=1e-15)
+    assert k.k2 == pytest.approx(book.M2 * book.LC2 * book.G, rel=1e-15)
+    assert (k.l1, k.l2) == (book.L1, book.L2)
+
+
+@pytest.mark.parametrize("name", list(QUANTITIES))
+def test_each_formula_gives_the_same_numbers_on_floats_and_on_arrays(name):
+    """One function, two kinds of numbers: a state of floats is an element of the batch."""
+    qty = QUANTITIES[name]
+    rng = np.random.default_rng(11)
+    args = [rng.uniform(-3, 3, (50, SIZES[kind])) for kind in qty.args]
+    k = formulas.combinations(PELICAN)
+
+    def vectors(cols):
+        vs = [(cols[0][2], cols[0][3])] if len(cols[0]) == 4 else []
+        return vs + [(c[0], c[1]) for c in cols[1:]]
+
+    batch = qty.formula(k, formulas.angles(args[0][:, 0], args[0][:, 1]), *vectors([a.T for a in args]))
+    batch = np.broadcast_arrays(*np.atleast_1d(*batch)) if qty.ncomp > 1 else [batch]
+    for i in (0, 17, 49):
+        one = [a[i].tolist() for a in args]
+        got = qty.formula(k, formulas.angles(one[0][0], one[0][1]), *vectors(one))
+        got = got if qty.ncomp > 1 else (got,)
+        assert all(isinstance(v, float) for v in got)
+        assert list(got) == [float(np.broadcast_to(b, (50,))[i]) for b in batch]
+        np.testing.assert_array_equal(
+            np.reshape(got, qty.shape), getattr(A, name)(*[a[i] for a in args], backend="numpy")
+        )
