@@ -61,23 +61,13 @@ def _apart(x: Any, y: Any) -> bool:
     return xa + 8 * x.size <= ya or ya + 8 * y.size <= xa
 
 
-def _store1(out: Any, i: int, r: Any) -> None:
+def _store1(out: Any, i: int, nout: int, r: Any) -> None:
     out[i] = r
 
 
-def _store2(out: Any, i: int, r: Any) -> None:
-    out[2 * i] = r[0]
-    out[2 * i + 1] = r[1]
-
-
-def _store4(out: Any, i: int, r: Any) -> None:
-    out[4 * i] = r[0]
-    out[4 * i + 1] = r[1]
-    out[4 * i + 2] = r[2]
-    out[4 * i + 3] = r[3]
-
-
-_STORES = {1: _store1, 2: _store2, 4: _store4}
+def _store(out: Any, i: int, nout: int, r: Any) -> None:
+    for j in range(nout):  # a tuple of floats, unrolled
+        out[nout * i + j] = r[j]
 
 
 # The loops by argument sizes. Each checks sizes and overlap, then runs over the states; `bad`
@@ -96,7 +86,7 @@ def _loop_q(formula, store, nout, stamp):
         bad = False
         for i in range(n):
             q1, q2 = q[2 * i], q[2 * i + 1]
-            store(out, i, formula(K, F.angles(q1, q2)))
+            store(out, i, nout, formula(K, F.angles(q1, q2)))
             bad |= _wide(q1) | _wide(q2)
         return 1 if bad else 0
 
@@ -114,7 +104,7 @@ def _loop_q_v(formula, store, nout, stamp):
         bad = False
         for i in range(n):
             q1, q2, v1, v2 = q[2 * i], q[2 * i + 1], v[2 * i], v[2 * i + 1]
-            store(out, i, formula(K, F.angles(q1, q2), (v1, v2)))
+            store(out, i, nout, formula(K, F.angles(q1, q2), (v1, v2)))
             bad |= _wide(q1) | _wide(q2) | _bad(v1) | _bad(v2)
         return 1 if bad else 0
 
@@ -133,7 +123,7 @@ def _loop_q_v_w(formula, store, nout, stamp):
         for i in range(n):
             q1, q2, v1, v2 = q[2 * i], q[2 * i + 1], v[2 * i], v[2 * i + 1]
             w1, w2 = w[2 * i], w[2 * i + 1]
-            store(out, i, formula(K, F.angles(q1, q2), (v1, v2), (w1, w2)))
+            store(out, i, nout, formula(K, F.angles(q1, q2), (v1, v2), (w1, w2)))
             bad |= _wide(q1) | _wide(q2) | _bad(v1) | _bad(v2) | _bad(w1) | _bad(w2)
         return 1 if bad else 0
 
@@ -152,7 +142,7 @@ def _loop_x_w(formula, store, nout, stamp):
         for i in range(n):
             q1, q2, v1, v2 = x[4 * i], x[4 * i + 1], x[4 * i + 2], x[4 * i + 3]
             w1, w2 = w[2 * i], w[2 * i + 1]
-            store(out, i, formula(K, F.angles(q1, q2), (v1, v2), (w1, w2)))
+            store(out, i, nout, formula(K, F.angles(q1, q2), (v1, v2), (w1, w2)))
             bad |= _wide(q1) | _wide(q2) | _bad(v1) | _bad(v2) | _bad(w1) | _bad(w2)
         return 1 if bad else 0
 
@@ -177,7 +167,7 @@ def _register() -> None:
         obj = getattr(F, name)
         if callable(obj) and not isinstance(obj, type):
             jitable(obj)
-    for fn in (_unpack, _bad, _wide, _apart, *_STORES.values()):
+    for fn in (_unpack, _bad, _wide, _apart, _store1, _store):
         jitable(fn)
     _READY.append(True)
 
@@ -189,7 +179,8 @@ def kernel(qty: Quantity) -> Any:
     if fn is None:
         require()
         _register()
-        loop = _LOOPS[qty.sizes](qty.formula, _STORES[qty.ncomp], qty.ncomp, _stamp())
+        store = _store1 if qty.ncomp == 1 else _store
+        loop = _LOOPS[qty.sizes](qty.formula, store, qty.ncomp, _stamp())
         # A plain name: the disk cache keys loops by qualified name and closure contents.
         loop.__qualname__ = loop.__name__ = f"loop_{'_'.join(qty.args)}"
         ro = nb.types.Array(nb.float64, 1, "C", readonly=True)
