@@ -34,10 +34,10 @@ import numpy as np
 
 from ._engine import compile_now as _compile_now
 from ._engine import evaluate as _evaluate
-from .quantities import QUANTITIES as _Q
 from ._validate import as_vectors, check_params
 from .errors import PelicanError
 from .params import PELICAN, PelicanParams
+from .quantities import QUANTITIES as _Q
 
 __all__ = [
     "AnalyticFace",
