@@ -1,9 +1,11 @@
 """The Pelican in MuJoCo: the independent cross-check of :mod:`pelican_pin.sim`.
 
-MuJoCo has its own URDF reader and its own dynamics. :func:`mujoco_model` loads the shipped
-URDF with the three differences of that reader neutralised (see its docstring), so that MuJoCo
-simulates the book's arm; :func:`mujoco_simulate` runs it from one state under a constant
-applied torque. Needs the optional extra ``sim`` (``pip install 'pelican-pin[sim]'``).
+MuJoCo has its own URDF reader and its own dynamics. Plain
+``mujoco.MjModel.from_xml_path("urdf/pelican.urdf")`` already reads the book's arm, contacts on
+(the collision geometry never touches itself or the base); :func:`mujoco_model` also switches
+off the ±π joint limits and MuJoCo's mass-from-geometry inference, and sets the integrator (see
+its docstring). :func:`mujoco_simulate` runs it from one state under a constant applied torque.
+Needs the optional extra ``sim`` (``pip install 'pelican-pin[sim]'``).
 """
 
 from __future__ import annotations
@@ -14,6 +16,7 @@ from typing import Any
 
 import numpy as np
 
+from ._extras import require
 from ._validate import broadcast_vectors, positive_time
 from .errors import PelicanError
 
@@ -27,13 +30,13 @@ def mujoco_model(
     *,
     timestep: float = 1e-3,
     integrator: str = "rk4",
-    contacts: bool = False,
+    contacts: bool = True,
     joint_limits: bool = False,
     inertia_from_geometry: bool = False,
 ) -> Any:
     """The Pelican URDF (the shipped file by default) as a ``mujoco.MjModel``.
 
-    MuJoCo's URDF reader differs from Pinocchio's in ways that change the dynamics, so the
+    MuJoCo's URDF reader differs from Pinocchio's in ways that can change the dynamics, so the
     defaults here undo them (each can be restored with its argument):
 
     * ``inertia_from_geometry=False``: links without ``<inertial>`` get mass from their
@@ -41,9 +44,12 @@ def mujoco_model(
       shipped URDF gives ``tip`` an explicit zero mass for this reason; for other files (say,
       one without it, whose 15 mm tip sphere would add 14.1 g to link 2) a
       ``<compiler inertiafromgeom="false"/>`` is injected.
-    * ``contacts=False``: all collision geometry collides (``contype = conaffinity = 1``), and
-      parent–child filtering does not apply to the world body, into which ``base_link`` is
-      fused; the shoulder housing overlaps link 1's bar at every configuration.
+    * ``contacts=True`` (kept on): all collision geometry collides (``contype = conaffinity =
+      1``), and parent–child filtering does not apply to the world body, into which
+      ``base_link`` is fused. The shipped URDF's collision shapes are layered along the joint
+      axes (link 2 and the tip in the plane, link 1 behind, the motor housings behind link 1),
+      so none touches another body's at any configuration: no contact ever arises.
+      ``contacts=False`` switches collision detection off, for URDFs without that property.
     * ``joint_limits=False``: the URDF's ``±π`` position limits become limit constraints;
       the book's model (and ``aba``) has none.
 
@@ -54,7 +60,7 @@ def mujoco_model(
     none, and applied forces ``qfrc_applied`` are not clipped). ``timestep`` and
     ``integrator`` replace MuJoCo's defaults (2 ms, semi-implicit Euler).
     """
-    import mujoco
+    mujoco = require("mujoco", "the MuJoCo cross-check")
 
     from .urdf import urdf_path
 
@@ -109,7 +115,7 @@ def mujoco_simulate(
     ``model`` defaults to :func:`mujoco_model` (RK4, 1 ms). The torque goes to
     ``qfrc_applied``; the step count is ``round(t_final / timestep)``.
     """
-    import mujoco
+    mujoco = require("mujoco", "the MuJoCo cross-check")
 
     q0, dq0, tau = broadcast_vectors({"q0": q0, "dq0": dq0, "tau": tau})
     if q0.ndim != 1:

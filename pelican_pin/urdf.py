@@ -12,6 +12,7 @@ import math
 from importlib import resources
 from pathlib import Path
 
+from ._io import output_path, write_text
 from .errors import PelicanError
 from .params import PELICAN, PELICAN_LIMITS, JointLimits, PelicanParams
 
@@ -26,6 +27,7 @@ GEOMETRY = {
     "elbow_motor_radius": 0.045,
     "elbow_motor_length": 0.08,
     "tip_radius": 0.015,
+    "clearance": 0.005,  # gap along z between the depth layers of the collision geometry
 }
 
 #: RGBA colours of the visual materials (the browser test looks for these).
@@ -65,12 +67,6 @@ def _shape(
     )
 
 
-def _both(xyz: tuple[float, ...], rpy: tuple[float, ...], geometry: str, material: str) -> str:
-    return _shape("visual", xyz, rpy, geometry, material) + _shape(
-        "collision", xyz, rpy, geometry, None
-    )
-
-
 def _inertial(mass: float, com_y: float, izz: float) -> str:
     # The link is a bar along its frame's y axis: iyy (about the bar's own axis) is small,
     # ixx equals izz. This satisfies the triangle inequalities ixx + iyy >= izz, etc.
@@ -85,15 +81,57 @@ def _inertial(mass: float, com_y: float, izz: float) -> str:
     )
 
 
-def _bar(length: float, material: str) -> str:
+def _depths() -> dict[str, float]:
+    """Centre, along z, of each collision shape: the depth layers of the real arm.
+
+    The visual geometry draws everything in the plane of the book's model (z = 0). The
+    collision geometry is layered front to back (+z towards the viewer of Fig. 5.2), each layer
+    ``clearance`` behind the one in front of it:
+
+    * z = 0: link 2's bar and the tip ball, the plane in which the book's tip point moves;
+    * link 1's bar, behind it, so link 2 folds over link 1 (q2 = ±π, Fig. 5.4) and the tip
+      passes over the shoulder;
+    * the shoulder housing (on the base) and the elbow housing (on link 2, whose rotor it is),
+      behind link 1, as the motors of a direct-drive arm sit behind the links they turn; the
+      elbow housing circles the shoulder axis at radius l1, clear of the shoulder housing
+      while l1 > 0.11 m (the sum of their radii).
+
+    So no two bodies' collision shapes touch at any configuration (shapes on one body overlap,
+    as a motor and its bar do): no consumer sees a contact, whether or not it filters adjacent
+    links or the world body.
+    """
+    g = GEOMETRY
+    front = max(g["link_thickness"] / 2, g["tip_radius"])  # the z = 0 layer reaches z = -front
+    link1 = -(front + g["clearance"] + g["link_thickness"] / 2)
+    back = link1 - g["link_thickness"] / 2 - g["clearance"]  # front face of both housings
+    depths = {
+        "link2": 0.0,
+        "tip": 0.0,
+        "link1": link1,
+        "shoulder_motor": back - g["shoulder_motor_length"] / 2,
+        "elbow_motor": back - g["elbow_motor_length"] / 2,
+    }
+    return {k: round(v, 9) for k, v in depths.items()}  # 0.03, not 0.030000000000000002
+
+
+def _placed(visual_xyz: tuple[float, float, float], z: float, geometry: str, material: str) -> str:
+    """A visual shape at ``visual_xyz`` and the same shape, moved to depth ``z``, as collision."""
+    x, y, _ = visual_xyz
+    zero = (0.0, 0.0, 0.0)
+    return _shape("visual", visual_xyz, zero, geometry, material) + _shape(
+        "collision", (x, y, z), zero, geometry, None
+    )
+
+
+def _bar(length: float, material: str, z: float) -> str:
     g = GEOMETRY
     box = f'<box size="{_xyz(g["link_width"], length, g["link_thickness"])}"/>'
-    return _both((0.0, -length / 2, 0.0), (0.0, 0.0, 0.0), box, material)
+    return _placed((0.0, -length / 2, 0.0), z, box, material)
 
 
-def _motor(radius: float, length: float) -> str:
+def _motor(radius: float, length: float, z: float) -> str:
     cyl = f'<cylinder radius="{_f(radius)}" length="{_f(length)}"/>'
-    return _both((0.0, 0.0, 0.0), (0.0, 0.0, 0.0), cyl, "motor")
+    return _placed((0.0, 0.0, 0.0), z, cyl, "motor")
 
 
 def _joint(name: str, parent: str, child: str, y: float, i: int, limits: JointLimits) -> str:
@@ -119,7 +157,7 @@ def urdf_string(params: PelicanParams = PELICAN, limits: JointLimits = PELICAN_L
         raise PelicanError(f"params must be a PelicanParams, got {type(params).__name__}")
     if not isinstance(limits, JointLimits):
         raise PelicanError(f"limits must be a JointLimits, got {type(limits).__name__}")
-    p, g = params, GEOMETRY
+    p, g, z = params, GEOMETRY, _depths()
     tip_sphere = f'<sphere radius="{_f(g["tip_radius"])}"/>'
     return (
         '<?xml version="1.0"?>\n'
@@ -131,7 +169,10 @@ def urdf_string(params: PelicanParams = PELICAN, limits: JointLimits = PELICAN_L
         "     q = 0 hangs the arm straight down (link frames along -y).\n"
         "     Inertias are about each link's centre of mass. Only izz enters the planar dynamics;\n"
         "     ixx and iyy are chosen physically consistent (triangle inequality) and never enter\n"
-        "     it. Effort limits: 150 N m (shoulder), 15 N m (elbow). Geometry: primitives only. -->\n"
+        "     it. Effort limits: 150 N m (shoulder), 15 N m (elbow). Geometry: primitives only.\n"
+        "     Visuals lie in the plane z = 0; collisions are layered along z so that no two\n"
+        "     links (nor a link and the base) touch at any pose: link 2 and the tip at z = 0,\n"
+        "     link 1 behind them, both motor housings behind link 1. -->\n"
         '<robot name="pelican">\n'
         + "".join(_material(n) for n in COLORS)
         + '  <link name="world"/>\n'
@@ -140,18 +181,18 @@ def urdf_string(params: PelicanParams = PELICAN, limits: JointLimits = PELICAN_L
         f'    <origin xyz="0 0 0" rpy="{_xyz(_HALF_PI, 0.0, 0.0)}"/>\n'
         "  </joint>\n"
         '  <link name="base_link">\n'
-        + _motor(g["shoulder_motor_radius"], g["shoulder_motor_length"])
+        + _motor(g["shoulder_motor_radius"], g["shoulder_motor_length"], z["shoulder_motor"])
         + "  </link>\n"
         + _joint("shoulder", "base_link", "link1", 0.0, 0, limits)
         + '  <link name="link1">\n'
         + _inertial(p.m1, -p.lc1, p.I1)
-        + _bar(p.l1, "link1")
+        + _bar(p.l1, "link1", z["link1"])
         + "  </link>\n"
         + _joint("elbow", "link1", "link2", -p.l1, 1, limits)
         + '  <link name="link2">\n'
         + _inertial(p.m2, -p.lc2, p.I2)
-        + _motor(g["elbow_motor_radius"], g["elbow_motor_length"])
-        + _bar(p.l2, "link2")
+        + _motor(g["elbow_motor_radius"], g["elbow_motor_length"], z["elbow_motor"])
+        + _bar(p.l2, "link2", z["link2"])
         + "  </link>\n"
         '  <joint name="tip_joint" type="fixed">\n'
         '    <parent link="link2"/>\n    <child link="tip"/>\n'
@@ -164,9 +205,7 @@ def urdf_string(params: PelicanParams = PELICAN, limits: JointLimits = PELICAN_L
         '      <origin xyz="0 0 0" rpy="0 0 0"/>\n'
         '      <mass value="0"/>\n'
         '      <inertia ixx="0" ixy="0" ixz="0" iyy="0" iyz="0" izz="0"/>\n'
-        "    </inertial>\n"
-        + _both((0.0, 0.0, 0.0), (0.0, 0.0, 0.0), tip_sphere, "tip")
-        + "  </link>\n"
+        "    </inertial>\n" + _placed((0.0, 0.0, 0.0), z["tip"], tip_sphere, "tip") + "  </link>\n"
         "</robot>\n"
     )
 
@@ -192,7 +231,11 @@ def urdf_path() -> Path:
 def write_urdf(
     path: str | Path, params: PelicanParams = PELICAN, limits: JointLimits = PELICAN_LIMITS
 ) -> Path:
-    """Write ``urdf_string(params, limits)`` to ``path`` and return it."""
-    path = Path(path)
-    path.write_text(urdf_string(params, limits), encoding="utf-8")
-    return path
+    """Write ``urdf_string(params, limits)`` to ``path`` atomically and return the path.
+
+    The folder must exist and be writable (else :class:`PelicanError`, before any work); the
+    text goes to a temporary file renamed over ``path``, so an interrupted write leaves the old
+    file (or none), never half of the new one.
+    """
+    target = output_path(path, "URDF file")
+    return write_text(target, urdf_string(params, limits), "URDF file")

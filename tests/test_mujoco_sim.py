@@ -7,6 +7,8 @@ undoes).
 """
 
 import math
+import re
+import sys
 
 import mujoco
 import numpy as np
@@ -15,7 +17,28 @@ import pytest
 import book
 from pelican_pin import analytic, control, mujoco_sim, sim, urdf_path
 
-STATE = (np.array([1.0, -0.5]), np.array([0.5, 2.0]))  # swings over ±1.5 rad in 1 s
+# In 1 s the elbow swings from 1.1 rad to -4.8 rad (past -π: MuJoCo's URDF limits would engage).
+STATE = (np.array([1.0, -0.5]), np.array([0.5, 2.0]))
+
+
+def _rk4(q0, dq0, t_final, dt=1e-3):
+    """Classic RK4 of the book's state-space form on analytic.forward_dynamics: (t, q, dq)."""
+    n = round(t_final / dt)
+    x = np.concatenate([q0, dq0]).astype(float)
+    xs = np.empty((n + 1, 4))
+    xs[0] = x
+
+    def f(x):
+        return np.concatenate([x[2:], analytic.forward_dynamics(x[:2], x[2:], np.zeros(2))])
+
+    for k in range(n):
+        k1 = f(x)
+        k2 = f(x + dt / 2 * k1)
+        k3 = f(x + dt / 2 * k2)
+        k4 = f(x + dt * k3)
+        x = x + dt / 6 * (k1 + 2 * k2 + 2 * k3 + k4)
+        xs[k + 1] = x
+    return dt * np.arange(n + 1), xs[:, :2], xs[:, 2:]
 
 
 @pytest.fixture(scope="module")
@@ -38,25 +61,82 @@ def test_default_reading_gravity_and_joints(raw):
     assert raw.jnt_limited.all()  # the ±π position limits are limit constraints
 
 
-def test_default_reading_differs_from_the_urdf(raw):
-    """Why mujoco_model() exists: MuJoCo's defaults change the Pelican's dynamics."""
+def test_default_reading_is_the_book_arm_with_contacts_on(raw):
+    """MuJoCo's own loading, nothing changed: the book's masses, and contacts on."""
     # inertiafromgeom="auto" infers mass from geometry for links without <inertial>: the shipped
     # URDF gives the tip an explicit zero mass, so MuJoCo reads the book's masses by default
     np.testing.assert_array_equal(raw.body_mass, [0.0, book.M1, book.M2])
-    # every geom collides, and the base (fused into the world body, where parent filtering
-    # does not apply) overlaps link 1's bar: in contact at every configuration
-    d = mujoco.MjData(raw)
-    rng = np.random.default_rng(3)
-    for q in rng.uniform(-math.pi, math.pi, (20, 2)):
+    # collision detection is on and every geom collides with every other
+    assert not raw.opt.disableflags & mujoco.mjtDisableBit.mjDSBL_CONTACT
+    assert raw.ngeom == 5 and (raw.geom_contype == 1).all() and (raw.geom_conaffinity == 1).all()
+    assert (raw.geom_margin == 0).all()  # a contact is a touch or an overlap
+
+
+def _contacts(m, states):
+    d = mujoco.MjData(m)
+    counts = []
+    for q in states:
         d.qpos[:] = q
+        mujoco.mj_forward(m, d)
+        counts.append(d.ncon)
+    return np.array(counts)
+
+
+def _joint_range(rng, n=2000):
+    """Random states over the whole joint range, plus its corners and the folded arm."""
+    edges = [(a, b) for a in (-math.pi, 0.0, math.pi) for b in (-math.pi, 0.0, math.pi)]
+    folded = [(q1, s * math.pi) for q1 in np.linspace(-math.pi, math.pi, 13) for s in (-1, 1)]
+    return np.concatenate([rng.uniform(-math.pi, math.pi, (n, 2)), edges, folded])
+
+
+def test_no_contact_anywhere_in_the_joint_range(raw, rng):
+    # Before the collision shapes were layered along z, the shoulder housing (fused into the
+    # world body, where MuJoCo applies no parent-child filter) overlapped link 1's bar by
+    # 6.5 cm: 2 to 5 contacts at every state. Now: none, folded (q2 = ±π) or not.
+    counts = _contacts(raw, _joint_range(rng))
+    assert counts.max() == 0
+
+
+def test_the_contact_check_would_see_an_overlap(raw):
+    """The check above is live: the old geometry (housing in the plane of link 1) collides."""
+    text = urdf_path().read_text(encoding="utf-8")
+    old = text.replace(
+        '<origin xyz="0 0 -0.105" rpy="0 0 0"/>', '<origin xyz="0 0 0" rpy="0 0 0"/>'
+    )
+    assert old != text
+    counts = _contacts(mujoco.MjModel.from_xml_string(old), [(0.0, 0.0), (1.0, 0.5), (2.5, -1.0)])
+    assert (counts > 0).all()
+
+
+def test_default_reading_inverse_dynamics_is_the_books(raw, rng):
+    d = mujoco.MjData(raw)
+    n = 500
+    q = rng.uniform(-math.pi, math.pi, (n, 2))  # inside the ±π limits: no limit constraint
+    dq = rng.uniform(-6.0, 6.0, (n, 2))
+    ddq = rng.uniform(-50.0, 50.0, (n, 2))
+    ours = analytic.torque(q, dq, ddq)
+    theirs = np.empty_like(ours)
+    for i in range(n):
+        d.qpos[:], d.qvel[:] = q[i], dq[i]
         mujoco.mj_forward(raw, d)
-        assert d.ncon > 0
-    # so a passive run read this way (contacts on) is far from the book's arm
-    rk4 = mujoco.MjModel.from_xml_path(str(urdf_path()))
-    rk4.opt.integrator, rk4.opt.timestep = mujoco.mjtIntegrator.mjINT_RK4, 1e-3
-    _, q, _ = mujoco_sim.mujoco_simulate(*STATE, 1.0, model=rk4)
-    ours = sim.simulate(control.Passive(), *STATE, 1.0)
-    assert np.abs(q - ours.q).max() > 0.5
+        assert d.ncon == 0 and d.nefc == 0
+        d.qacc[:] = ddq[i]  # after mj_forward, which overwrites qacc
+        mujoco.mj_inverse(raw, d)
+        theirs[i] = d.qfrc_inverse
+    # τ reaches ~30 N m; float64 products and sums of O(1) terms: measured 3e-14 N m
+    assert np.abs(ours).max() > 20.0
+    assert np.abs(ours - theirs).max() < 1e-10
+
+
+def test_default_reading_swings_like_the_book():
+    """Only the integrator set: contacts and the ±π limits on, a swing that stays inside."""
+    m = mujoco.MjModel.from_xml_path(str(urdf_path()))
+    m.opt.integrator, m.opt.timestep = mujoco.mjtIntegrator.mjINT_RK4, 1e-3
+    calm = (np.array([0.3, 0.2]), np.zeros(2))
+    _, q, _ = mujoco_sim.mujoco_simulate(*calm, 2.0, model=m)
+    _, ours, _ = _rk4(*calm, 2.0)
+    assert np.abs(q).max() < 1.4  # the limits never engage
+    assert np.abs(q - ours).max() < 1e-10  # measured 2e-14 rad
 
 
 @pytest.fixture(scope="module")
@@ -71,9 +151,31 @@ def test_mujoco_model_is_the_book_arm(mj):
     assert np.allclose(mj.body_ipos[1:], [[0, -book.LC1, 0], [0, -book.LC2, 0]], atol=1e-15)
     assert np.allclose(mj.body_pos[2], [0, -book.L1, 0], atol=1e-15)
     assert mj.opt.timestep == 1e-3 and mj.opt.integrator == mujoco.mjtIntegrator.mjINT_RK4
+    assert not mj.opt.disableflags & mujoco.mjtDisableBit.mjDSBL_CONTACT  # contacts stay on
+    assert mj.opt.disableflags & mujoco.mjtDisableBit.mjDSBL_LIMIT
     d = mujoco.MjData(mj)
     mujoco.mj_forward(mj, d)
     assert d.ncon == 0 and d.nefc == 0  # no contacts, no limit constraints
+
+
+def test_chaotic_swing_with_contacts_on_agrees_over_two_seconds(mj):
+    """Released from q = (1, 0): the elbow whirls through more than a turn; no contact arises."""
+    assert not mj.opt.disableflags & mujoco.mjtDisableBit.mjDSBL_CONTACT
+    d = mujoco.MjData(mj)
+    d.qpos[:] = (1.0, 0.0)
+    n = 2000
+    q, dq = np.empty((n + 1, 2)), np.empty((n + 1, 2))
+    q[0], dq[0] = d.qpos, d.qvel
+    for k in range(1, n + 1):
+        mujoco.mj_step(mj, d)
+        assert d.ncon == 0
+        q[k], dq[k] = d.qpos, d.qvel
+    _, ours, dours = _rk4(np.array([1.0, 0.0]), np.zeros(2), 2.0)
+    assert q[:, 1].min() < -2 * math.pi  # through the folded arm (q2 = -π) and beyond
+    # Same ODE, same classic RK4, same 1 ms step: only rounding differs, and the swing amplifies
+    # it (1e-14 rad at 1 s, 6e-13 at 1.5 s). Measured over 2 s: 1.4e-12 rad, 7.5e-12 rad/s.
+    assert np.abs(q - ours).max() < 1e-10
+    assert np.abs(dq - dours).max() < 1e-9
 
 
 def test_forward_dynamics_agree_at_many_states(mj, rng):
@@ -123,10 +225,13 @@ def test_semi_implicit_euler_is_the_same_scheme():
     assert np.abs(q - ref.q).max() > 1e-3  # first order: far from the reference
 
 
-def test_each_correction_matters():
-    ref = sim.simulate(control.Passive(), *STATE, 1.0, method="dop853")
-    _, q, _ = mujoco_sim.mujoco_simulate(*STATE, 1.0, model=mujoco_sim.mujoco_model(contacts=True))
-    assert np.abs(q - ref.q).max() > 0.5
+def test_contacts_change_nothing_and_limits_matter():
+    # no contact ever arises: switching collision detection off gives the identical run
+    _, q_on, _ = mujoco_sim.mujoco_simulate(*STATE, 1.0)
+    _, q_off, _ = mujoco_sim.mujoco_simulate(
+        *STATE, 1.0, model=mujoco_sim.mujoco_model(contacts=False)
+    )
+    np.testing.assert_array_equal(q_on, q_off)
     # limits only matter when a joint reaches ±π: a start near the limit shows it
     start = (np.array([0.0, 3.0]), np.array([0.0, 3.0]))
     _, q_lim, _ = mujoco_sim.mujoco_simulate(
@@ -164,3 +269,21 @@ def test_mujoco_helpers_reject_bad_input():
         mujoco_sim.mujoco_model("no/such/file.urdf")
     with pytest.raises(PelicanError, match="runs one state"):
         mujoco_sim.mujoco_simulate(np.zeros((3, 2)), np.zeros(2), 1.0)
+
+
+@pytest.mark.parametrize(
+    "call",
+    [
+        lambda: mujoco_sim.mujoco_model(),
+        lambda: mujoco_sim.mujoco_model("no/such/file.urdf", integrator="rk45"),
+        lambda: mujoco_sim.mujoco_simulate(np.zeros((3, 2)), np.zeros(2), 1.0),
+    ],
+    ids=["model", "model-bad-args", "simulate"],
+)
+def test_missing_mujoco_names_the_extra_before_any_work(monkeypatch, call):
+    monkeypatch.setitem(sys.modules, "mujoco", None)  # `import mujoco` now raises ImportError
+    from pelican_pin import PelicanError
+
+    # the missing extra is reported first, before the arguments or the file are looked at
+    with pytest.raises(PelicanError, match=re.escape("pip install 'pelican-pin[sim]'")):
+        call()

@@ -10,6 +10,7 @@ import pytest
 import book
 import pelican_pin
 from pelican_pin import PELICAN, PelicanError, PelicanParams, urdf_path, urdf_string
+from pelican_pin.urdf import GEOMETRY
 
 REPO_URDF = Path(__file__).resolve().parent.parent / "urdf" / "pelican.urdf"
 
@@ -189,3 +190,57 @@ def test_tip_hangs_below_the_shoulder_in_world_at_q0():
     np.testing.assert_allclose(
         robot.get_transform("tip", "world")[:3, 3], [0, 0, -(book.L1 + book.L2)], atol=1e-15
     )
+
+
+def test_write_urdf_into_a_missing_folder(tmp_path):
+    with pytest.raises(PelicanError, match="does not exist"):
+        pelican_pin.write_urdf(tmp_path / "missing" / "p.urdf")
+    assert not (tmp_path / "missing").exists()
+    with pytest.raises(PelicanError, match="is a folder"):
+        pelican_pin.write_urdf(tmp_path)
+
+
+def test_write_urdf_is_atomic(tmp_path, monkeypatch):
+    out = pelican_pin.write_urdf(tmp_path / "p.urdf")
+    old = out.read_text(encoding="utf-8")
+
+    def interrupted(fd):
+        raise KeyboardInterrupt
+
+    # interrupted after the new text went to the temporary file, before the rename
+    monkeypatch.setattr("os.fsync", interrupted)
+    with pytest.raises(KeyboardInterrupt):
+        pelican_pin.write_urdf(out, PelicanParams(m1=7.0))
+    assert out.read_text(encoding="utf-8") == old  # the old file, whole
+    assert [p.name for p in tmp_path.iterdir()] == ["p.urdf"]  # no temporary file left
+
+
+def test_collision_shapes_of_different_bodies_never_touch():
+    """Over the whole joint range no link touches the base or the other link (coal distances).
+
+    MuJoCo applies no parent-child filter to the world body (into which it fuses base_link),
+    and not every consumer filters adjacent links: the shapes are layered along z, link 2 and
+    the tip in the plane, link 1 behind, the motor housings behind link 1, 5 mm apart.
+    """
+    import pinocchio as pin
+
+    model, collision, _ = pin.buildModelsFromUrdf(str(urdf_path()))
+    collision.addAllCollisionPairs()  # every pair of shapes on different joints: 7 pairs
+    assert len(collision.collisionPairs) == 7
+    data, gdata = model.createData(), pin.GeometryData(collision)
+    grid = np.linspace(-math.pi, math.pi, 73)  # 5° steps, the ends ±π (folded arm) included
+    closest = np.full(len(collision.collisionPairs), np.inf)
+    for q1 in grid:
+        for q2 in grid:
+            pin.computeDistances(model, data, collision, gdata, np.array([q1, q2]))
+            closest = np.minimum(closest, [r.min_distance for r in gdata.distanceResults])
+    clearance = GEOMETRY["clearance"]
+    assert closest.min() == pytest.approx(clearance, abs=1e-8)  # the 5 mm gaps, no less
+
+
+def test_visuals_lie_in_the_plane_of_the_model(root):
+    # the drawing stays in the book's plane (z = 0); only the collision shapes are layered
+    for v in root.iter("visual"):
+        assert floats(v.find("origin").get("xyz"))[2] == 0.0
+    depths = sorted(floats(c.find("origin").get("xyz"))[2] for c in root.iter("collision"))
+    assert depths == [-0.105, -0.085, -0.03, 0.0, 0.0]

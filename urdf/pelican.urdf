@@ -7,7 +7,10 @@
      q = 0 hangs the arm straight down (link frames along -y).
      Inertias are about each link's centre of mass. Only izz enters the planar dynamics;
      ixx and iyy are chosen physically consistent (triangle inequality) and never enter
-     it. Effort limits: 150 N m (shoulder), 15 N m (elbow). Geometry: primitives only. -->
+     it. Effort limits: 150 N m (shoulder), 15 N m (elbow). Geometry: primitives only.
+     Visuals lie in the plane z = 0; collisions are layered along z so that no two
+     links (nor a link and the base) touch at any pose: link 2 and the tip at z = 0,
+     link 1 behind them, both motor housings behind link 1. -->
 <robot name="pelican">
   <material name="link1">
     <color rgba="0.1 0.35 0.85 1.0"/>
@@ -36,7 +39,7 @@
       <material name="motor"/>
     </visual>
     <collision>
-      <origin xyz="0 0 0" rpy="0 0 0"/>
+      <origin xyz="0 0 -0.105" rpy="0 0 0"/>
       <geometry>
         <cylinder radius="0.065" length="0.12"/>
       </geometry>
@@ -64,7 +67,7 @@
       <material name="link1"/>
     </visual>
     <collision>
-      <origin xyz="0 -0.13 0" rpy="0 0 0"/>
+      <origin xyz="0 -0.13 -0.03" rpy="0 0 0"/>
       <geometry>
         <box size="0.05 0.26 0.02"/>
       </geometry>
@@ -92,7 +95,7 @@
       <material name="motor"/>
     </visual>
     <collision>
-      <origin xyz="0 0 0" rpy="0 0 0"/>
+      <origin xyz="0 0 -0.085" rpy="0 0 0"/>
       <geometry>
         <cylinder radius="0.045" length="0.08"/>
       </geometry>
