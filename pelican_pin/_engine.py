@@ -10,10 +10,12 @@ plain arithmetic, :func:`pelican_pin.formulas.sincos`, in both):
   the path for angles beyond :data:`~pelican_pin.formulas.LIMIT`, where numpy's own sine and
   cosine are used.
 
-``backend="auto"`` (the default) compiles a quantity when one call has at least
-:data:`COMPILE_AT` states or after :data:`COMPILE_AFTER` calls, and then uses the compiled loop
-for every call of that quantity, single states included; before that, plain numpy runs (so a
-short script, or ``pelican-pin verify``, never waits on the compiler). ``"numba"`` compiles at
+``backend="auto"`` (the default) runs plain numpy until a quantity's numpy work (its states,
+plus :data:`CALL_COST` per call for the overhead) would reach :data:`COMPILE_WORK`: then it
+compiles that quantity (about the cost of that much numpy work on a cold cache, far less from
+the disk cache) and uses the compiled loop for every later call of it, single states included.
+So a call of a million states compiles at once, a loop of single states after 5,000 calls, and
+a short script, or ``pelican-pin verify`` (at most 2e5 states per quantity), never waits. ``"numba"`` compiles at
 once, ``"numpy"`` never does. The common case (float64 arrays of one batch shape, ``workers=1``)
 goes straight to the compiled loop, whose own type and size checks send anything else here:
 the reference validators of :mod:`pelican_pin._validate`, broadcasting, copies of strided
@@ -35,18 +37,18 @@ from .errors import PelicanError
 from .params import PELICAN, PelicanParams
 from .quantities import Quantity
 
-__all__ = ["BACKENDS", "BLOCK", "COMPILE_AFTER", "COMPILE_AT", "compile_now", "evaluate"]
+__all__ = ["BACKENDS", "BLOCK", "CALL_COST", "COMPILE_WORK", "compile_now", "evaluate"]
 
 BACKENDS = ("auto", "numba", "numpy")
 #: States per block of the numpy path (and per thread task): its temporaries stay in cache.
 BLOCK = 16384
-#: A call with this many states compiles its quantity (the compiled loop is ~10x faster).
-COMPILE_AT = 16384
-#: ... and so does this many calls of one quantity, whatever their size.
-COMPILE_AFTER = 200
+#: Numpy work (in states) after which a quantity is compiled: ~0.1-0.2 s of numpy time.
+COMPILE_WORK = 1_000_000
+#: The overhead of one numpy-path call, counted as this many states (~30 µs).
+CALL_COST = 200
 
 _KERNELS: dict[str, Any] = {}  # compiled loops, by quantity name
-_CALLS: dict[str, int] = {}
+_WORK: dict[str, int] = {}  # numpy work so far, by quantity name
 # The last parameter set, its combinations as floats and as a vector: one tuple, read and
 # replaced at once, so that threads using other arms never mix their constants.
 _LAST: list[tuple[Any, Any, Any]] = [(PELICAN, None, None)]
@@ -183,8 +185,10 @@ def _check_out(out: Any, shape: tuple[int, ...]) -> None:
 def _use_compiled(qty: Quantity, n: int, backend: str) -> bool:
     if backend != "auto":
         return backend == "numba"
-    calls = _CALLS[qty.name] = _CALLS.get(qty.name, 0) + 1
-    return qty.name in _KERNELS or n >= COMPILE_AT or calls >= COMPILE_AFTER
+    if qty.name in _KERNELS:
+        return True
+    work = _WORK[qty.name] = _WORK.get(qty.name, 0) + n + CALL_COST
+    return work >= COMPILE_WORK
 
 
 def _run(qty, k, vec, flats, flat_out, n, workers, backend) -> None:

@@ -14,10 +14,11 @@ and :func:`is_singular`):
 - ``out=``: a writeable, C-contiguous float64 array of the result's shape to write into (it is
   returned); anything else raises :class:`PelicanError`. It may overlap an input.
 - ``workers=``: threads sharing a large batch (default 1); the numbers do not depend on it.
-- ``backend=``: ``"auto"`` (default): a quantity is compiled by numba (cached on disk) once a
-  call has 16,384 states or after 200 calls, and from then on every call of it, single states
-  included, runs the compiled loop; before that, and with ``"numpy"``, the same formula runs on
-  numpy arrays without compiling. ``"numba"`` compiles at once. All paths give the same bits:
+- ``backend=``: ``"auto"`` (default): a quantity is compiled by numba (cached on disk) once its
+  calls have covered about a million states (one large call, or 5,000 single states; see
+  :mod:`pelican_pin._engine`), and from then on every call of it, single states included, runs
+  the compiled loop; before that, and with ``"numpy"``, the same formula runs on numpy arrays
+  without compiling. :func:`precompile` compiles ahead. ``"numba"`` compiles at once. All paths give the same bits:
   the sines and cosines are :func:`pelican_pin.formulas.sincos` (within 5 ulps of the C library's for
   ``|q| <= 1e6`` rad; beyond that numpy's own are used).
 

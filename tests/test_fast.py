@@ -560,7 +560,7 @@ def test_auto_compiles_large_batches_and_then_serves_single_states(rng):
     from pelican_pin import _engine
     from pelican_pin.quantities import QUANTITIES
 
-    q = make("q", (_engine.COMPILE_AT,), rng)
+    q = make("q", (_engine.COMPILE_WORK,), rng)
     A.gravity(q)
     assert "gravity" in _engine._KERNELS
     kern = _engine._KERNELS["gravity"]
