@@ -1,16 +1,18 @@
 """Batched evaluation of the analytic face against Pinocchio and the memory floor, in one run.
 
-Prints one table, operation x N: ns per state, states per second, and how many times faster
-than a Python loop of per-call ``pin.rnea`` (x rnea), than ``pin.rneaInParallel`` with one
-thread (x rneaPar) and than a Python loop of the Pinocchio call computing the same quantity
-(x pin same: crba, computeCoriolisMatrix, ...), and the ratio to the memory floor (x floor).
-Then: the flatness of the per-state cost, the plain numpy closed form for comparison, the
-single-state call overhead, the numba backend (same columns), the speed-up of ``workers=2``,
-the peak memory at N = 1e7, the import time and the time of ``pelican-pin verify``.
+Prints one table, operation x N, for the default path (``backend="auto"``, the compiled loops
+after :func:`pelican_pin.analytic.precompile`): ns per state, states per second, and how many
+times faster than a Python loop of per-call ``pin.rnea`` (x rnea), than ``pin.rneaInParallel``
+with one thread (x rneaPar) and than a Python loop of the Pinocchio call computing the same
+quantity (x pin same: crba, computeCoriolisMatrix, ...), and the ratio to the memory floor
+(x floor). Then: the flatness of the per-state cost, the no-compile numpy path and the plain
+numpy closed form for comparison, the single-state call against one ``pin.rnea`` call, the
+speed-up of ``workers=2``, the cold-cache compile cost of each quantity and the first and
+second ``pelican-pin verify`` on an empty cache, the peak memory, the import time, and the
+targets of the issue with the figures of this run.
 
 Absolute times on a shared machine drift from run to run; the ratios are measured within this
-one run, each figure being the best of several repetitions. ``make bench`` runs it (about a
-minute).
+one run, each figure being the best of several repetitions. ``make bench`` runs it.
 
 Two floors, both measured at the same N right next to the row:
 
@@ -18,8 +20,7 @@ Two floors, both measured at the same N right next to the row:
   chain of ``np.add(..., out=...)`` over those very arrays (for ``torque``:
   ``np.add(q, dq, out=tau); np.add(tau, ddq, out=tau)``; see :func:`chain`);
 - ``x bytes``: a stricter one, ``(bytes read + bytes written) / bandwidth``, the bandwidth being
-  that of a single ``np.add(a, b, out=c)`` over float64 arrays of 2N entries (64 bytes per state
-  for ``torque``; at N = 1e6 this smaller working set still half fits in the L3 cache).
+  that of a single ``np.add(a, b, out=c)`` over float64 arrays of 2N entries.
 """
 
 from __future__ import annotations
@@ -28,6 +29,7 @@ import os
 import platform
 import subprocess
 import sys
+import tempfile
 import time
 import tracemalloc
 from datetime import datetime, timezone
@@ -35,7 +37,7 @@ from datetime import datetime, timezone
 import numpy as np
 
 import pelican_pin
-from pelican_pin import analytic as A  # noqa: N812
+from pelican_pin import analytic as A
 
 OPS = {  # name: (argument kinds, output entries per state, matching Pinocchio call)
     "torque": (("q", "dq", "ddq"), 2, "rnea"),
@@ -47,6 +49,7 @@ OPS = {  # name: (argument kinds, output entries per state, matching Pinocchio c
     "jacobian": (("q",), 4, "computeFrameJacobian"),
 }
 SIZES = (1_000, 10_000, 100_000, 1_000_000)
+FLAT = (1_000, 100_000, 10_000_000)  # the issue's flatness sizes
 BIG = 10_000_000
 BIG_OPS = ("torque", "inertia", "fk")
 
@@ -199,7 +202,7 @@ class Pinocchio:
         return ", ".join(f"{k} {min(v):.0f}" for k, v in self.seen.items())
 
 
-def table(rng, ref: Pinocchio) -> dict:
+def table(rng, ref: Pinocchio, backend: str = "auto", ops=None, sizes=SIZES) -> dict:
     header = (
         f"{'operation':17s} {'N':>9s} {'ns/state':>9s} {'states/s':>10s} "
         f"{'x rnea':>7s} {'x rneaPar':>9s} {'x floor':>8s} {'x bytes':>8s} {'x pin same':>10s}"
@@ -208,14 +211,17 @@ def table(rng, ref: Pinocchio) -> dict:
     print("-" * len(header))
     found: dict = {}
     for name, (kinds, nout, pin_name) in OPS.items():
+        if ops is not None and name not in ops:
+            continue
         fn = getattr(A, name)
         same = ref.per_call(pin_name)
-        for n in (*SIZES, BIG) if name in BIG_OPS else SIZES:
+        for n in (*sizes, BIG) if name in BIG_OPS and backend == "auto" else sizes:
             s = states(n, rng)
             args = [s[k] for k in kinds]
             out = np.empty((n, 2, 2) if nout == 4 else (n, 2))
             rnea, parallel = ref.per_call("rnea"), ref.parallel()
-            ns = best(lambda fn=fn, args=args, out=out: fn(*args, out=out)) / n * 1e9
+            kw = {"out": out, "backend": backend}
+            ns = best(lambda fn=fn, args=args, kw=kw: fn(*args, **kw)) / n * 1e9
             floor, byte_floor = floors(args, out)
             found[(name, n)] = ns
             found[("refs", name, n)] = rnea, parallel
@@ -256,21 +262,31 @@ def per_call_us(fn, args) -> float:
     return best(lambda: fn(*args), min_time=0.02) * 1e6
 
 
-def single_state(rng) -> None:
+def single_state(rng, ref: Pinocchio) -> dict:
+    """One state per call, compiled path (after precompile), against one ``pin.rnea`` call."""
+    import pinocchio as pin
+
     s = states(1, rng)
     one = {k: v[0] for k, v in s.items()}
     x = np.concatenate([one["q"], one["dq"]])
     calls = {name: [one[k] for k in kinds] for name, (kinds, _, _) in OPS.items()}
     calls["state_derivative"] = [x, one["tau"]]
     calls["potential_energy"] = [one["q"]]
-    line = ", ".join(
-        f"{name} {per_call_us(getattr(A, name), args):.1f}" for name, args in calls.items()
+    got = {name: per_call_us(getattr(A, name), args) for name, args in calls.items()}
+    model, data = ref.model, ref.data
+    rnea = per_call_us(pin.rnea, (model, data, one["q"], one["dq"], one["ddq"]))
+    numpy = per_call_us(lambda *a: A.torque(*a, backend="numpy"), calls["torque"])
+    line = ", ".join(f"{name} {us:.2f}" for name, us in got.items())
+    print(f"single state, default (compiled) path, us per call: {line}")
+    print(
+        f"single state: torque {got['torque']:.2f} us vs one pin.rnea call {rnea:.2f} us: "
+        f"{got['torque'] / rnea:.2f}x; the numpy path {numpy:.1f} us"
     )
-    print(f"single state, numpy backend, us per call: {line}")
+    return {"torque": got["torque"], "rnea": rnea}
 
 
 def workers(rng) -> None:
-    for backend, n in (("numpy", 1_000_000), ("numpy", BIG), ("numba", 1_000_000), ("numba", BIG)):
+    for backend, n in (("auto", 1_000_000), ("auto", BIG), ("numpy", 1_000_000)):
         s = states(n, rng)
         args = [s["q"], s["dq"], s["ddq"]]
         out = np.empty((n, 2))
@@ -289,70 +305,83 @@ def workers(rng) -> None:
         del s, args, out
 
 
-def numba_backend(rng, numpy_ns: dict, ref: Pinocchio) -> None:
-    try:
-        import numba  # noqa: F401
-    except ImportError:
-        print("numba backend: numba not installed (the optional extra 'fast'); skipped")
-        return
-    t0 = time.perf_counter()
-    A.torque([0.1, 0.2], [0.0, 0.0], [0.0, 0.0], backend="numba")
-    first = time.perf_counter() - t0
-    print(
-        f"numba backend (the optional extra 'fast'): first call {first:.2f} s (import numba, "
-        "load the loop from the disk cache or compile it); same columns, x numpy = numpy / numba"
+def _fresh_cache_run(code: str, cache: str) -> str:
+    env = dict(os.environ, NUMBA_CACHE_DIR=cache)
+    res = subprocess.run(
+        [sys.executable, "-c", code], capture_output=True, text=True, env=env, check=True
     )
-    flat: list[float] = []
-    for name, (kinds, nout, _) in OPS.items():
-        sizes = (*SIZES, BIG) if name == "torque" else (1_000_000,)
-        fn = getattr(A, name)
-        for n in sizes:
-            s = states(n, rng)
-            args = [s[k] for k in kinds]
-            out = np.empty((n, 2, 2) if nout == 4 else (n, 2))
-            rnea, parallel = ref.per_call("rnea"), ref.parallel()
-            ns = best(lambda fn=fn, a=args, o=out: fn(*a, out=o, backend="numba")) / n * 1e9
-            floor, byte_floor = floors(args, out)
-            np_ns = numpy_ns.get((name, n), float("nan"))
-            if name == "torque":
-                flat.append(ns)
-            print(
-                f"{name:17s} {n:9.0e} {ns:9.2f} {1e9 / ns:10.3g} {rnea / ns:7.1f} "
-                f"{parallel / ns:9.1f} {ns / floor:8.2f} {ns / byte_floor:8.2f}  "
-                f"x numpy {np_ns / ns:4.1f}"
+    return res.stdout
+
+
+def compile_costs() -> None:
+    """Cold-cache compile time of each quantity (each in a new process on an empty cache, numba
+    imported first), then the same loads from the warm cache."""
+    from pelican_pin.quantities import QUANTITIES
+
+    code = (
+        "import time, numba, pelican_pin.analytic as A\n"
+        "for name in {names!r}:\n"
+        "    t = time.perf_counter(); A.precompile(name); print(name, time.perf_counter() - t)\n"
+    )
+    with tempfile.TemporaryDirectory() as cache:
+        cold = _fresh_cache_run(code.format(names=list(QUANTITIES)), cache).split()
+        warm = _fresh_cache_run(code.format(names=list(QUANTITIES)), cache).split()
+    cold_s = {n: float(t) for n, t in zip(cold[::2], cold[1::2])}
+    warm_s = {n: float(t) for n, t in zip(warm[::2], warm[1::2])}
+    line = ", ".join(f"{n} {t:.2f}" for n, t in cold_s.items())
+    print(f"compile, cold cache, s per quantity (the first pays for shared helpers): {line}")
+    print(
+        f"compile: all {len(cold_s)} quantities {sum(cold_s.values()):.1f} s cold, "
+        f"{sum(warm_s.values()):.2f} s from the disk cache "
+        f"(max {max(warm_s.values()) * 1e3:.0f} ms per quantity)"
+    )
+
+
+def verify_times() -> tuple[float, float]:
+    """Wall time of ``pelican-pin verify`` on an empty numba cache, then again."""
+    times = []
+    with tempfile.TemporaryDirectory() as cache:
+        env = dict(os.environ, NUMBA_CACHE_DIR=cache)
+        for _ in range(2):
+            t0 = time.perf_counter()
+            run = subprocess.run(
+                [sys.executable, "-m", "pelican_pin", "verify"],
+                capture_output=True,
+                text=True,
+                env=env,
             )
-            del s, args, out
-    print(f"numba torque ns/state from N = 1e3 to 1e7: max/min = {max(flat) / min(flat):.2f}")
+            times.append(time.perf_counter() - t0)
+            assert run.returncode == 0, run.stderr
+    print(
+        f"pelican-pin verify on an empty numba cache: first {times[0]:.2f} s, "
+        f"second {times[1]:.2f} s wall (nothing is compiled: its batches stay on numpy)"
+    )
+    return times[0], times[1]
 
 
 def peak_memory(rng) -> None:
-    from pelican_pin import _engine
-
     s = states(BIG, rng)
     args = [s["q"], s["dq"], s["ddq"]]
-    tracemalloc.start()
-    A.torque(*[a[:10] for a in args])
-    first = tracemalloc.get_traced_memory()[1]  # this thread's scratch space, if not yet made
-    tracemalloc.stop()
-    ws = _engine._workspace(_engine.BLOCK)
-    scratch = sum(b.nbytes for b in ws._bufs.values())
     inputs = sum(a.nbytes for a in args)
-    tracemalloc.start()
-    res = A.torque(*args)
-    peak = tracemalloc.get_traced_memory()[1]
-    tracemalloc.stop()
-    out = np.empty_like(res)
-    tracemalloc.start()
-    A.torque(*args, out=out)
-    peak_out = tracemalloc.get_traced_memory()[1]
-    tracemalloc.stop()
     mb = 1e6
+    line = []
+    for backend in ("auto", "numpy"):
+        tracemalloc.start()
+        res = A.torque(*args, backend=backend)
+        peak = tracemalloc.get_traced_memory()[1]
+        tracemalloc.stop()
+        out = np.empty_like(res)
+        tracemalloc.start()
+        A.torque(*args, out=out, backend=backend)
+        peak_out = tracemalloc.get_traced_memory()[1]
+        tracemalloc.stop()
+        line.append(
+            f"{backend}: output + {(peak - res.nbytes) / mb:.2f} MB, with out= {peak_out / mb:.2f} MB"
+        )
+        del res, out
     print(
-        f"peak memory, torque at N = 1e7 (tracemalloc): inputs {inputs / mb:.0f} MB (not "
-        f"counted), output {res.nbytes / mb:.0f} MB; peak during the call {peak / mb:.1f} MB "
-        f"(output + {(peak - res.nbytes) / mb:.2f} MB); with out=: {peak_out / mb:.2f} MB; "
-        f"the per-thread scratch space, allocated once and reused, holds {scratch / mb:.1f} MB "
-        f"after every operation of this benchmark ({first / mb:.2f} MB more on this first call)"
+        f"peak memory, torque at N = 1e7 (tracemalloc; inputs {inputs / mb:.0f} MB not counted): "
+        + "; ".join(line)
     )
 
 
@@ -364,52 +393,68 @@ def imports() -> None:
         float(subprocess.run([sys.executable, "-c", code], capture_output=True, text=True).stdout)
         for _ in range(5)
     )
-    res = subprocess.run(
-        [sys.executable, "-X", "importtime", "-c", "import pelican_pin"],
-        capture_output=True,
-        text=True,
-    )
-    cumulative = 0
-    for line in res.stderr.splitlines():
-        parts = line.split("|")
-        if len(parts) == 3 and parts[2].strip() == "pelican_pin":
-            cumulative = int(parts[1])
     check = (
         "import sys, pelican_pin; "
-        "print(','.join(m for m in ('numba', 'meshcat', 'matplotlib', 'scipy', 'pinocchio') "
-        "if m in sys.modules) or 'none')"
+        "print(','.join(m for m in ('numba', 'meshcat', 'matplotlib', 'scipy', 'pinocchio', "
+        "'sympy', 'dask') if m in sys.modules) or 'none')"
     )
     heavy = subprocess.run([sys.executable, "-c", check], capture_output=True, text=True)
-    print(
-        f"import pelican_pin: {wall * 1e3:.0f} ms (best of 5; -X importtime cumulative "
-        f"{cumulative / 1e3:.0f} ms); heavy modules imported: {heavy.stdout.strip()}"
-    )
-    t0 = time.perf_counter()
-    run = subprocess.run(
-        [sys.executable, "-m", "pelican_pin", "verify"], capture_output=True, text=True
-    )
-    print(f"pelican-pin verify: {time.perf_counter() - t0:.1f} s wall, exit code {run.returncode}")
+    print(f"import pelican_pin: {wall * 1e3:.0f} ms (best of 5); heavy modules imported: "
+          f"{heavy.stdout.strip()}")  # fmt: skip
+
+
+def targets(found: dict, one: dict, verify_first: float) -> None:
+    """The issue's table, with this run's figures."""
+    n = 1_000_000
+    ns = found[("torque", n)]
+    rnea, parallel = found[("refs", "torque", n)]
+    floor = found[("floor", "torque", n)]
+    flat = [found[("torque", m)] for m in FLAT]
+    rows = [
+        ("per state at N = 1e6 vs a Python loop of pin.rnea", rnea / ns, ">= 40x", rnea / ns >= 40),
+        ("vs single-thread pin.rneaInParallel", parallel / ns, ">= 15x", parallel / ns >= 15),
+        ("vs the streaming floor (np.add chain), same N", ns / floor, "<= 3x", ns / floor <= 3),
+        ("per-state cost, max/min over N = 1e3, 1e5, 1e7", max(flat) / min(flat), "<= 1.3x",
+         max(flat) / min(flat) <= 1.3),
+        ("one state, one call, vs one pin.rnea call", one["torque"] / one["rnea"], "<= 3x",
+         one["torque"] / one["rnea"] <= 3),
+        ("first pelican-pin verify, empty cache (s)", verify_first, "< 3 s", verify_first < 3),
+    ]  # fmt: skip
+    print("\ntargets (torque, default backend):")
+    for what, value, target, ok in rows:
+        print(f"  {what:50s} {value:8.2f}  target {target:8s} {'met' if ok else 'MISSED'}")
 
 
 def main() -> int:
     rng = np.random.default_rng(2026)
     print(f"bench_batch: {machine()}")
+    A.precompile()  # the default path compiles each quantity once (from the disk cache here)
     ref = Pinocchio(rng)
-    print()
+    print("\ndefault path (backend='auto', compiled):")
     found = table(rng, ref)
-    flat = [found[("torque", n)] for n in (*SIZES, BIG)]
-    print(f"torque ns/state from N = 1e3 to 1e7: max/min = {max(flat) / min(flat):.2f}")
-    flat = flat[1:]
-    print(f"torque ns/state from N = 1e4 to 1e7: max/min = {max(flat) / min(flat):.2f}")
+    for n in (100_000,):  # the flatness row the table does not have
+        s = states(n, rng)
+        out = np.empty((n, 2))
+        found[("torque", n)] = (
+            best(lambda s=s, o=out: A.torque(s["q"], s["dq"], s["ddq"], out=o)) / n * 1e9
+        )
+    flat = [found[("torque", n)] for n in FLAT]
+    print(f"torque ns/state at N = 1e3, 1e5, 1e7: max/min = {max(flat) / min(flat):.2f}")
+    print("\nno-compile path (backend='numpy', the same formulas on numpy arrays):")
+    numpy = table(rng, ref, "numpy", ops=("torque", "inertia"), sizes=(1_000, 1_000_000))
+    print("compiled vs numpy path, torque at N = 1e6: "
+          f"{numpy[('torque', 1_000_000)] / found[('torque', 1_000_000)]:.1f}x")  # fmt: skip
     baseline(rng, found)
     print()
-    single_state(rng)
-    numba_backend(rng, found, ref)
+    one = single_state(rng, ref)
     print()
     workers(rng)
     peak_memory(rng)
+    compile_costs()
+    first, _ = verify_times()
     imports()
     print(f"Pinocchio references, best over the run, ns per state: {ref.summary()}")
+    targets(found, one, first)
     return 0
 
 

@@ -87,31 +87,30 @@ def evaluate(
 ) -> Any:
     """``qty`` on the batched arguments ``values`` (see the module docstring)."""
     kern = _KERNELS.get(qty.name)
-    if kern is not None and workers == 1 and backend == "auto" and type(workers) is int:
-        res = _direct(qty, kern, values, params, out)
-        if res is not None:
-            return res
+    if kern is not None and backend == "auto" and type(workers) is int and workers == 1:
+        last, _, vec = _LAST[0]
+        v0 = values[0]
+        if params is last and vec is not None and type(v0) is np.ndarray:
+            if v0.ndim == 1 and out is None:  # one state: the loop checks the sizes
+                res = np.empty(qty.ncomp)
+                try:
+                    code = kern(vec, *values, res)
+                except TypeError:  # not float64 arrays
+                    code = -1
+                if code == 0:
+                    if len(qty.shape) == 1:
+                        return res
+                    return res.reshape(qty.shape) if qty.shape else res[0]
+            else:
+                res = _batch(qty, kern, vec, values, out)
+                if res is not None:
+                    return res
     return _general(qty, values, params, out, workers, backend)
 
 
-def _direct(qty: Quantity, kern: Any, values: Sequence[Any], params: Any, out: Any) -> Any:
-    """The common case in one compiled call, or None (then the general path decides)."""
-    _, vec = _constants(params)
-    v0 = values[0]
-    if type(v0) is not np.ndarray:
-        return None
-    if v0.ndim == 1 and out is None:  # one state: the loop checks the sizes
-        res = np.empty(qty.ncomp)
-        try:
-            code = kern(vec, *values, res)
-        except TypeError:  # not float64 arrays
-            return None
-        if code:
-            return None
-        if len(qty.shape) == 1:
-            return res
-        return res.reshape(qty.shape) if qty.shape else res[0]
-    batch = v0.shape[:-1]
+def _batch(qty: Quantity, kern: Any, vec: np.ndarray, values: Sequence[Any], out: Any) -> Any:
+    """A batch of one shape in one compiled call, or None (then the general path decides)."""
+    batch = values[0].shape[:-1]
     flats = []
     for v, size in zip(values, qty.sizes):
         if type(v) is not np.ndarray or v.shape[:-1] != batch or v.shape[-1] != size:

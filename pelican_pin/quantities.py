@@ -15,49 +15,49 @@ from typing import Any, NamedTuple
 
 from . import formulas as F
 
-__all__ = ["QUANTITIES", "SIZES", "Quantity"]
+__all__ = ["QUANTITIES", "SIZES", "Quantity", "quantity"]
 
 #: Last-axis length of each argument kind: joint vectors, and the state ``x = [q, q̇]``.
 SIZES = {"q": 2, "dq": 2, "ddq": 2, "tau": 2, "x": 4}
 
 
 class Quantity(NamedTuple):
-    """One batched quantity of the model."""
+    """One batched quantity of the model (made by :func:`quantity`)."""
 
     name: str
     formula: Callable[..., Any]
     args: tuple[str, ...]  # argument kinds; the first is "q" (or "x", whose half is q̇)
     shape: tuple[int, ...]  # result per state: () value, (n,) vector, (n, m) matrix
+    sizes: tuple[int, ...]  # last-axis length of each argument
+    ncomp: int  # numbers per state in the result
 
-    @property
-    def sizes(self) -> tuple[int, ...]:
-        return tuple(SIZES[a] for a in self.args)
 
-    @property
-    def ncomp(self) -> int:
-        """Numbers per state in the result."""
-        return math.prod(self.shape)
+def quantity(
+    name: str, formula: Callable[..., Any], args: tuple[str, ...], shape: tuple[int, ...]
+) -> Quantity:
+    """A registry entry; the sizes follow from the argument kinds, ``ncomp`` from the shape."""
+    return Quantity(name, formula, args, shape, tuple(SIZES[a] for a in args), math.prod(shape))
 
 
 QUANTITIES: dict[str, Quantity] = {
     q.name: q
     for q in (
-        Quantity("fk", F.fk, ("q",), (2,)),
-        Quantity("jacobian", F.jacobian, ("q",), (2, 2)),
-        Quantity("jacobian_dot", F.jacobian_dot, ("q", "dq"), (2, 2)),
-        Quantity("det_jacobian", F.det_jacobian, ("q",), ()),
-        Quantity("inertia", F.inertia, ("q",), (2, 2)),
-        Quantity("inertia_dot", F.inertia_dot, ("q", "dq"), (2, 2)),
-        Quantity("coriolis", F.coriolis, ("q", "dq"), (2, 2)),
-        Quantity("coriolis_exercise", F.coriolis_exercise, ("q", "dq"), (2, 2)),
-        Quantity("gravity", F.gravity, ("q",), (2,)),
-        Quantity("nonlinear_effects", F.nonlinear_effects, ("q", "dq"), (2,)),
-        Quantity("torque", F.torque, ("q", "dq", "ddq"), (2,)),
-        Quantity("forward_dynamics", F.forward_dynamics, ("q", "dq", "tau"), (2,)),
-        Quantity("state_derivative", F.state_derivative, ("x", "tau"), (4,)),
-        Quantity("kinetic_energy", F.kinetic_energy, ("q", "dq"), ()),
-        Quantity("potential_energy", F.potential_energy, ("q",), ()),
-        Quantity("total_energy", F.total_energy, ("q", "dq"), ()),
-        Quantity("lagrangian", F.lagrangian, ("q", "dq"), ()),
+        quantity("fk", F.fk, ("q",), (2,)),
+        quantity("jacobian", F.jacobian, ("q",), (2, 2)),
+        quantity("jacobian_dot", F.jacobian_dot, ("q", "dq"), (2, 2)),
+        quantity("det_jacobian", F.det_jacobian, ("q",), ()),
+        quantity("inertia", F.inertia, ("q",), (2, 2)),
+        quantity("inertia_dot", F.inertia_dot, ("q", "dq"), (2, 2)),
+        quantity("coriolis", F.coriolis, ("q", "dq"), (2, 2)),
+        quantity("coriolis_exercise", F.coriolis_exercise, ("q", "dq"), (2, 2)),
+        quantity("gravity", F.gravity, ("q",), (2,)),
+        quantity("nonlinear_effects", F.nonlinear_effects, ("q", "dq"), (2,)),
+        quantity("torque", F.torque, ("q", "dq", "ddq"), (2,)),
+        quantity("forward_dynamics", F.forward_dynamics, ("q", "dq", "tau"), (2,)),
+        quantity("state_derivative", F.state_derivative, ("x", "tau"), (4,)),
+        quantity("kinetic_energy", F.kinetic_energy, ("q", "dq"), ()),
+        quantity("potential_energy", F.potential_energy, ("q",), ()),
+        quantity("total_energy", F.total_energy, ("q", "dq"), ()),
+        quantity("lagrangian", F.lagrangian, ("q", "dq"), ()),
     )
 }

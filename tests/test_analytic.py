@@ -21,7 +21,7 @@ from hypothesis import strategies as st
 
 import book
 from pelican_pin import PELICAN, PelicanError, PelicanParams
-from pelican_pin import analytic as A  # noqa: N812
+from pelican_pin import analytic as A
 from states import ARG_KINDS, VARIANT, make_arg
 
 BOOK = book.TABLE_5_1

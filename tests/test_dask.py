@@ -4,7 +4,7 @@ import numpy as np
 import pytest
 
 from pelican_pin import PelicanError, PelicanParams
-from pelican_pin import analytic as A  # noqa: N812
+from pelican_pin import analytic as A
 from pelican_pin.quantities import QUANTITIES, SIZES
 from states import VARIANT
 

@@ -25,7 +25,7 @@ from hypothesis import strategies as st
 import book
 import states
 from pelican_pin import PELICAN, AnalyticFace, PelicanError, PelicanParams
-from pelican_pin import analytic as A  # noqa: N812
+from pelican_pin import analytic as A
 from pelican_pin._engine import BLOCK
 from states import ARG_KINDS
 

@@ -12,7 +12,7 @@ import pytest
 
 import book
 from pelican_pin import PELICAN, formulas
-from pelican_pin import analytic as A  # noqa: N812
+from pelican_pin import analytic as A
 from pelican_pin.quantities import QUANTITIES, SIZES
 
 # --- sincos: plain arithmetic that vectorises ------------------------------------------------------
