@@ -15,7 +15,8 @@ plus :data:`CALL_COST` per call for the overhead) would reach :data:`COMPILE_WOR
 compiles that quantity (about the cost of that much numpy work on a cold cache, far less from
 the disk cache) and uses the compiled loop for every later call of it, single states included.
 So a call of a million states compiles at once, a loop of single states after 5,000 calls, and
-a short script, or ``pelican-pin verify`` (at most 2e5 states per quantity), never waits. ``"numba"`` compiles at
+a short script, or ``pelican-pin verify`` (at most 2e5 states per quantity), never waits. The
+environment variable ``PELICAN_PIN_NO_COMPILE=1`` keeps ``"auto"`` on numpy. ``"numba"`` compiles at
 once, ``"numpy"`` never does. The common case (float64 arrays of one batch shape, ``workers=1``)
 goes straight to the compiled loop, whose own type and size checks send anything else here:
 the reference validators of :mod:`pelican_pin._validate`, broadcasting, copies of strided
@@ -25,6 +26,7 @@ inputs, ``out=`` checks, then the loop or the numpy blocks, on ``workers`` threa
 from __future__ import annotations
 
 import math
+import os
 import threading
 from collections.abc import Callable, Sequence
 from typing import Any
@@ -46,6 +48,8 @@ BLOCK = 16384
 COMPILE_WORK = 1_000_000
 #: The overhead of one numpy-path call, counted as this many states (~30 µs).
 CALL_COST = 200
+#: Set ``PELICAN_PIN_NO_COMPILE=1`` to keep ``backend="auto"`` on the numpy path.
+NO_COMPILE = os.environ.get("PELICAN_PIN_NO_COMPILE", "") not in ("", "0")
 
 _KERNELS: dict[str, Any] = {}  # compiled loops, by quantity name
 _WORK: dict[str, int] = {}  # numpy work so far, by quantity name
@@ -186,6 +190,8 @@ def _use_compiled(qty: Quantity, n: int, backend: str) -> bool:
         return backend == "numba"
     if qty.name in _KERNELS:
         return True
+    if NO_COMPILE:
+        return False
     work = _WORK[qty.name] = _WORK.get(qty.name, 0) + n + CALL_COST
     return work >= COMPILE_WORK
 
@@ -205,21 +211,20 @@ def _run(qty, k, vec, flats, flat_out, n, workers, backend) -> None:
         # Inputs are finite (validated): the loop saw an angle beyond LIMIT.
     out2 = flat_out.reshape(n, nc)
     cols = [f.reshape(n, s) for f, s in zip(flats, sizes)]
-    wide = not np.all(np.abs(cols[0][:, :2]) <= F.LIMIT)
 
     def blocks(i0: int, i1: int) -> int:
         for b0 in range(i0, i1, BLOCK):
             b1 = min(i1, b0 + BLOCK)
-            _numpy_block(qty, k, [c[b0:b1] for c in cols], out2[b0:b1], wide)
+            _numpy_block(qty, k, [c[b0:b1] for c in cols], out2[b0:b1])
         return 0
 
     _split(blocks, n, workers)
 
 
-def _numpy_block(qty: Quantity, k: F.Combinations, cols, out2: np.ndarray, wide: bool) -> None:
+def _numpy_block(qty: Quantity, k: F.Combinations, cols, out2: np.ndarray) -> None:
     """The formula on numpy columns: one block of states."""
     q = cols[0]
-    if wide:
+    if not (np.abs(q[:, :2]) <= F.LIMIT).all():
         (s1, c1), (s2, c2) = _sincos_wide(q[:, 0]), _sincos_wide(q[:, 1])
         t = F.angles_of(s1, c1, s2, c2)
     else:

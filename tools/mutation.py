@@ -2,8 +2,9 @@
 
 Each mutant is the repository with one small change:
 
-- ``pelican_pin/analytic.py`` and ``pelican_pin/_kernels.py`` (the closed-form kernels the
-  analytic face evaluates), by their syntax trees: every arithmetic operator flipped
+- ``pelican_pin/formulas.py`` (the closed form, each formula once, and its sine and cosine) and
+  ``pelican_pin/analytic.py`` (the face: inverse kinematics, singularity test), by their syntax
+  trees: every arithmetic operator flipped
   (``+ <-> -``, ``* <-> /``, ``** -> *``, ``% -> *``, ``// -> /``), every unary minus dropped,
   every numeric literal changed (``0 -> 1``, ``2.0 -> 3.0``, ``0.5 -> 1.0``: ``+1`` from 1 up,
   ``x2`` below), ``sin <-> cos``, and every index ``0 <-> 1`` in a subscript (``q[..., 0]``).
@@ -22,7 +23,11 @@ that cannot change any result (not run; ``--equivalent`` runs them to confirm), 
 those run but excused when they survive. Each entry gives its reason. The repository itself is
 never written to.
 
-Usage: ``python tools/mutation.py [--jobs 2] [--only analytic,kernels,params,urdf] [--list]``
+The tests of a mutant run the no-compile path (``PELICAN_PIN_NO_COMPILE=1``; the compiled loops
+evaluate the same formula functions, and recompiling them for every mutant would take minutes),
+so tests that force ``backend="numba"`` are deselected.
+
+Usage: ``python tools/mutation.py [--jobs 2] [--only formulas,analytic,params,urdf] [--list]``
 (``make mutation``). Exit code 0 when every non-equivalent mutant is killed.
 """
 
@@ -305,26 +310,17 @@ def urdf_mutants(path: str, text: str) -> list[Mutant]:
 
 #: (path, regular expression matched against "source line | change") -> why it cannot be killed.
 EQUIVALENT: list[tuple[str, str, str]] = [
-    # _kernels.py: scratch space and shortcuts that cannot change a number.
+    # formulas.py: constants whose exact value cannot change a number.
     (
-        "pelican_pin/_kernels.py",
-        r"^return self\._view\(\(name, 0\), 1, \(self\._n,\)\) \| `0`: 0 -> 1$",
-        "the cache key of a scratch row: (name, 1) names no other buffer of the same use",
+        "pelican_pin/formulas.py",
+        r"^_ROUND = 6755399441055744\.0 .*\| `6755399441055744\.0`: 6755399441055744\.0 -> 6755399441055745\.0$",
+        "any number in [2^52, 2^53) whose ulp is 1 rounds to integers the same way",
     ),
     (
-        "pelican_pin/_kernels.py",
-        r"^return 0\.0, 0\.0, s2, c2, 0\.0, 0\.0 \| `0\.0`: 0\.0 -> 1\.0$",
-        "placeholders of a q2-only quantity: its body never reads them",
-    ),
-    (
-        "pelican_pin/_kernels.py",
-        r"^return s1, c1, 0\.0, 0\.0, s12, c12 \| `0\.0`: 0\.0 -> 1\.0$",
-        "placeholders of a quantity of q1 and q1 + q2: its body never reads sin q2 and cos q2",
-    ),
-    (
-        "pelican_pin/_kernels.py",
-        r"x\[:, 2:4\] \| `4`: 4 -> 5$",
-        "x has 4 columns: x[:, 2:5] is x[:, 2:4]",
+        "pelican_pin/formulas.py",
+        r"^LIMIT = 1\.0e6 \| `1\.0e6`: 1000000\.0 -> 1000001\.0$",
+        "sincos is accurate to 2e6 rad: the limit only picks which accurate sine serves "
+        "angles between 1e6 and 1e6 + 1",
     ),
     # urdf/pelican.urdf: numbers the planar dynamics and the book's point tip cannot see.
     (
@@ -395,18 +391,15 @@ def equivalent_reason(m: Mutant) -> str | None:
 
 _EXISTING = lambda *names: tuple(n for n in names if (ROOT / n).is_file())  # noqa: E731
 
-# The analytic face's tests (test_fast.py: its speed options, when present). The numba backend
-# is left out: every mutant would recompile its loops (minutes); test_fast.py covers it.
-_FACE_TESTS = _EXISTING("tests/test_analytic.py", "tests/test_pin_face.py", "tests/test_fast.py")
-_NO_NUMBA = "not numba"
+# The analytic face's tests, on the no-compile path (see the module docstring).
+_FACE_TESTS = _EXISTING(
+    "tests/test_analytic.py", "tests/test_pin_face.py", "tests/test_fast.py",
+    "tests/test_formulas.py",
+)  # fmt: skip
+_NO_NUMBA = "not numba and not compiled and not precompile and not compiles"
 TARGETS = [
+    Target("formulas", "pelican_pin/formulas.py", python_mutants, _FACE_TESTS, _NO_NUMBA),
     Target("analytic", "pelican_pin/analytic.py", python_mutants, _FACE_TESTS, _NO_NUMBA),
-    # The block kernels the analytic face evaluates (when the face is built on them).
-    *(
-        [Target("kernels", "pelican_pin/_kernels.py", python_mutants, _FACE_TESTS, _NO_NUMBA)]
-        if (ROOT / "pelican_pin" / "_kernels.py").is_file()
-        else []
-    ),
     Target("params", "pelican_pin/params.py", params_mutants, _EXISTING("tests/test_analytic.py")),
     Target(
         "urdf",
@@ -494,6 +487,7 @@ class Worker:
         )
         env["PYTHONDONTWRITEBYTECODE"] = "1"  # never reuse bytecode of another mutant
         env["PYTHONHASHSEED"] = "0"
+        env["PELICAN_PIN_NO_COMPILE"] = "1"  # the numpy path: no recompilation per mutant
         for var in ("OMP_NUM_THREADS", "OPENBLAS_NUM_THREADS", "MKL_NUM_THREADS"):
             env[var] = "1"
         return env
