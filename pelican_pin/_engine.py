@@ -5,7 +5,7 @@ plain arithmetic, :func:`pelican_pin.formulas.sincos`, in both):
 
 - **compiled** (:mod:`pelican_pin._numba`): one numba loop per quantity over the flat batch,
   compiled on first use and cached on disk;
-- **numpy** (no compilation): the formula on numpy columns, in blocks of :data:`BLOCK` states
+- **numpy** (no compilation): the formula on numpy columns, in blocks of :data:`NUMPY_BLOCK` states
   (bounded scratch memory). It is also the reference the compiled path is tested against, and
   the path for angles beyond :data:`~pelican_pin.formulas.LIMIT`, where numpy's own sine and
   cosine are used.
@@ -42,8 +42,10 @@ from .quantities import Quantity
 __all__ = ["BACKENDS", "BLOCK", "CALL_COST", "COMPILE_WORK", "compile_now", "evaluate"]
 
 BACKENDS = ("auto", "numba", "numpy")
-#: States per block of the numpy path (and per thread task): its temporaries stay in cache.
+#: States per thread task (whole blocks of this size).
 BLOCK = 16384
+#: States per block of the numpy path: its temporaries (~30 arrays) stay in the L2 cache.
+NUMPY_BLOCK = 4096
 #: Numpy work (in states) after which a quantity is compiled: ~0.1-0.2 s of numpy time.
 COMPILE_WORK = 1_000_000
 #: The overhead of one numpy-path call, counted as this many states (~30 µs).
@@ -213,8 +215,8 @@ def _run(qty, k, vec, flats, flat_out, n, workers, backend) -> None:
     cols = [f.reshape(n, s) for f, s in zip(flats, sizes)]
 
     def blocks(i0: int, i1: int) -> int:
-        for b0 in range(i0, i1, BLOCK):
-            b1 = min(i1, b0 + BLOCK)
+        for b0 in range(i0, i1, NUMPY_BLOCK):
+            b1 = min(i1, b0 + NUMPY_BLOCK)
             _numpy_block(qty, k, [c[b0:b1] for c in cols], out2[b0:b1])
         return 0
 

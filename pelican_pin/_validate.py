@@ -33,7 +33,9 @@ def as_float_array(name: str, value: Any) -> np.ndarray:
         )
         raise PelicanError(f"{name} must hold real numbers (int or float), got a {what} array")
     arr = arr.astype(np.float64, copy=False)
-    if not np.isfinite(arr).all():
+    # The sum is finite when every entry is (no temporary array); if not, look entry by entry
+    # (finite entries may still overflow the sum).
+    if not np.isfinite(arr.sum()) and not np.isfinite(arr).all():
         raise PelicanError(f"{name} contains NaN or inf; every entry must be finite")
     return arr
 
