@@ -139,18 +139,18 @@ def angles_of(s1: Any, c1: Any, s2: Any, c2: Any) -> Angles:
     return Angles(s1, c1, s2, c2, s1 * c2 + c1 * s2, c1 * c2 - s1 * s2)
 
 
-# --- kinematics (5.1), (5.2) ---------------------------------------------------------------------
+# --- kinematics (Sect. 5.1, 5.2) ------------------------------------------------------------------
 
 
 def fk(k: Combinations, t: Angles) -> tuple[Any, Any]:
-    """Direct kinematics (5.1): the tip ``x = l1 sin q1 + l2 sin(q1+q2)``, ``y = -l1 cos q1 - l2 cos(q1+q2)``."""
+    """Direct kinematics (Sect. 5.1): the tip ``x = l1 sin q1 + l2 sin(q1+q2)``, ``y = -l1 cos q1 - l2 cos(q1+q2)``."""
     x = k.l1 * t.s1 + k.l2 * t.s12
     y = -k.l1 * t.c1 - k.l2 * t.c12
     return x, y
 
 
 def jacobian(k: Combinations, t: Angles) -> tuple[Any, Any, Any, Any]:
-    """Analytic Jacobian ``J(q) = ∂φ/∂q`` (5.2)."""
+    """Analytic Jacobian ``J(q) = ∂φ/∂q`` (Sect. 5.1)."""
     J11 = k.l1 * t.c1 + k.l2 * t.c12
     J12 = k.l2 * t.c12
     J21 = k.l1 * t.s1 + k.l2 * t.s12
@@ -159,7 +159,7 @@ def jacobian(k: Combinations, t: Angles) -> tuple[Any, Any, Any, Any]:
 
 
 def jacobian_dot(k: Combinations, t: Angles, dq: tuple[Any, Any]) -> tuple[Any, Any, Any, Any]:
-    """``J̇(q, q̇)``, the time derivative of (5.2), so that ``ẍ = J̇ q̇ + J q̈``."""
+    """``J̇(q, q̇)``, the time derivative of ``J``, so that ``ẍ = J̇ q̇ + J q̈``."""
     dq1, dq2 = dq
     dq12 = dq1 + dq2
     Jd11 = -k.l1 * t.s1 * dq1 - k.l2 * t.s12 * dq12
