@@ -28,7 +28,8 @@ import umsgpack  # meshcat's own dependency: decodes the page's drawing commands
 
 import book
 from pelican_pin import PelicanError, PelicanParams, viz
-from pelican_pin.urdf import COLORS
+from pelican_pin.cli import main
+from pelican_pin.urdf import COLORS, GEOMETRY
 
 VISUALS = ("base_link_0", "link1_0", "link2_0", "link2_1", "tip_0")  # Pinocchio: <link>_<index>
 Q = np.array([math.pi / 4, math.pi / 3])
@@ -54,6 +55,46 @@ def visible(cmds: list[dict], path: str) -> bool:
     ]
     assert values, f"no visibility set on {path}"
     return bool(values[-1])
+
+
+def camera_of(cmds: list[dict]) -> tuple[np.ndarray, float, float]:
+    """(book-plane point looked at, distance from the plane, vertical field of view in deg).
+
+    meshcat's camera looks at the world origin from ``position [0, 0, d]`` in its rotated
+    frame; a look at another point is a shift of the arm's node by minus that point.
+    """
+
+    def last(prop: str, default):
+        values = [
+            c["value"]
+            for c in cmds
+            if c["type"] == "set_property"
+            and c["path"] == "/Cameras/default/rotated/<object>"
+            and c["property"] == prop
+        ]
+        return values[-1] if values else default
+
+    shifts = [c for c in cmds if c["type"] == "set_transform" and c["path"] == "/meshcat/pelican"]
+    shift = last_transform(cmds, "/meshcat/pelican") if shifts else np.eye(4)
+    assert np.allclose(shift[:3, :3], np.eye(3)) and shift[1, 3] == 0.0  # in the book plane
+    center = -shift[[0, 2], 3]  # world (x, z) is book (x, y)
+    position = last("position", None)
+    assert position is not None and position[:2] == [0.0, 0.0]
+    return center, float(position[2]), float(last("fov", 75.0))
+
+
+def arm_box(q: np.ndarray, l1: float = book.L1, l2: float = book.L2) -> np.ndarray:
+    """Book-plane box [xmin, xmax, ymin, ymax] of the drawn arm at q: motors, bars, tip ball."""
+    g = GEOMETRY
+    elbow, tip = book_point(q, l1)[[0, 2]], book_point(q, l1, l2)[[0, 2]]
+    discs = [
+        (np.zeros(2), g["shoulder_motor_radius"]),
+        (elbow, g["elbow_motor_radius"]),
+        (tip, g["tip_radius"]),
+    ]
+    lo = np.min([c - r for c, r in discs], 0)
+    hi = np.max([c + r for c, r in discs], 0)
+    return np.array([lo[0], hi[0], lo[1], hi[1]])
 
 
 def book_point(q: np.ndarray, along1: float, along2: float = 0.0) -> np.ndarray:
@@ -269,6 +310,108 @@ def test_variant_arm_is_drawn_with_its_own_lengths(tmp_path):
     assert np.allclose(tip[:3, 3], book_point(Q, 0.4, 0.2), atol=1e-12)
 
 
+# --- framing, the control panel, stills of a trajectory ---------------------------------------
+
+
+def test_workspace_framing_is_tight(still_page):
+    """The disc the arm sweeps spans the picture's height (at 1 m it filled a quarter of it)."""
+    center, d, fov = camera_of(commands(still_page))
+    assert center.tolist() == [0.0, 0.0] and fov == viz.FIELD_OF_VIEW == 75.0
+    assert d == viz.DEFAULT_DISTANCE
+    half = d * math.tan(math.radians(fov / 2))  # the picture's half-height in the book plane
+    reach = book.L1 + book.L2 + GEOMETRY["tip_radius"]
+    assert reach / half > 0.9
+    # Nothing is cut: the tip ball's rim, nearer the camera by its radius, still fits.
+    assert reach * d / (d - GEOMETRY["tip_radius"]) < half
+
+
+def test_workspace_framing_follows_the_arm(tmp_path):
+    p = PelicanParams(l1=0.4, l2=0.2, lc1=0.15, lc2=0.05)
+    page = viz.export_html(tmp_path / "variant.html", q=Q, params=p)
+    _, d, fov = camera_of(commands(page.read_text(encoding="utf-8")))
+    half = d * math.tan(math.radians(fov / 2))
+    assert 0.9 < (0.4 + 0.2 + GEOMETRY["tip_radius"]) / half < 1.0
+
+
+def bars_box(q: np.ndarray) -> np.ndarray:
+    """Book-plane box of the two link bars (width GEOMETRY["link_width"]) at q."""
+    w = GEOMETRY["link_width"] / 2
+    ends = [(np.zeros(2), book_point(q, book.L1)[[0, 2]])]
+    ends.append((ends[0][1], book_point(q, book.L1, book.L2)[[0, 2]]))
+    corners = []
+    for a, b in ends:
+        n = np.array([-(b - a)[1], (b - a)[0]]) / np.linalg.norm(b - a) * w
+        corners += [a + n, a - n, b + n, b - n]
+    c = np.array(corners)
+    return np.array([c[:, 0].min(), c[:, 0].max(), c[:, 1].min(), c[:, 1].max()])
+
+
+@pytest.mark.parametrize("q", [(math.pi / 4, math.pi / 3), (0.0, 0.0), (-2.0, 1.2)])
+def test_fit_framing_fills_the_picture_with_the_arm(tmp_path, q):
+    q = np.array(q)
+    page = viz.export_html(tmp_path / "fit.html", q=q, framing="fit", aspect=4 / 3)
+    cmds = commands(page.read_text(encoding="utf-8"))
+    center, d, fov = camera_of(cmds)
+    assert fov == viz.FIT_FIELD_OF_VIEW
+    a, b = arm_box(q), bars_box(q)
+    box = np.array([min(a[0], b[0]), max(a[1], b[1]), min(a[2], b[2]), max(a[3], b[3])])
+    # Centred on what is drawn (the rims are sampled at 32 points: < 0.3 mm off)...
+    assert np.allclose(center, [(box[0] + box[1]) / 2, (box[2] + box[3]) / 2], atol=1e-3)
+    half_h = d * math.tan(math.radians(fov / 2))
+    fill = max((box[1] - box[0]) / 2 / (half_h * 4 / 3), (box[3] - box[2]) / 2 / half_h)
+    # ... and filling it, up to the margin (5 %) and the perspective of the motor faces.
+    assert 0.85 < fill < 1.0
+    # The placements themselves are unchanged: the camera is aimed, the arm is not moved.
+    tip = last_transform(cmds, "/meshcat/pelican/visuals/tip_0")
+    assert np.allclose(tip[:3, 3], book_point(q, book.L1, book.L2), atol=1e-12)
+
+
+def test_fit_framing_of_an_animation_holds_every_pose(tmp_path):
+    t = np.linspace(0.0, 1.0, 11)
+    q = np.stack([np.linspace(-1.5, 1.5, 11), np.zeros(11)], -1)  # a swing from left to right
+    page = viz.export_html(tmp_path / "swing.html", t, q, framing="fit")
+    center, d, fov = camera_of(commands(page.read_text(encoding="utf-8")))
+    half_w = d * math.tan(math.radians(fov / 2)) * 4 / 3
+    reach = (book.L1 + book.L2) * math.sin(1.5) + GEOMETRY["tip_radius"]
+    assert abs(center[0]) < 1e-3 and 0.8 < reach / half_w < 1.0  # both ends of the swing
+
+
+def test_controls_can_be_hidden(tmp_path, still_page):
+    style = ".dg { display: none !important; }"
+    assert style not in still_page  # shown by default in an exported page
+    hidden = viz.export_html(tmp_path / "bare.html", q=Q, controls=False).read_text("utf-8")
+    assert style in hidden[: hidden.index("</head>")]
+    assert len(commands(hidden)) == len(commands(still_page))
+    assert viz.hide_controls(viz.hide_controls("<head></head>")).count(style) == 1
+    with pytest.raises(PelicanError, match="controls"):
+        viz.export_html(tmp_path / "x.html", q=Q, controls="no")
+
+
+def test_still_of_a_trajectory_at_a_time(tmp_path):
+    t = np.linspace(0.0, 2.0, 11)
+    q = np.stack([np.sin(t), 0.5 * t], -1)
+    page = viz.export_html(tmp_path / "at.html", t, q, time=1.3).read_text(encoding="utf-8")
+    cmds = commands(page)
+    assert not [c for c in cmds if c["type"] == "set_animation"]  # a still
+    at = np.array([np.interp(1.3, t, q[:, 0]), np.interp(1.3, t, q[:, 1])])
+    assert np.allclose(viz.pose_at(t, q, 1.3), at, atol=1e-15)
+    tip = last_transform(cmds, "/meshcat/pelican/visuals/tip_0")
+    assert np.allclose(tip[:3, 3], book_point(at, book.L1, book.L2), atol=1e-12)
+    assert "/meshcat/pelican/path" in {c["path"] for c in cmds if c["type"] == "set_object"}
+    assert np.array_equal(viz.pose_at(t, q, 2.0), q[-1])
+    assert np.array_equal(viz.pose_at(t, q, 0.0), q[0])
+    with pytest.raises(PelicanError, match="outside the trajectory"):
+        viz.pose_at(t, q, 2.5)
+    with pytest.raises(PelicanError, match="one number"):
+        viz.pose_at(t, q, [1.0, 2.0])
+    with pytest.raises(PelicanError, match="needs a trajectory"):
+        viz.export_html(tmp_path / "x.html", q=Q, time=1.0)
+    with pytest.raises(PelicanError, match="framing"):
+        viz.export_html(tmp_path / "x.html", q=Q, framing="tight")
+    with pytest.raises(PelicanError, match="aspect"):
+        viz.export_html(tmp_path / "x.html", q=Q, aspect=0)
+
+
 # --- the live viewer and its server ---------------------------------------------------------
 
 
@@ -456,6 +599,172 @@ def test_cli_animate_rejects_bad_options(argv, tmp_path, monkeypatch):
     pytest.importorskip("pelican_pin.trajectory")
     assert main(argv) == 2
     assert not (tmp_path / "x.html").exists()
+
+
+@pytest.fixture(scope="module")
+def saved_runs(tmp_path_factory) -> dict:
+    """A single and a batched closed-loop run (0.5 s), saved as by `simulate --out`."""
+    sim = pytest.importorskip("pelican_pin.sim")
+    from pelican_pin.control import PDGravity
+
+    folder = tmp_path_factory.mktemp("runs")
+    pd = PDGravity(kp=30.0, kv=[7.0, 3.0], qd=[0.5, 0.3])
+    one = sim.simulate(pd, q0=[0.0, 0.0], dq0=[0.0, 0.0], t_final=0.5)
+    two = sim.simulate(pd, q0=[[0.0, 0.0], [1.0, -0.5]], dq0=[0.0, 0.0], t_final=0.5)
+    one.save_npz(folder / "one.npz")
+    two.save_npz(folder / "two.npz")
+    return {"one": (folder / "one.npz", one), "two": (folder / "two.npz", two)}
+
+
+def tip_keys(cmds: list[dict]) -> tuple[np.ndarray, np.ndarray]:
+    (anim,) = [c for c in cmds if c["type"] == "set_animation"]
+    clip = {a["path"]: a["clip"] for a in anim["animations"]}["/meshcat/pelican/visuals/tip_0"]
+    keys = {tr["name"]: tr for tr in clip["tracks"]}[".position"]["keys"]
+    return np.array([k["time"] for k in keys]) / clip["fps"], np.array([k["value"] for k in keys])
+
+
+def test_cli_animate_plays_a_saved_simulation(saved_runs, tmp_path, capsys):
+    path, run = saved_runs["one"]
+    out = tmp_path / "run.html"
+    assert main(["animate", "--from", str(path), "--out", str(out), "--fps", "20"]) == 0
+    assert "wrote" in capsys.readouterr().out
+    cmds = commands(out.read_text(encoding="utf-8"))
+    times, tips = tip_keys(cmds)
+    t, q = np.asarray(run.t), np.asarray(run.q)
+    assert np.allclose(times, np.linspace(0.0, 0.5, 11), atol=1e-9)  # resampled at 20 fps
+    at = np.stack([np.interp(times, t, q[:, k]) for k in range(2)], -1)
+    assert np.allclose(tips, book_point(at, book.L1, book.L2), atol=1e-12)
+    (line,) = [
+        c for c in cmds if c["type"] == "set_object" and c["path"] == "/meshcat/pelican/path"
+    ]
+    buf = line["object"]["geometries"][0]["data"]["attributes"]["position"]
+    points = np.frombuffer(buf["array"].data, dtype=np.float32).reshape(-1, 3)
+    assert np.allclose(points, book_point(q, book.L1, book.L2), atol=1e-6)  # the path: every step
+
+
+def test_cli_animate_picks_one_run_of_a_batch(saved_runs, tmp_path, capsys):
+    path, run = saved_runs["two"]
+    out = tmp_path / "second.html"
+    assert main(["animate", "--from", str(path), "--out", str(out)]) == 2
+    assert "--run" in capsys.readouterr().err and not out.exists()
+    assert main(["animate", "--from", str(path), "--out", str(out), "--run", "2"]) == 2
+    assert main(["animate", "--from", str(path), "--out", str(out), "--run", "1"]) == 0
+    times, tips = tip_keys(commands(out.read_text(encoding="utf-8")))
+    t, q = np.asarray(run.t), np.asarray(run.q)[:, 1]
+    at = np.stack([np.interp(times, t, q[:, k]) for k in range(2)], -1)
+    assert np.allclose(tips, book_point(at, book.L1, book.L2), atol=1e-12)
+
+
+def _no_work(*args, **kwargs):
+    raise AssertionError("the work started before the output path was checked")
+
+
+@pytest.mark.parametrize(
+    "argv",
+    [
+        ["animate", "--from", "run.npz"],
+        ["animate", "--t-final", "2"],
+        ["picture", "--q", "0.5", "1.0"],
+        ["picture", "--reference", "--time", "1.2"],
+    ],
+    ids=["animate-from", "animate", "picture", "picture-time"],
+)
+def test_cli_output_into_a_missing_folder_fails_first(argv, tmp_path, monkeypatch, capsys):
+    for name in ("_page", "_recording", "_chromium", "_render", "Viewer"):
+        monkeypatch.setattr(viz, name, _no_work)
+    monkeypatch.chdir(tmp_path)
+    assert main([*argv, "--out", os.path.join("missing", "out.file")]) == 2
+    err = capsys.readouterr().err
+    assert "does not exist" in err and "missing" in err, err
+    assert not our_servers()
+
+
+def test_pages_are_written_atomically(tmp_path, monkeypatch):
+    out = tmp_path / "page.html"
+    out.write_text("the old page", encoding="utf-8")
+    # A page that cannot be encoded fails while writing: the old file must survive whole.
+    monkeypatch.setattr(viz.Viewer, "static_html", lambda self, **kw: "<html>\ud800</html>")
+    with pytest.raises(UnicodeEncodeError):
+        viz.export_html(out, q=Q)
+    assert out.read_text(encoding="utf-8") == "the old page"
+    assert [p.name for p in tmp_path.iterdir()] == ["page.html"]  # no temporary file left
+
+
+def _fake_chromium(monkeypatch) -> dict:
+    """Photograph nothing: record the page and the size Chromium would have been given."""
+    seen: dict = {}
+
+    def render(exe, page, size, budget_ms, timeout):
+        seen.update(page=page.read_text(encoding="utf-8"), size=size)
+        return b"\x89PNG not really"
+
+    monkeypatch.setattr(viz, "find_chromium", lambda: "/nonexistent/chromium")
+    monkeypatch.setattr(viz, "_render", render)
+    return seen
+
+
+def test_cli_picture_of_a_pose(tmp_path, monkeypatch, capsys):
+    seen = _fake_chromium(monkeypatch)
+    out = tmp_path / "arm.png"
+    argv = ["picture", "--q", "0.5", "1.0", "--out", str(out), "--size", "640", "480"]
+    assert main(argv) == 0
+    assert "wrote" in capsys.readouterr().out
+    assert out.read_bytes() == b"\x89PNG not really" and seen["size"] == (640, 480)
+    cmds = commands(seen["page"])
+    tip = last_transform(cmds, "/meshcat/pelican/visuals/tip_0")
+    assert np.allclose(tip[:3, 3], book_point(np.array([0.5, 1.0]), book.L1, book.L2), atol=1e-12)
+    assert ".dg { display: none" in seen["page"]  # no control panel in a picture
+    assert camera_of(cmds)[2] == viz.FIT_FIELD_OF_VIEW  # the arm fills it
+    assert not our_servers()
+
+
+def test_cli_picture_at_a_time(saved_runs, tmp_path, monkeypatch):
+    trajectory = pytest.importorskip("pelican_pin.trajectory")
+    seen = _fake_chromium(monkeypatch)
+    out = tmp_path / "at.png"
+    assert main(["picture", "--reference", "--time", "1.2", "--out", str(out)]) == 0
+    tip = last_transform(commands(seen["page"]), "/meshcat/pelican/visuals/tip_0")
+    qd = trajectory.reference(np.array([1.2]))[0][0]
+    assert np.allclose(tip[:3, 3], book_point(qd, book.L1, book.L2), atol=1e-12)
+    path, run = saved_runs["two"]
+    argv = ["picture", "--from", str(path), "--run", "1", "--time", "0.25", "--out", str(out)]
+    assert main([*argv, "--framing", "workspace"]) == 0
+    cmds = commands(seen["page"])
+    t, q = np.asarray(run.t), np.asarray(run.q)[:, 1]
+    at = np.array([np.interp(0.25, t, q[:, k]) for k in range(2)])
+    tip = last_transform(cmds, "/meshcat/pelican/visuals/tip_0")
+    assert np.allclose(tip[:3, 3], book_point(at, book.L1, book.L2), atol=1e-12)
+    assert camera_of(cmds)[1:] == (viz.DEFAULT_DISTANCE, 75.0)
+
+
+@pytest.mark.parametrize(
+    ("argv", "match"),
+    [
+        (["--q", "0", "0", "--time", "1"], "need a trajectory"),
+        (["--reference", "--time", "11"], "outside the trajectory"),
+        (["--reference", "--run", "1"], "--from"),
+        (["--q", "nan", "0"], "NaN"),
+        (["--size", "0", "600"], "size"),
+        (["--from", "no-such-run.npz"], "no-such-run.npz"),
+    ],
+)
+def test_cli_picture_rejects_bad_options(argv, match, tmp_path, monkeypatch, capsys):
+    _fake_chromium(monkeypatch)
+    monkeypatch.chdir(tmp_path)
+    assert main(["picture", *argv, "--out", "x.png"]) == 2
+    assert re.search(match, capsys.readouterr().err)
+    assert not (tmp_path / "x.png").exists()
+    assert not our_servers()
+
+
+def test_picture_needs_chromium_and_says_so_first(tmp_path, monkeypatch, capsys):
+    monkeypatch.setattr(viz, "find_chromium", lambda: None)
+    monkeypatch.setattr(viz, "Viewer", _no_work)
+    assert main(["picture", "--out", str(tmp_path / "arm.png")]) == 2
+    assert "no Chromium" in capsys.readouterr().err
+    with pytest.raises(PelicanError, match="no Chromium"):
+        viz.picture(tmp_path / "arm.png", q=Q)
+    assert not (tmp_path / "arm.png").exists()
 
 
 # --- bad input: PelicanError before any server starts ---------------------------------------
