@@ -122,7 +122,9 @@ def test_each_formula_gives_the_same_numbers_on_floats_and_on_arrays(name):
         vs = [(cols[0][2], cols[0][3])] if len(cols[0]) == 4 else []
         return vs + [(c[0], c[1]) for c in cols[1:]]
 
-    batch = qty.formula(k, formulas.angles(args[0][:, 0], args[0][:, 1]), *vectors([a.T for a in args]))
+    batch = qty.formula(
+        k, formulas.angles(args[0][:, 0], args[0][:, 1]), *vectors([a.T for a in args])
+    )
     batch = np.broadcast_arrays(*np.atleast_1d(*batch)) if qty.ncomp > 1 else [batch]
     for i in (0, 17, 49):
         one = [a[i].tolist() for a in args]
@@ -133,3 +135,27 @@ def test_each_formula_gives_the_same_numbers_on_floats_and_on_arrays(name):
         np.testing.assert_array_equal(
             np.reshape(got, qty.shape), getattr(A, name)(*[a[i] for a in args], backend="numpy")
         )
+
+
+def test_at_rest_and_with_a_still_elbow_torque_is_the_book_s():
+    """q̇ = 0 (and q̇2 = 0 alone): exact zeros in the velocity terms must stay zeros."""
+    rng = np.random.default_rng(3)
+    q = rng.uniform(-3, 3, (200, 2))
+    ddq = rng.uniform(-20, 20, (200, 2))
+    s1, s2, c2 = np.sin(q[:, 0]), np.sin(q[:, 1]), np.cos(q[:, 1])
+    s12 = np.sin(q[:, 0] + q[:, 1])
+    m11 = book.M1 * book.LC1**2 + book.M2 * (book.L1**2 + book.LC2**2 + 2 * book.L1 * book.LC2 * c2) + book.I1 + book.I2  # fmt: skip
+    m12 = book.M2 * (book.LC2**2 + book.L1 * book.LC2 * c2) + book.I2
+    m22 = book.M2 * book.LC2**2 + book.I2
+    g2 = book.M2 * book.LC2 * book.G * s12
+    g1 = (book.M1 * book.LC1 + book.M2 * book.L1) * book.G * s1 + g2
+    h = book.M2 * book.L1 * book.LC2 * s2
+    for dq1 in (0.0, 2.5):
+        dq = np.stack([np.full(200, dq1), np.zeros(200)], -1)  # q̇2 = 0
+        want = np.stack(
+            [m11 * ddq[:, 0] + m12 * ddq[:, 1] + g1, m12 * ddq[:, 0] + m22 * ddq[:, 1] + h * dq1**2 + g2],
+            -1,
+        )  # fmt: skip
+        for backend in ("numpy", "numba"):
+            got = A.torque(q, dq, ddq, backend=backend)
+            np.testing.assert_allclose(got, want, rtol=0, atol=1e-12)

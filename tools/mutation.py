@@ -318,6 +318,16 @@ EQUIVALENT: list[tuple[str, str, str]] = [
     ),
     (
         "pelican_pin/formulas.py",
+        r"^(sin|cos)_x = .* \| `\((s|c) \* even .*`: \* -> /$",
+        "the quadrant's sign factor is exactly +1 or -1: dividing by it is multiplying by it",
+    ),
+    (
+        "pelican_pin/formulas.py",
+        r"^n2 = C21 \* dq1 \+ C22 \* dq2 \+ g2 \| `C21 \* dq1 \+ C22 \* dq2`: \+ -> -$",
+        "C22 = 0 exactly (the Christoffel C of the Pelican): adding or subtracting 0 q̇2 is one",
+    ),
+    (
+        "pelican_pin/formulas.py",
         r"^LIMIT = 1\.0e6 \| `1\.0e6`: 1000000\.0 -> 1000001\.0$",
         "sincos is accurate to 2e6 rad: the limit only picks which accurate sine serves "
         "angles between 1e6 and 1e6 + 1",
