@@ -19,7 +19,11 @@ EXTRAS = {
     "matplotlib": "plot",
     "scipy": "sim",
     "mujoco": "sim",
-    "numba": "fast",
+    "sympy": "symbolic",
+    "dask": "dask",
+    "distributed": "dask",
+    "pybullet": "consumers",
+    "pydrake": "consumers",
 }
 
 

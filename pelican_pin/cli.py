@@ -19,14 +19,24 @@ _CLI_MODULES = ("verify", "trajectory", "viz", "sim")
 
 
 def _urdf_command(args: argparse.Namespace) -> int:
+    from ._io import output_path, write_text
+    from .params import STANDARD_GRAVITY, parse_params
     from .urdf import urdf_string
 
-    text = urdf_string()
-    if args.out == "-":
+    out = None if args.out == "-" else output_path(args.out, "URDF file (--out)")
+    params = parse_params(args.params)
+    if params.g != STANDARD_GRAVITY:
+        print(
+            f"pelican-pin urdf: note: g = {params.g:g} is not written: a URDF carries no gravity "
+            "(every consumer applies its own, -9.81 z by default); give it to verify or simulate "
+            "with --params",
+            file=sys.stderr,
+        )
+    text = urdf_string(params)
+    if out is None:
         sys.stdout.write(text)
     else:
-        with open(args.out, "w", encoding="utf-8") as fh:
-            fh.write(text)
+        write_text(out, text, "URDF file (--out)")
         print(f"wrote {args.out}")
     return 0
 
@@ -39,8 +49,24 @@ def build_parser() -> argparse.ArgumentParser:
     parser.add_argument("--version", action="version", version=f"pelican-pin {__version__}")
     sub = parser.add_subparsers(dest="command", metavar="COMMAND")
     sub.required = True
-    p = sub.add_parser("urdf", help="print or write the generated URDF (Table 5.1)")
+    p = sub.add_parser(
+        "urdf",
+        help="print or write the generated URDF (Table 5.1, or another arm with --set)",
+        description="Print or write the URDF generated from Table 5.1, or from Table 5.1 with "
+        "some parameters changed (--set m2=3.0 l1=0.3, or a .json/.toml file of them). The "
+        "file is written atomically; its folder must exist.",
+    )
     p.add_argument("--out", default="-", help="file to write ('-' for standard output)")
+    p.add_argument(
+        "--set",
+        "--params",
+        dest="params",
+        nargs="+",
+        default=None,
+        metavar="NAME=VALUE|FILE",
+        help="change parameters of Table 5.1 (l1 l2 lc1 lc2 m1 m2 I1 I2 g, SI units), or read "
+        "them from a .json/.toml file",
+    )
     p.set_defaults(func=_urdf_command)
     for name in _CLI_MODULES:
         try:

@@ -2,12 +2,26 @@
 
 from __future__ import annotations
 
+import difflib
+import json
 import math
+import os
+from collections.abc import Iterable, Mapping
 from dataclasses import dataclass, fields
+from pathlib import Path
+from typing import Any
 
 from .errors import PelicanError
 
-__all__ = ["PELICAN", "PELICAN_LIMITS", "STANDARD_GRAVITY", "JointLimits", "PelicanParams"]
+__all__ = [
+    "PARAM_NAMES",
+    "PELICAN",
+    "PELICAN_LIMITS",
+    "STANDARD_GRAVITY",
+    "JointLimits",
+    "PelicanParams",
+    "parse_params",
+]
 
 #: Gravity that every URDF consumer (Pinocchio, MuJoCo, ...) applies by default, m/s².
 STANDARD_GRAVITY = 9.81
@@ -86,9 +100,178 @@ class PelicanParams:
         """The parameters as a plain ``{name: value}`` dict."""
         return {f.name: getattr(self, f.name) for f in fields(self)}
 
+    @classmethod
+    def from_mapping(
+        cls, values: Mapping[str, Any], base: PelicanParams | None = None, *, source: str = ""
+    ) -> PelicanParams:
+        """``base`` (Table 5.1 when None) with the fields named in ``values`` changed.
+
+        Values must be real numbers (``int`` or ``float``; strings are not converted). Unknown
+        names, non-numbers and invalid values raise :class:`PelicanError` naming ``source``
+        (e.g. the file they came from) and listing the accepted names.
+        """
+        where = f" in {source}" if source else ""
+        _check_values(values, where)
+        base = PELICAN if base is None else base
+        if not isinstance(base, PelicanParams):
+            raise PelicanError(f"base must be a PelicanParams, got {type(base).__name__}")
+        try:
+            return cls(**{**base.as_dict(), **values})
+        except PelicanError as exc:
+            raise PelicanError(f"{exc}{where}; {_ACCEPTED}") from None
+
+
+#: The names of the fields of :class:`PelicanParams`, in order (Table 5.1).
+PARAM_NAMES: tuple[str, ...] = tuple(f.name for f in fields(PelicanParams))
+_ACCEPTED = (
+    f"accepted names: {', '.join(PARAM_NAMES)} (SI units: m, kg, kg m², m/s²); "
+    "names not given keep their Table 5.1 values"
+)
+_FILE_SUFFIXES = (".json", ".toml")
 
 #: The CICESE Pelican with the values of Table 5.1.
 PELICAN = PelicanParams()
+
+
+def _check_values(values: Any, where: str) -> None:
+    """Names and types only (the values are checked together by :class:`PelicanParams`)."""
+    if not isinstance(values, Mapping):
+        raise PelicanError(
+            f"parameters{where} must be a mapping of names to numbers, got "
+            f"{type(values).__name__}; {_ACCEPTED}"
+        )
+    for name, value in values.items():
+        if name not in PARAM_NAMES:
+            raise PelicanError(
+                f"unknown parameter {name!r}{where}{_did_you_mean(name)}; {_ACCEPTED}"
+            )
+        if isinstance(value, bool) or not isinstance(value, (int, float)):
+            raise PelicanError(
+                f"parameter {name}{where} must be a number, got {value!r} "
+                f"({type(value).__name__}); {_ACCEPTED}"
+            )
+
+
+def _did_you_mean(name: str) -> str:
+    close = difflib.get_close_matches(str(name), PARAM_NAMES, n=1, cutoff=0.5)
+    lower = [n for n in PARAM_NAMES if n.lower() == str(name).lower()]
+    match = lower or close
+    return f" (did you mean {match[0]!r}?)" if match else ""
+
+
+def _read_file(path: Path) -> dict[str, Any]:
+    """The top-level table of a JSON or TOML parameter file."""
+    suffix = path.suffix.lower()
+    if suffix not in _FILE_SUFFIXES:
+        raise PelicanError(
+            f"parameter file {str(path)!r} must end in .json or .toml (a table of "
+            f"NAME = number); {_ACCEPTED}"
+        )
+    try:
+        raw = path.read_bytes()
+    except OSError as exc:
+        raise PelicanError(f"cannot read parameter file {str(path)!r}: {exc}") from exc
+    try:
+        if suffix == ".json":
+            data = json.loads(raw.decode("utf-8"))
+        else:
+            try:
+                import tomllib
+            except ModuleNotFoundError:  # Python 3.10
+                try:
+                    import tomli as tomllib  # type: ignore[no-redef]
+                except ModuleNotFoundError:
+                    raise PelicanError(
+                        f"reading {str(path)!r} needs Python >= 3.11 (tomllib) or the tomli "
+                        "package; or give a .json file or NAME=VALUE pairs"
+                    ) from None
+            data = tomllib.loads(raw.decode("utf-8"))
+    except (ValueError, UnicodeDecodeError) as exc:  # JSONDecodeError and TOMLDecodeError
+        raise PelicanError(f"malformed parameter file {str(path)!r}: {exc}") from exc
+    if not isinstance(data, dict):
+        raise PelicanError(
+            f"parameter file {str(path)!r} must hold one table of NAME: number, got "
+            f"{type(data).__name__}; {_ACCEPTED}"
+        )
+    return data
+
+
+def _read_pairs(text: str) -> dict[str, Any]:
+    """``"m2=3.0 l1=0.3"`` (or comma-separated) -> ``{"m2": 3.0, "l1": 0.3}``."""
+    out: dict[str, Any] = {}
+    for pair in text.replace(",", " ").split():
+        name, sep, value = pair.partition("=")
+        name, value = name.strip(), value.strip()
+        if not sep or not name:
+            raise PelicanError(
+                f"{pair!r} is not NAME=VALUE (e.g. m2=3.0) nor an existing .json/.toml file; "
+                f"{_ACCEPTED}"
+            )
+        if name in out:
+            raise PelicanError(f"parameter {name} is given twice ({text!r})")
+        try:
+            out[name] = float(value)
+        except ValueError:
+            raise PelicanError(
+                f"parameter {name}: {value!r} is not a number (in {pair!r}); {_ACCEPTED}"
+            ) from None
+    if not out:
+        raise PelicanError(f"no parameters given ({text!r}); write NAME=VALUE, e.g. m2=3.0")
+    return out
+
+
+def parse_params(
+    spec: str | os.PathLike[str] | Iterable[str] | Mapping[str, Any] | PelicanParams | None,
+    base: PelicanParams | None = None,
+) -> PelicanParams:
+    """An arm from the command line's ``--params`` / ``--set`` or from Python, based on ``base``.
+
+    ``spec`` is None (``base``, Table 5.1 by default), a :class:`PelicanParams` (returned as
+    is), a mapping ``{name: number}``, a path of a ``.json`` or ``.toml`` file holding one
+    table of ``name = number``, a string ``"m2=3.0 l1=0.3"`` (pairs separated by spaces or
+    commas), or a sequence of such file names and pair strings, applied in order. Names not
+    given keep the values of ``base``; a name given twice is an error.
+
+    Raises:
+        PelicanError: an unknown name, a value that is not a number, a missing or malformed
+            file, or values that :class:`PelicanParams` rejects; the message lists the names.
+    """
+    if spec is None:
+        return PELICAN if base is None else base
+    if isinstance(spec, PelicanParams):
+        return spec
+    if isinstance(spec, Mapping):
+        return PelicanParams.from_mapping(spec, base)
+    tokens = [spec] if isinstance(spec, (str, os.PathLike)) else spec
+    try:
+        tokens = list(tokens)
+    except TypeError:
+        raise PelicanError(
+            f"params must be NAME=VALUE pairs, a .json/.toml file, a mapping or a PelicanParams, "
+            f"got {type(spec).__name__}"
+        ) from None
+    values: dict[str, Any] = {}
+    origin: dict[str, str] = {}
+    for token in tokens:
+        if not isinstance(token, (str, os.PathLike)):
+            raise PelicanError(
+                f"params entries must be strings (NAME=VALUE or a file), got {token!r}"
+            )
+        path = Path(token)
+        text = os.fspath(token)
+        if path.is_file() or (path.suffix.lower() in _FILE_SUFFIXES and "=" not in text):
+            if not path.is_file():
+                raise PelicanError(f"parameter file not found: {text!r}")
+            found, where = _read_file(path), text
+        else:
+            found, where = _read_pairs(text), "NAME=VALUE pairs"
+        for name in found:
+            if name in values:
+                raise PelicanError(f"parameter {name} is given twice ({origin[name]} and {where})")
+            origin[name] = where
+        _check_values(found, f" in {where}")
+        values.update(found)
+    return PelicanParams.from_mapping(values, base)
 
 
 @dataclass(frozen=True)

@@ -12,6 +12,17 @@ on the URDF, called per state in a Python loop over the batch). Methods: ``"rk4"
 fixed step), ``"euler"`` (semi-implicit: ``q̇`` first, then ``q`` with the new ``q̇``) and
 ``"dop853"`` (scipy's adaptive 8th order, for reference runs; ``dt`` is then the output grid).
 
+Control: by default the controller is a *continuous-time* law: it is evaluated at every
+stage of every step (four times per RK4 step, at every right-hand side DOP853 asks for), as in
+the book's analysis. ``control_period=T`` makes it *digital* (sample and hold, the way such arms
+run): it is evaluated at ``t = 0, T, 2T, ...`` on the state sampled there, and the torque and the
+derivative of the controller's state are held constant until the next sample (a zero-order
+hold; a controller state such as PID's integral is then updated by forward Euler over each
+period). ``T`` must be a whole number of steps ``dt``.
+
+Divergence: a state that becomes NaN or inf stops the run with a :class:`PelicanError` saying
+when, and suggesting a smaller ``dt``.
+
 Energy: :func:`energy` gives ``E = K + U`` along a run; :func:`power_residual` the balance
 ``E(t) - E(0) - ∫₀ᵗ q̇ᵀ τ ds`` (zero for the exact solution, since ``dE/dt = q̇ᵀ τ``).
 
@@ -21,6 +32,7 @@ The independent cross-check of this simulator in MuJoCo is :mod:`pelican_pin.muj
 from __future__ import annotations
 
 import argparse
+import io
 import json
 import math
 from collections.abc import Callable
@@ -30,10 +42,12 @@ from typing import Any
 
 import numpy as np
 
+from ._extras import require
+from ._io import figure_path, output_path, write_bytes, write_figure
 from ._validate import broadcast_vectors, check_params, positive_time
 from .control import Controller, as_controller
 from .errors import PelicanError
-from .params import PELICAN, PELICAN_LIMITS, JointLimits, PelicanParams
+from .params import PELICAN, PELICAN_LIMITS, JointLimits, PelicanParams, parse_params
 
 __all__ = [
     "BACKENDS",
@@ -108,6 +122,8 @@ class SimResult:
     shape ``(T, *batch, 2)``; ``z`` (controller state) ``(T, *batch, state_dim)`` or None;
     ``qd`` the desired position at ``t`` (broadcastable to ``q``) or None; ``work``
     ``W(t) = ∫₀ᵗ q̇ᵀτ ds`` of the applied torque, integrated with the state, ``(T, *batch)``.
+    ``meta`` holds ``record_every``, ``control_period`` (None: continuous control; else the
+    sample-and-hold period, s) and, for ``"dop853"``, ``rtol`` and ``atol``.
     """
 
     t: np.ndarray
@@ -138,8 +154,11 @@ class SimResult:
         return None if self.qd is None else self.qd - self.q
 
     def save_npz(self, path: str | Path) -> Path:
-        """Write the arrays and the run's settings (JSON in ``meta``) to ``path`` (.npz)."""
-        path = Path(path)
+        """Write the arrays and the run's settings (JSON in ``meta``) to ``path`` (.npz).
+
+        The folder must exist; the file is written atomically (no half-written file).
+        """
+        path = output_path(path, "simulation file")
         arrays: dict[str, np.ndarray] = {
             "t": self.t,
             "q": self.q,
@@ -175,12 +194,12 @@ class SimResult:
             },
             **self.meta,
         }
+        buffer = io.BytesIO()
+        np.savez(buffer, meta=np.array(json.dumps(meta)), **arrays)
         try:
-            with path.open("wb") as fh:
-                np.savez(fh, meta=np.array(json.dumps(meta)), **arrays)
+            return write_bytes(path, buffer.getvalue(), "simulation file")
         except OSError as exc:
-            raise PelicanError(f"cannot write {path}: {exc}") from exc
-        return path
+            raise PelicanError(f"cannot write simulation file {str(path)!r}: {exc}") from exc
 
     @classmethod
     def load_npz(cls, path: str | Path) -> SimResult:
@@ -344,6 +363,7 @@ def simulate(
     model: Any = None,
     *,
     record_every: int = 1,
+    control_period: float | None = None,
     rtol: float = 1e-12,
     atol: float = 1e-12,
     progress: bool = False,
@@ -360,14 +380,21 @@ def simulate(
             the URDF of ``params``; it must describe ``params``, which the energy uses).
         limits: effort limits for the saturation; ``saturate=False`` only monitors them.
         record_every: keep every n-th step (and the last) to save memory on long batches.
+        control_period: None (default): continuous-time control, the controller is evaluated
+            at every stage of the integrator. A number ``T`` (s, a whole number of steps
+            ``dt``): digital control, the controller is sampled at ``t = 0, T, 2T, ...`` and
+            its torque (and state derivative) held until the next sample (zero-order hold).
         progress: show a tqdm progress bar (fixed-step methods).
 
     Returns:
         A :class:`SimResult`; ``result.saturation`` reports the limits' exceedances.
 
     Raises:
-        PelicanError: unknown method or backend, ``dt`` or ``t_final`` not > 0, bad shapes,
-            a controller returning the wrong shape, or a run whose state became non-finite.
+        PelicanError: unknown method or backend, ``dt`` or ``t_final`` not > 0, a
+            ``control_period`` that is not a positive multiple of ``dt``, bad shapes, a
+            controller returning the wrong shape, a run that diverged (its state became NaN
+            or inf: the message gives the time and suggests a smaller ``dt``), or scipy
+            missing for ``"dop853"``.
     """
     if method not in METHODS:
         raise PelicanError(f"unknown method {method!r}; known methods: {', '.join(METHODS)}")
@@ -387,6 +414,9 @@ def simulate(
     for name, tol in (("rtol", rtol), ("atol", atol)):
         if not (isinstance(tol, (int, float)) and math.isfinite(tol) and tol > 0):
             raise PelicanError(f"{name} must be a number > 0, got {tol!r}")
+    hold = _hold_steps(control_period, dt)
+    if method == "dop853":
+        require("scipy", "method 'dop853'")
     ctrl = as_controller(controller)
     q0, dq0 = broadcast_vectors({"q0": q0, "dq0": dq0})
     batch = q0.shape[:-1]
@@ -414,20 +444,25 @@ def simulate(
     monitor = _Monitor(limits, batch)
 
     if method == "dop853":
-        full_q, full_dq, full_z, full_w = _run_dop853(ctrl, fd, clip, q0, dq0, z0, grid, rtol, atol)
+        full_q, full_dq, full_z, full_w, held_u = _run_dop853(
+            ctrl, fd, clip, q0, dq0, z0, grid, rtol, atol, hold, dt
+        )
         traj_q, traj_dq, traj_w = full_q[rec], full_dq[rec], full_w[rec]
         traj_z = full_z[rec] if nz else None
         tau_cmd = np.empty((len(rec), *batch, 2))
         i = 0
         for k in range(len(grid)):  # the monitor sees every grid instant, as for rk4/euler
-            u = ctrl.evaluate(float(grid[k]), full_q[k], full_dq[k], full_z[k] if nz else None)
+            if held_u is not None:
+                u = held_u[k]
+            else:
+                u = ctrl.evaluate(float(grid[k]), full_q[k], full_dq[k], full_z[k] if nz else None)
             monitor.see(float(grid[k]), u)
             if rec[i] == k:
                 tau_cmd[i] = np.broadcast_to(u, (*batch, 2))
                 i += 1
     else:
         traj_q, traj_dq, traj_z, traj_w, tau_cmd = _run_fixed(
-            ctrl, fd, clip, monitor, q0, dq0, z0, grid, rec, method, progress
+            ctrl, fd, clip, monitor, q0, dq0, z0, grid, rec, method, progress, hold, dt
         )
     tau = clip(tau_cmd)
     qd = _desired_at(ctrl, grid[rec], batch)
@@ -448,7 +483,10 @@ def simulate(
         params=params,
         limits=limits,
         controller=repr(ctrl),
-        meta={"record_every": int(record_every)}
+        meta={
+            "record_every": int(record_every),
+            "control_period": _period(hold, dt),
+        }
         | ({"rtol": rtol, "atol": atol} if method == "dop853" else {}),
     )
 
@@ -493,20 +531,73 @@ def _desired_at(ctrl: Controller, times: np.ndarray, batch: tuple[int, ...]) -> 
     return qd.reshape(qd.shape[:1] + (1,) * max(pad, 0) + qd.shape[1:])
 
 
-def _diverged(t: float) -> PelicanError:
+def _hold_steps(control_period: Any, dt: float) -> int | None:
+    """Steps per control period (None: continuous control)."""
+    if control_period is None:
+        return None
+    period = positive_time("control_period", control_period)
+    n = round(period / dt)
+    if n < 1 or abs(n * dt - period) > 1e-9 * period:
+        near = ", ".join(
+            f"{m * dt:g}"
+            for m in sorted({max(1, math.floor(period / dt)), max(1, n), math.ceil(period / dt)})
+        )
+        raise PelicanError(
+            f"control_period must be a whole number of steps dt = {dt:g} s (the torque is "
+            f"held over whole steps), got {period:g} s = {period / dt:.6g} dt; "
+            f"use e.g. {near} s, or None for continuous control"
+        )
+    return n
+
+
+def _period(hold: int | None, dt: float) -> float | None:
+    return None if hold is None else hold * dt
+
+
+class _NonFiniteError(Exception):
+    """A right-hand side met a NaN or inf state (internal; reported by :func:`_diverged`)."""
+
+
+def _finite(*arrays: np.ndarray | None) -> bool:
+    return all(a is None or bool(np.isfinite(a).all()) for a in arrays)
+
+
+def _diverged(t: float, method: str, dt: float, period: float | None = None) -> PelicanError:
+    """The error for a run whose state became NaN or inf near ``t``."""
+    if period is not None:
+        advice = (
+            f"the control period {period:g} s (sample and hold) or the step dt = {dt:g} s is "
+            "too long for this controller: a sampled loop goes unstable when the period is "
+            "long against the closed loop's fastest mode; use a shorter control_period "
+            "(--control-period), a smaller dt (--dt), or lower the controller's gains"
+        )
+    elif method == "dop853":
+        advice = (
+            f"DOP853 adapts its own step (dt = {dt:g} s is only the output grid), so the closed "
+            "loop itself blows up: check the controller's gains and the torque limits, or "
+            "compare with method 'rk4' at a small dt"
+        )
+    else:
+        advice = (
+            f"the step dt = {dt:g} s is too large for this arm and controller: use a smaller "
+            f"dt (e.g. {dt / 10:g} s; --dt on the command line)"
+            + (", or method 'rk4'" if method == "euler" else "")
+            + ", or lower the controller's gains"
+        )
     return PelicanError(
-        f"the simulation diverged: the state became NaN or inf near t = {t:.6g} s; use a "
-        "smaller dt, method 'rk4' or 'dop853', or check the controller's gains"
+        f"the simulation diverged at t = {t:.6g} s (the state became NaN or inf; method "
+        f"{method!r}): {advice}"
     )
 
 
-def _run_fixed(ctrl, fd, clip, monitor, q, dq, z, grid, rec, method, progress):
+def _run_fixed(ctrl, fd, clip, monitor, q, dq, z, grid, rec, method, progress, hold, dt):
     """RK4 or semi-implicit Euler on the augmented state ``(q, q̇, z, W)``.
 
     ``W`` is the work of the applied torque, ``Ẇ = q̇ᵀτ``, integrated with the same method so
     that ``E - E(0) - W`` measures the integrator's energy error alone. Returns the recorded
     ``q``, ``q̇``, ``z``, ``W`` and commanded torque (the first stage of each step is the
-    controller at the grid instant, so nothing is evaluated twice).
+    controller at the grid instant, so nothing is evaluated twice). ``hold``: steps per
+    control period (sample and hold), or None for continuous control.
     """
     batch = q.shape[:-1]
     nz = ctrl.state_dim
@@ -521,12 +612,20 @@ def _run_fixed(ctrl, fd, clip, monitor, q, dq, z, grid, rec, method, progress):
     steps = len(grid) - 1
     w = np.zeros(batch)
 
-    def f(t, q, dq, z):
-        tau_cmd = evaluate(t, q, dq, z)
-        tau = clip(tau_cmd)
-        ddq = fd(q, dq, tau)
+    def sample(t, q, dq, z):
+        return evaluate(t, q, dq, z), (zder(t, q, dq, z) if nz else None)
+
+    def f(t, q, dq, z, held):
+        try:
+            tau_cmd, dz = sample(t, q, dq, z) if held is None else held
+            tau = clip(tau_cmd)
+            ddq = fd(q, dq, tau)
+        except Exception:  # a NaN stage state is divergence, whoever noticed it
+            if _finite(q, dq, z):
+                raise
+            raise _NonFiniteError from None
         pw = dq[..., 0] * tau[..., 0] + dq[..., 1] * tau[..., 1]  # q̇ᵀτ, cheaper than a reduce
-        return ddq, (zder(t, q, dq, z) if nz else None), tau_cmd, pw
+        return ddq, dz, tau_cmd, pw
 
     bar = None
     if progress:
@@ -536,12 +635,15 @@ def _run_fixed(ctrl, fd, clip, monitor, q, dq, z, grid, rec, method, progress):
     chunk = max(1, steps // 100)
     j = 0  # next record slot
     k = 0
+    held = None
     # a diverging run overflows on its way to inf: it is detected and reported, not warned about
     with np.errstate(over="ignore", invalid="ignore"):
         try:
             for k in range(steps):
                 t, h = float(grid[k]), float(grid[k + 1] - grid[k])
-                a1, w1, u1, p1 = f(t, q, dq, z)
+                if hold is not None and k % hold == 0:
+                    held = sample(t, q, dq, z)
+                a1, w1, u1, p1 = f(t, q, dq, z, held)
                 monitor.see(t, u1)
                 if rec[j] == k:
                     out_q[j], out_dq[j], out_u[j], out_w[j] = q, dq, u1, w
@@ -557,89 +659,115 @@ def _run_fixed(ctrl, fd, clip, monitor, q, dq, z, grid, rec, method, progress):
                 else:
                     hh = 0.5 * h
                     v2, zz2 = dq + hh * a1, (z + hh * w1 if nz else None)
-                    a2, w2, _, p2 = f(t + hh, q + hh * dq, v2, zz2)
+                    a2, w2, _, p2 = f(t + hh, q + hh * dq, v2, zz2, held)
                     v3, zz3 = dq + hh * a2, (z + hh * w2 if nz else None)
-                    a3, w3, _, p3 = f(t + hh, q + hh * v2, v3, zz3)
+                    a3, w3, _, p3 = f(t + hh, q + hh * v2, v3, zz3, held)
                     v4, zz4 = dq + h * a3, (z + h * w3 if nz else None)
-                    a4, w4, _, p4 = f(t + h, q + h * v3, v4, zz4)
+                    a4, w4, _, p4 = f(t + h, q + h * v3, v4, zz4, held)
                     h6 = h / 6.0
                     q = q + h6 * (dq + 2.0 * v2 + 2.0 * v3 + v4)
                     dq = dq + h6 * (a1 + 2.0 * a2 + 2.0 * a3 + a4)
                     w = w + h6 * (p1 + 2.0 * p2 + 2.0 * p3 + p4)
                     if nz:
                         z = z + h6 * (w1 + 2.0 * w2 + 2.0 * w3 + w4)
-                if (k + 1) % chunk == 0:
-                    if bar is not None:
-                        bar.update(chunk)
-                    if not (np.isfinite(q).all() and np.isfinite(dq).all()):
-                        raise _diverged(float(grid[k + 1]))
+                if not _finite(q, dq):  # every step: the report gives the time of the blow-up
+                    raise _NonFiniteError
+                if bar is not None and (k + 1) % chunk == 0:
+                    bar.update(chunk)
             t_end = float(grid[steps])
-            u_end = evaluate(t_end, q, dq, z)
+            # with sample and hold, the last sample's torque may still be held at t_final
+            held_at_end = hold is not None and steps % hold
+            u_end = held[0] if held_at_end else evaluate(t_end, q, dq, z)
             monitor.see(t_end, u_end)
-        except PelicanError as exc:
-            finite = np.isfinite(q).all() and np.isfinite(dq).all()
-            if finite or str(exc).startswith("the simulation diverged"):
-                raise
-            raise _diverged(float(grid[k])) from exc
+        except _NonFiniteError:
+            # the step from grid[k] (whose state was finite) produced the NaN or inf
+            raise _diverged(float(grid[k + 1]), method, dt, _period(hold, dt)) from None
         finally:
             if bar is not None:
                 bar.close()
     out_q[j], out_dq[j], out_u[j], out_w[j] = q, dq, u_end, w
     if nz:
         out_z[j] = z
-    if not (np.isfinite(out_q).all() and np.isfinite(out_dq).all()):
-        bad = np.flatnonzero(~np.isfinite(out_q).reshape(n_rec, -1).all(axis=1))
-        raise _diverged(float(grid[rec[bad[0]]]) if bad.size else float(grid[-1]))
     return out_q, out_dq, out_z, out_w, out_u
 
 
-def _run_dop853(ctrl, fd, clip, q0, dq0, z0, grid, rtol, atol):
+def _run_dop853(ctrl, fd, clip, q0, dq0, z0, grid, rtol, atol, hold, dt):
     """scipy's DOP853 on the flattened batch (one shared adaptive step), output at ``grid``.
 
-    The state is ``(q, q̇, z, W)`` per run, ``W`` the work of the applied torque.
+    The state is ``(q, q̇, z, W)`` per run, ``W`` the work of the applied torque. With ``hold``
+    (steps per control period) each period is integrated on its own, the controller's torque
+    and state derivative held at their values at the period's first instant. Returns ``q``,
+    ``q̇``, ``z``, ``W`` at the grid and the held torques at the grid (None if continuous).
     """
     from scipy.integrate import solve_ivp
 
     batch = q0.shape[:-1]
     nz = ctrl.state_dim
     width = 5 + nz
-    last_t = [float("nan")]
+    steps = len(grid) - 1
 
     def unpack(y):
         x = y.reshape(*batch, width)
         return x[..., :2], x[..., 2:4], (x[..., 4 : 4 + nz] if nz else None)
 
-    def rhs(t, y):
-        last_t[0] = t
-        if not np.isfinite(y).all():
-            raise _diverged(t)
+    def sample(t, y):
         q, dq, z = unpack(y)
-        tau = np.broadcast_to(clip(ctrl.evaluate(t, q, dq, z)), (*batch, 2))
+        return ctrl.evaluate(t, q, dq, z), (ctrl.state_derivative(t, q, dq, z) if nz else None)
+
+    def rhs(t, y, held):
+        if not np.isfinite(y).all():
+            raise _NonFiniteError(t)
+        q, dq, _ = unpack(y)
+        tau_cmd, dz = sample(t, y) if held is None else held
+        tau = np.broadcast_to(clip(tau_cmd), (*batch, 2))
         ddq = np.broadcast_to(fd(q, dq, tau), (*batch, 2))
         parts = [dq, ddq]
         if nz:
-            parts.append(np.broadcast_to(ctrl.state_derivative(t, q, dq, z), (*batch, nz)))
+            parts.append(np.broadcast_to(dz, (*batch, nz)))
         parts.append((dq * tau).sum(axis=-1, keepdims=True))
         return np.concatenate(parts, axis=-1).reshape(-1)
 
     w0 = np.zeros((*batch, 1))
-    x0 = np.concatenate([q0, dq0] + ([z0] if nz else []) + [w0], axis=-1).reshape(-1)
-    try:
-        with np.errstate(over="ignore", invalid="ignore"):  # divergence is detected and reported
-            sol = solve_ivp(
-                rhs, (0.0, float(grid[-1])), x0, method="DOP853", t_eval=grid, rtol=rtol, atol=atol
-            )
-    except PelicanError as exc:
-        if np.isfinite(last_t[0]) and not str(exc).startswith("the simulation diverged"):
-            raise _diverged(last_t[0]) from exc
-        raise
-    if not sol.success or sol.y.shape[1] != len(grid):
-        raise PelicanError(f"the DOP853 reference run failed: {sol.message}")
-    x = sol.y.T.reshape(len(grid), *batch, width)
-    if not np.isfinite(x).all():
-        bad = np.flatnonzero(~np.isfinite(x).reshape(len(grid), -1).all(axis=1))[0]
-        raise _diverged(float(grid[bad]))
-    return x[..., :2], x[..., 2:4], (x[..., 4 : 4 + nz] if nz else None), x[..., -1]
+    y = np.concatenate([q0, dq0] + ([z0] if nz else []) + [w0], axis=-1).reshape(-1)
+    period = steps if hold is None else hold
+    x = np.empty((len(grid), y.size))
+    x[0] = y
+    held_u = None if hold is None else np.empty((len(grid), *batch, 2))
+    with np.errstate(over="ignore", invalid="ignore"):  # divergence is detected and reported
+        for s in range(0, steps, period):
+            e = min(s + period, steps)
+            held = None
+            if hold is not None:
+                tau_cmd, dz = sample(float(grid[s]), y)
+                held = (np.broadcast_to(tau_cmd, (*batch, 2)), dz)
+                held_u[s:e] = held[0]
+            try:
+                sol = solve_ivp(
+                    rhs,
+                    (float(grid[s]), float(grid[e])),
+                    y,
+                    method="DOP853",
+                    t_eval=grid[s : e + 1],
+                    rtol=rtol,
+                    atol=atol,
+                    args=(held,),
+                )
+            except _NonFiniteError as exc:
+                raise _diverged(float(exc.args[0]), "dop853", dt, _period(hold, dt)) from None
+            if not sol.success or sol.y.shape[1] != e - s + 1:
+                raise PelicanError(f"the DOP853 reference run failed: {sol.message}")
+            x[s : e + 1] = sol.y.T
+            y = sol.y[:, -1]
+            if not np.isfinite(y).all():
+                bad = np.flatnonzero(~np.isfinite(sol.y).all(axis=0))[0]
+                raise _diverged(float(grid[s + bad]), "dop853", dt, _period(hold, dt))
+    if held_u is not None:
+        if steps % hold:
+            held_u[steps] = held_u[steps - 1]  # the last sample's torque is still held
+        else:
+            held_u[steps] = np.broadcast_to(sample(float(grid[steps]), y)[0], (*batch, 2))
+    x = x.reshape(len(grid), *batch, width)
+    return x[..., :2], x[..., 2:4], (x[..., 4 : 4 + nz] if nz else None), x[..., -1], held_u
 
 
 # --- command line -------------------------------------------------------------------------------
@@ -676,8 +804,26 @@ def register_cli(subparsers: Any) -> None:
     p.add_argument("--method", default="rk4", help=f"one of {', '.join(METHODS)}")
     p.add_argument("--backend", default="analytic", help=f"one of {', '.join(BACKENDS)}")
     p.add_argument("--no-saturation", action="store_true", help="do not clip the torques")
+    p.add_argument(
+        "--control-period",
+        type=float,
+        default=None,
+        metavar="T",
+        help="digital control: sample the controller every T s (a multiple of --dt) and hold "
+        "its torque in between (default: continuous, evaluated at every integrator stage)",
+    )
+    p.add_argument(
+        "--params",
+        nargs="+",
+        default=None,
+        metavar="NAME=VALUE|FILE",
+        help="simulate another arm: Table 5.1 with these changes (e.g. m2=3.0, or a .json/.toml "
+        "file of them)",
+    )
     p.add_argument("--out", metavar="RUN.npz", help="write the run to this .npz file")
-    p.add_argument("--plot", metavar="FIG.png", help="plot positions, errors and torques")
+    p.add_argument(
+        "--plot", metavar="FIG.png", help="plot positions, errors and torques (.png, .pdf, .svg)"
+    )
     p.set_defaults(func=_simulate_command)
 
 
@@ -696,6 +842,13 @@ def _simulate_command(args: argparse.Namespace) -> int:
         raise PelicanError(
             f"unknown controller {args.controller!r}; known controllers: {', '.join(CONTROLLERS)}"
         )
+    # Everything that can fail without simulating is checked first: outputs, extras, params.
+    out = output_path(args.out, "simulation file (--out)") if args.out else None
+    fig = None
+    if args.plot:
+        fig = figure_path(args.plot, "figure (--plot)")
+        require("matplotlib", "simulate --plot")
+    params = parse_params(args.params)
     _, needs_set_point = CONTROLLERS[args.controller]
     if args.qd is not None:
         qd = np.array(args.qd)
@@ -719,10 +872,20 @@ def _simulate_command(args: argparse.Namespace) -> int:
         dt=args.dt,
         method=args.method,
         backend=args.backend,
+        params=params,
         saturate=not args.no_saturation,
+        control_period=args.control_period,
         progress=steps >= 2000,
     )
     print(f"controller: {res.controller}")
+    if args.control_period is None:
+        print("control: continuous (the controller is evaluated at every integrator stage)")
+    else:
+        hold = round(args.control_period / res.dt)
+        print(f"control: sample and hold every {args.control_period:g} s ({hold} steps)")
+    if params != PELICAN:
+        changed = {k: v for k, v in params.as_dict().items() if v != PELICAN.as_dict()[k]}
+        print("arm: Table 5.1 with " + ", ".join(f"{k} = {v:g}" for k, v in changed.items()))
     print(f"{res.steps} steps of {res.dt:g} s ({res.method}, {res.backend} backend)")
     print(f"q(T)   = [{res.q[-1, 0]:+.6f}, {res.q[-1, 1]:+.6f}] rad")
     if res.error is not None:
@@ -730,20 +893,21 @@ def _simulate_command(args: argparse.Namespace) -> int:
         print(f"q~(T)  = [{e[-1, 0]:+.3e}, {e[-1, 1]:+.3e}] rad; max |q~| = {np.abs(e).max():.3e}")
     print(f"max |tau| = [{np.abs(res.tau[:, 0]).max():.3f}, {np.abs(res.tau[:, 1]).max():.3f}] N m")
     print(f"saturation: {res.saturation}")
-    if args.out:
-        print(f"wrote {res.save_npz(args.out)}")
-    if args.plot:
-        print(f"wrote {_plot(res, args.plot)}")
+    if out is not None:
+        print(f"wrote {res.save_npz(out)}")
+    if fig is not None:
+        print(f"wrote {_plot(res, fig)}")
     return 0
 
 
-def _plot(res: SimResult, path: str) -> Path:
-    import matplotlib
+def _plot(res: SimResult, path: str | Path) -> Path:
+    """Positions, errors and torques of a run, written atomically to ``path``."""
+    require("matplotlib", "simulate --plot")
+    # A bare Figure renders with Agg and leaves pyplot's global backend and state alone.
+    from matplotlib.figure import Figure
 
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-
-    fig, axes = plt.subplots(3, 1, figsize=(8, 8), sharex=True)
+    fig = Figure(figsize=(8, 8))
+    axes = fig.subplots(3, 1, sharex=True)
     colours = ("tab:blue", "tab:orange")
     for j, c in enumerate(colours):
         axes[0].plot(res.t, res.q[:, j], color=c, label=f"q{j + 1}")
@@ -766,18 +930,16 @@ def _plot(res: SimResult, path: str) -> Path:
     axes[2].set_xlabel("t [s]")
     axes[0].set_title(
         f"{res.controller.split('(')[0]}: {res.method}, {res.backend} backend, "
-        f"saturation {'on' if res.saturation.applied else 'off'}"
+        f"saturation {'on' if res.saturation.applied else 'off'}, "
+        + (
+            "continuous control"
+            if res.meta.get("control_period") is None
+            else f"control every {res.meta['control_period']:g} s"
+        )
     )
     for ax in axes:
         ax.grid(True, alpha=0.3)
         if ax.lines:
             ax.legend(loc="best", fontsize=8)
     fig.tight_layout()
-    out = Path(path)
-    try:
-        fig.savefig(out, dpi=100)
-    except OSError as exc:
-        raise PelicanError(f"cannot write {out}: {exc}") from exc
-    finally:
-        plt.close(fig)
-    return out
+    return write_figure(path, fig, dpi=100, what="figure (--plot)")

@@ -14,6 +14,8 @@ from typing import Any
 
 import numpy as np
 
+from ._extras import require
+from ._io import figure_path, write_figure
 from ._validate import as_float_array, as_vectors
 from .analytic import AnalyticFace
 from .errors import PelicanError
@@ -291,27 +293,24 @@ def verify_section(
 
 # --- Fig. 5.5 ---------------------------------------------------------------------------------------
 
-_FORMATS = (".png", ".pdf", ".svg")
-
 
 def plot_reference(
     out: str | Path, t_final: float = 10.0, dt: float = 1e-3, dpi: int = 120
 ) -> Path:
     """Draw Fig. 5.5 (eq. (5.7), both joints, in rad) and the required torques to ``out``.
 
-    The format follows the suffix (``.png``, ``.pdf`` or ``.svg``). Returns the path written.
+    The format follows the suffix (``.png``, ``.pdf`` or ``.svg``). The path, the arguments
+    and matplotlib (the ``plot`` extra) are checked before anything is computed; the file is
+    written atomically. Returns the path written.
     """
-    # A bare Figure renders with Agg and leaves pyplot's global backend and state alone.
-    from matplotlib.figure import Figure
-
-    out = Path(out)
-    if out.suffix.lower() not in _FORMATS:
-        raise PelicanError(f"--out must end in one of {', '.join(_FORMATS)}, got {str(out)!r}")
-    if not out.parent.is_dir():
-        raise PelicanError(f"cannot write {out}: directory {out.parent} does not exist")
+    out = figure_path(out, "figure")
     if isinstance(dpi, bool) or not isinstance(dpi, int) or not 20 <= dpi <= 1200:
         raise PelicanError(f"dpi must be an int in [20, 1200], got {dpi!r}")
     t = _grid(t_final, dt)
+    require("matplotlib", "plot_reference (pelican-pin plot reference)")
+    # A bare Figure renders with Agg and leaves pyplot's global backend and state alone.
+    from matplotlib.figure import Figure
+
     qd, _, _ = reference(t)
     tau = required_torque(t)
     limits = PELICAN_LIMITS.effort
@@ -335,11 +334,7 @@ def plot_reference(
         ax.grid(True, alpha=0.3)
         ax.legend(loc="best", fontsize="small")
     fig.tight_layout()
-    try:
-        fig.savefig(out, dpi=dpi)
-    except OSError as exc:
-        raise PelicanError(f"cannot write {out}: {exc}") from exc
-    return out
+    return write_figure(out, fig, dpi=dpi)
 
 
 def _plot_reference_command(args: argparse.Namespace) -> int:

@@ -1,9 +1,10 @@
 """``pelican-pin verify``: the analytic face against Pinocchio on a URDF, and the URDF against the book.
 
-Sections (each ``fn(model, samples, seed) -> (checks, extras)``, listed in :data:`SECTIONS`):
+Sections (each ``fn(model, samples, seed, params=PELICAN) -> (checks, extras)``, listed in
+:data:`SECTIONS`):
 
-- ``faces``: every quantity both faces share, :mod:`pelican_pin.analytic` with the book's
-  parameters (Table 5.1) against :mod:`pelican_pin.pin_face` on the URDF, at ``samples`` seeded
+- ``faces``: every quantity both faces share, :mod:`pelican_pin.analytic` with ``params``
+  (Table 5.1 by default) against :mod:`pelican_pin.pin_face` on the URDF, at ``samples`` seeded
   random states plus hand-picked ones (hanging, horizontal, upright, stretched and bent-over
   singular configurations). The error is the largest absolute difference of any entry.
 - ``book``: the URDF's own numbers (masses, centres of mass, inertias, joint placements, tip
@@ -12,6 +13,14 @@ Sections (each ``fn(model, samples, seed) -> (checks, extras)``, listed in :data
 - ``properties`` (:func:`pelican_pin.properties.verify_section`): skew-symmetry, the chapter
   exercise, Table 5.2 and its inequalities; ``trajectory``
   (:func:`pelican_pin.trajectory.verify_section`): eq. (5.7), its torques and the limits.
+
+Any arm (``params`` other than Table 5.1, ``pelican-pin verify --params m2=3.0``): the faces
+section compares the closed form *of those parameters* with Pinocchio on the URDF; the same
+numbers of the URDF are checked against the given parameters in a section ``params`` instead of
+``book``; the book's printed numbers (Table 5.1, and Table 5.2's printed constants) describe
+the book's arm only, so those checks are skipped, with the reason in the report's ``skipped``
+entry, while Table 5.2's formulas (Table 4.1), the tight bounds and their inequalities are
+checked for the given arm. A URDF carries no gravity: the model gets ``params.g``.
 
 Tolerances come from float64 rounding: the two faces evaluate the same expressions in a
 different order, so they differ by a few ulps of the quantity's magnitude (and of the
@@ -23,6 +32,7 @@ by many orders of magnitude more.
 from __future__ import annotations
 
 import argparse
+import dataclasses
 import math
 import sys
 import time
@@ -32,8 +42,9 @@ from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
+from ._io import output_path, write_text
 from .errors import PelicanError
-from .params import PELICAN, PELICAN_LIMITS
+from .params import PELICAN, PELICAN_LIMITS, STANDARD_GRAVITY, PelicanParams, parse_params
 from .report import Check, Report
 
 if TYPE_CHECKING:
@@ -120,8 +131,22 @@ _CASES: dict[str, tuple[tuple[str, ...], float, str]] = {
 }
 
 
-def _states(samples: int, seed: int) -> dict[str, np.ndarray]:
-    """Random states followed by the hand-picked ones, as named ``(n, 2)`` / ``(n, 4)`` arrays."""
+def _reach(params: PelicanParams) -> Callable[[np.ndarray], np.ndarray]:
+    """Maps a radius of the book's workspace ``[0, 0.52]`` m onto ``params``' annulus.
+
+    The identity for the book's arm (``l1 = l2``); for another arm the targets keep their
+    relative place between the inner radius ``|l1 - l2|`` and the reach ``l1 + l2``.
+    """
+    inner = abs(params.l1 - params.l2)
+    scale = 2.0 * min(params.l1, params.l2) / (PELICAN.l1 + PELICAN.l2)
+    return lambda r: inner + r * scale
+
+
+def _states(samples: int, seed: int, params: PelicanParams = PELICAN) -> dict[str, np.ndarray]:
+    """Random states followed by the hand-picked ones, as named ``(n, 2)`` / ``(n, 4)`` arrays.
+
+    IK targets lie inside the workspace of ``params`` (see :func:`_reach`).
+    """
     rng = np.random.default_rng(seed)
     effort = np.asarray(PELICAN_LIMITS.effort)
     rand = {
@@ -144,6 +169,10 @@ def _states(samples: int, seed: int) -> dict[str, np.ndarray]:
     r = np.sqrt(rng.uniform(lo**2, hi**2, samples))
     phi = rng.uniform(-_PI, _PI, samples)
     hand_p = np.array([(0.0, -0.3), (0.3, 0.0), (0.0, 0.45), (-0.2, -0.2), (0.1, 0.4)])
+    if params != PELICAN:  # same directions, radii moved into this arm's annulus
+        hand_r = np.hypot(hand_p[:, 0], hand_p[:, 1])
+        hand_p = hand_p * (_reach(params)(hand_r) / hand_r)[:, None]
+        r = _reach(params)(r)
     out["p"] = np.concatenate([np.stack([r * np.sin(phi), -r * np.cos(phi)], -1), hand_p])
     out["n_hand"] = np.asarray(n_hand)
     return out
@@ -175,11 +204,17 @@ def _compare(name: str, a: Any, b: Any) -> tuple[float, str]:
     return float(np.max(np.abs(a - b), initial=0.0)), ""
 
 
-def faces_section(model: pin.Model, samples: int, seed: int) -> tuple[list[Check], dict]:
-    """Analytic face (Table 5.1) vs Pinocchio face (``model``) for every shared quantity."""
+def faces_section(
+    model: pin.Model, samples: int, seed: int, params: PelicanParams = PELICAN
+) -> tuple[list[Check], dict]:
+    """Analytic face (``params``, Table 5.1 by default) vs Pinocchio face (``model``).
+
+    Every quantity both faces share. The tolerances are set for arms of the Pelican's size
+    (lengths, masses and inertias within a few times Table 5.1's).
+    """
     from . import analytic, pin_face
 
-    states = _states(samples, seed)
+    states = _states(samples, seed, params)
     shared = analytic.FACE_FUNCTIONS
     checks = []
     for name in shared:
@@ -187,7 +222,7 @@ def faces_section(model: pin.Model, samples: int, seed: int) -> tuple[list[Check
         args = [states[k] for k in kinds]
         # IK targets outside the URDF's reach are a mismatch, not bad input: ask for NaN.
         kw = {"on_unreachable": "nan"} if name == "ik" else {}
-        expected = getattr(analytic, name)(*args, params=PELICAN, **kw)
+        expected = getattr(analytic, name)(*args, params=params, **kw)
         got = getattr(pin_face, name)(*args, model=model, **kw)
         err, why = _compare(name, expected, got)
         checks.append(Check.of(name, err, tol, "faces", why or reason))
@@ -200,17 +235,25 @@ def _rel(got: np.ndarray | float, want: np.ndarray | float, scale: float) -> flo
     return float(np.max(np.abs(np.asarray(got, float) - np.asarray(want, float)))) / scale
 
 
-def book_section(model: pin.Model, samples: int, seed: int) -> tuple[list[Check], dict]:
+def book_section(
+    model: pin.Model, samples: int, seed: int, params: PelicanParams = PELICAN
+) -> tuple[list[Check], dict]:
     """The URDF's numbers against Table 5.1 (relative error, tolerance :data:`BOOK_RTOL`).
 
     Geometry is measured at ``q = 0`` in ``base_link`` (the book frame), where the arm hangs
     along ``-y``: shoulder at the origin, elbow at ``(0, -l1, 0)``, tip ``l2`` below the elbow,
     centres of mass ``lc1`` below the shoulder and ``lc2`` below the elbow.
+
+    For ``params`` other than Table 5.1 the same numbers are checked against ``params``, in a
+    section named ``params``; the check of the package's defaults against the printed table is
+    left out (the reason is in the returned ``skipped`` entry).
     """
     import pinocchio as pin
 
     del samples, seed  # the book's numbers need no sampling
-    t = TABLE_5_1
+    is_book = params == PELICAN
+    t = TABLE_5_1 if is_book else params.as_dict()
+    sec = "book" if is_book else "params"
     data = model.createData()
     q0 = np.zeros(model.nq)
     pin.framesForwardKinematics(model, data, q0)
@@ -230,7 +273,7 @@ def book_section(model: pin.Model, samples: int, seed: int) -> tuple[list[Check]
         axes.append(m.rotation @ local)
     gravity_book = base.rotation.T @ model.gravity.linear
     down = np.array([0.0, -1.0, 0.0])
-    rel = "relative error vs Table 5.1"
+    rel = "relative error vs Table 5.1" if is_book else "relative error vs the given params"
     rows = [
         (
             "m1 (link 1 mass)",
@@ -285,31 +328,76 @@ def book_section(model: pin.Model, samples: int, seed: int) -> tuple[list[Check]
         ),
     ]
     nq_error = abs(model.nq - 2) + abs(model.nv - 2)
-    checks = [Check.of("nq = nv = 2", nq_error, 0.0, "book", "two revolute joints")]
-    checks += [Check.of(name, err, BOOK_RTOL, "book", detail) for name, err, detail in rows]
-    params = PELICAN.as_dict()
-    params_err = max(abs(params[k] - v) / v for k, v in t.items())
+    checks = [Check.of("nq = nv = 2", nq_error, 0.0, sec, "two revolute joints")]
+    checks += [Check.of(name, err, BOOK_RTOL, sec, detail) for name, err, detail in rows]
+    if not is_book:
+        why = (
+            "the given params are not Table 5.1 (" + _changes(params) + "): the URDF's numbers "
+            "are checked against them in section 'params', not against the book's"
+        )
+        return checks, {"skipped": {"book": why}}
+    defaults = PELICAN.as_dict()
+    params_err = max(abs(defaults[k] - v) / v for k, v in t.items())
     checks.append(
         Check.of("PELICAN = Table 5.1", params_err, BOOK_RTOL, "book", "the package's defaults")
     )
     return checks, {}
 
 
-def _properties_section(model: pin.Model, samples: int, seed: int) -> tuple[list[Check], dict]:
+def _changes(params: PelicanParams) -> str:
+    """``"m2 = 3 (Table 5.1: 2.0458)"``, for the parameters that differ from the book's."""
+    book = PELICAN.as_dict()
+    diff = [
+        f"{k} = {v:g} (Table 5.1: {book[k]:g})" for k, v in params.as_dict().items() if v != book[k]
+    ]
+    return ", ".join(diff) or "Table 5.1"
+
+
+def _properties_section(
+    model: pin.Model, samples: int, seed: int, params: PelicanParams = PELICAN
+) -> tuple[list[Check], dict]:
+    """:func:`pelican_pin.properties.verify_section`; for another arm, without the book's print.
+
+    Table 5.2's printed values belong to the book's arm: for other ``params`` the checks
+    "printed vs formula" are left out (reason in ``skipped``), the printed column of the bounds
+    table is emptied, and the inequalities use the Table 4.1 formulas evaluated for ``params``.
+    """
     from .properties import verify_section
 
-    return verify_section(model, samples, seed)
+    checks, extra = verify_section(model, samples, seed, params)
+    if params == PELICAN:
+        return checks, extra
+    kept = []
+    for c in checks:
+        if c.name.startswith("Table 5.2 "):  # "Table 5.2 kM: printed 0.0974 vs formula"
+            continue
+        if "inequality, book constant" in c.name:
+            c = dataclasses.replace(
+                c, name=c.name.replace("book constant", "Table 4.1 formula for the given params")
+            )
+        kept.append(c)
+    for entry in extra.get("bounds", {}).values():
+        entry["book"] = None
+    extra["skipped"] = {
+        "Table 5.2 printed values": "the book prints Table 5.2 for Table 5.1's arm only; the "
+        "Table 4.1 formulas, the tight bounds and the inequalities are checked for the given "
+        "params (" + _changes(params) + ")"
+    }
+    return kept, extra
 
 
-def _trajectory_section(model: pin.Model, samples: int, seed: int) -> tuple[list[Check], dict]:
+def _trajectory_section(
+    model: pin.Model, samples: int, seed: int, params: PelicanParams = PELICAN
+) -> tuple[list[Check], dict]:
     from .trajectory import verify_section
 
-    return verify_section(model, samples, seed)
+    return verify_section(model, samples, seed, params)
 
 
-Section = Callable[["pin.Model", int, int], tuple[list[Check], dict]]
+Section = Callable[..., tuple[list[Check], dict]]
 
-#: The sections ``run`` walks, in order.
+#: The sections ``run`` walks, in order. Each is ``fn(model, samples, seed, params=PELICAN)``;
+#: with other ``params`` it checks the URDF against that arm (or says what it skipped).
 SECTIONS: list[Section] = [faces_section, book_section, _properties_section, _trajectory_section]
 
 
@@ -321,12 +409,26 @@ def _check_count(name: str, value: Any, minimum: int) -> int:
     return int(value)
 
 
-def run(urdf: str | Path | None = None, samples: int = 1000, seed: int = 0) -> Report:
-    """Run every section of :data:`SECTIONS` on the URDF (the shipped one when None).
+def run(
+    urdf: str | Path | None = None,
+    samples: int = 1000,
+    seed: int = 0,
+    *,
+    params: Any = None,
+) -> Report:
+    """Run every section of :data:`SECTIONS` on the URDF of the arm ``params``.
+
+    Args:
+        urdf: the URDF file to check; None: the shipped file for Table 5.1, or the URDF
+            generated in memory from ``params`` for another arm.
+        params: the arm the URDF should describe: None (Table 5.1), a
+            :class:`~pelican_pin.PelicanParams`, a mapping ``{"m2": 3.0}``, ``"m2=3.0 l1=0.3"``
+            or a .json/.toml file (see :func:`pelican_pin.params.parse_params`). The URDF's
+            model gets ``params.g`` (a URDF carries no gravity).
 
     Raises:
-        PelicanError: ``samples`` < 1, ``seed`` < 0, or the URDF is missing, malformed or not a
-            Pelican arm.
+        PelicanError: ``samples`` < 1, ``seed`` < 0, bad ``params``, or the URDF is missing,
+            malformed or not a Pelican arm.
     """
     from .model import default_model, load_model
 
@@ -334,39 +436,68 @@ def run(urdf: str | Path | None = None, samples: int = 1000, seed: int = 0) -> R
     seed = _check_count("seed", seed, 0)
     if urdf is not None and not isinstance(urdf, (str, Path)):
         raise PelicanError(f"urdf must be a path (str or Path) or None, got {type(urdf).__name__}")
-    model = default_model() if urdf is None else load_model(urdf=urdf)
+    params = parse_params(params)
+    is_book = params == PELICAN
+    if urdf is None:
+        model = default_model(None if is_book else params)
+    else:
+        model = load_model(urdf=urdf)
+        if params.g != STANDARD_GRAVITY:
+            model.gravity.linear = np.array([0.0, 0.0, -params.g])
     start = time.perf_counter()
     report = Report(
         meta={
-            "urdf": str(urdf) if urdf is not None else "shipped",
+            "urdf": str(urdf) if urdf is not None else ("shipped" if is_book else "generated"),
             "samples": samples,
             "seed": seed,
+            "params": params.as_dict(),
+            "params_are_table_5_1": is_book,
         }
     )
+    skipped: dict[str, str] = {}
     for section in SECTIONS:
-        checks, extras = section(model, samples, seed)
+        # every section takes params= (Table 5.1 by default); the book's run needs no keyword
+        extra_args = {} if is_book else {"params": params}
+        checks, extras = section(model, samples, seed, **extra_args)
+        skipped.update(extras.pop("skipped", {}))
         report.add(*checks)
         report.extra.update(extras)
+    if skipped:
+        report.extra["skipped"] = skipped
     report.meta["seconds"] = round(time.perf_counter() - start, 3)
     return report
 
 
 def _command(args: argparse.Namespace) -> int:
-    report = run(urdf=args.urdf, samples=args.samples, seed=args.seed)
+    # Checked before the work: the JSON file's folder and the parameters.
+    json_path = output_path(args.json, "the JSON report") if args.json not in (None, "-") else None
+    params = parse_params(args.params)
+    report = run(urdf=args.urdf, samples=args.samples, seed=args.seed, params=params)
     if args.json == "-":
         sys.stdout.write(report.to_json() + "\n")
         return 0 if report.ok else 1
-    where = args.urdf or "the shipped urdf/pelican.urdf"
+    is_book = params == PELICAN
+    where = args.urdf or (
+        "the shipped urdf/pelican.urdf" if is_book else "the URDF generated from the given params"
+    )
+    against = "the book (Table 5.1)" if is_book else f"the given params ({_changes(params)})"
     print(
-        f"pelican-pin verify: {where} against the book (Table 5.1), "
+        f"pelican-pin verify: {where} against {against}, "
         f"{args.samples} random states (seed {args.seed}) plus hand-picked ones"
     )
     print()
     if "bounds" in report.extra:
         from .properties import bounds_table
 
-        print("Table 5.2 (book) beside the recomputed and the tight constants:")
+        if is_book:
+            print("Table 5.2 (book) beside the recomputed and the tight constants:")
+        else:
+            print("Table 5.2's formulas (Table 4.1) and the tight constants for the given params:")
         print(bounds_table(report.extra["bounds"]))
+        print()
+    for name, why in report.extra.get("skipped", {}).items():
+        print(f"skipped: {name}: {why}")
+    if "skipped" in report.extra:
         print()
     print(report.table())
     failed = [c for c in report.checks if not c.ok]
@@ -374,9 +505,9 @@ def _command(args: argparse.Namespace) -> int:
         print(
             f"  FAIL {c.section}: {c.name}: error {c.max_error:.3e} > {c.tolerance:.1e} {c.detail}"
         )
-    if args.json is not None:
+    if json_path is not None:
         try:
-            Path(args.json).write_text(report.to_json() + "\n", encoding="utf-8")
+            write_text(json_path, report.to_json() + "\n", "the JSON report")
         except OSError as exc:
             raise PelicanError(f"cannot write the JSON report to {args.json}: {exc}") from exc
         print(f"wrote {args.json}")
@@ -392,13 +523,24 @@ def register_cli(subparsers: Any) -> None:
             "Evaluate every model quantity with the book's closed form and with Pinocchio on the "
             "URDF at seeded random and hand-picked states, check the URDF's numbers against "
             "Table 5.1, then the model's properties (skew-symmetry, Table 5.2) and the reference "
-            "trajectory (5.7); print a table. Exit code 0 when everything agrees, 1 when a "
-            "check fails, 2 for bad input (missing or malformed URDF, bad numbers)."
+            "trajectory (5.7); print a table. With --params, the same for another arm: the "
+            "closed form of those parameters against the URDF, and the URDF's numbers against "
+            "them (the book's printed tables are then skipped, with the reason). Exit code 0 "
+            "when everything agrees, 1 when a check fails, 2 for bad input (missing or "
+            "malformed URDF, bad numbers or parameters, an output folder that does not exist)."
         ),
     )
     p.add_argument("--urdf", metavar="PATH", default=None, help="URDF file (default: shipped)")
     p.add_argument("--samples", metavar="N", type=int, default=1000, help="random states (1000)")
     p.add_argument("--seed", metavar="S", type=int, default=0, help="random seed (0)")
+    p.add_argument(
+        "--params",
+        nargs="+",
+        default=None,
+        metavar="NAME=VALUE|FILE",
+        help="the arm the URDF should describe: Table 5.1 with these changes (e.g. m2=3.0 "
+        "l1=0.3) or a .json/.toml file of them; without --urdf, the URDF generated from them",
+    )
     p.add_argument(
         "--json",
         metavar="FILE",

@@ -6,7 +6,8 @@ import sys
 import pytest
 
 import pelican_pin
-from pelican_pin import urdf_string
+import pelican_pin._io
+from pelican_pin import PELICAN, urdf_string
 from pelican_pin.cli import main
 
 
@@ -47,3 +48,86 @@ def test_import_stays_light():
     )
     run = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True)
     assert run.stdout.strip() == ""
+
+
+# --- pelican-pin urdf: --set, and the output path checked first -----------------------------------
+
+
+def test_urdf_set_writes_the_urdf_of_that_arm(capsys, tmp_path):
+    assert main(["urdf", "--set", "m2=3.0", "l1=0.3"]) == 0
+    assert capsys.readouterr().out == urdf_string(PELICAN.replace(m2=3.0, l1=0.3))
+    arm = tmp_path / "arm.toml"
+    arm.write_text("m2 = 3.0\n", encoding="utf-8")
+    out = tmp_path / "arm.urdf"
+    assert main(["urdf", "--params", str(arm), "--out", str(out)]) == 0
+    assert out.read_text(encoding="utf-8") == urdf_string(PELICAN.replace(m2=3.0))
+
+
+def test_urdf_set_rejects_bad_parameters(capsys, tmp_path):
+    out = tmp_path / "arm.urdf"
+    for bad, message in [
+        ("mass=3", "unknown parameter 'mass'"),
+        ("m2=heavy", "'heavy' is not a number"),
+        ("m2=0", "m2 must be > 0"),
+    ]:
+        assert main(["urdf", "--set", bad, "--out", str(out)]) == 2
+        err = capsys.readouterr().err
+        assert err.startswith("pelican-pin urdf: error:") and message in err
+        assert "accepted names: l1, l2, lc1, lc2, m1, m2, I1, I2, g" in err
+    assert not out.exists()
+
+
+def test_urdf_set_g_says_a_urdf_has_no_gravity(capsys):
+    assert main(["urdf", "--set", "g=3.7"]) == 0
+    captured = capsys.readouterr()
+    assert captured.out == urdf_string()  # gravity is not part of the file
+    assert "a URDF carries no gravity" in captured.err
+
+
+def test_urdf_into_a_missing_folder_is_a_clean_error(capsys, tmp_path):
+    target = tmp_path / "missing" / "p.urdf"
+    assert main(["urdf", "--out", str(target)]) == 2
+    err = capsys.readouterr().err
+    assert err.startswith("pelican-pin urdf: error: cannot write")
+    assert "does not exist" in err and not target.parent.exists()
+    assert main(["urdf", "--out", str(tmp_path)]) == 2
+    assert "is a folder" in capsys.readouterr().err
+
+
+def test_urdf_is_written_atomically(monkeypatch, tmp_path):
+    target = tmp_path / "p.urdf"
+    target.write_text("the previous file", encoding="utf-8")
+
+    def interrupted(fd):
+        raise KeyboardInterrupt
+
+    monkeypatch.setattr(pelican_pin._io.os, "fsync", interrupted)
+    assert main(["urdf", "--set", "m2=3.0", "--out", str(target)]) == 130  # interrupted
+    assert target.read_text(encoding="utf-8") == "the previous file"  # not half a new one
+    assert [p.name for p in tmp_path.iterdir()] == ["p.urdf"]  # no temporary left behind
+
+
+# --- missing extras: a clean error naming the extra, before any work ----------------------------
+
+
+def run_without_matplotlib(*argv):
+    """``pelican-pin argv`` in a fresh interpreter where matplotlib cannot be imported."""
+    shim = (
+        "import sys; sys.modules['matplotlib'] = None; "
+        "from pelican_pin.cli import main; sys.exit(main(sys.argv[1:]))"
+    )
+    return subprocess.run(
+        [sys.executable, "-c", shim, *argv], capture_output=True, text=True, timeout=120
+    )
+
+
+def test_plot_commands_without_matplotlib_name_the_extra(tmp_path):
+    for argv in (
+        ["plot", "reference", "--out", str(tmp_path / "ref.png")],
+        ["simulate", "--t", "60", "--plot", str(tmp_path / "run.png")],  # 60 s: not simulated
+    ):
+        run = run_without_matplotlib(*argv)
+        assert run.returncode == 2, run.stderr
+        assert "needs matplotlib" in run.stderr and "pip install 'pelican-pin[plot]'" in run.stderr
+        assert "Traceback" not in run.stderr and run.stdout == ""
+    assert list(tmp_path.iterdir()) == []

@@ -7,6 +7,7 @@ import pytest
 
 import book
 from pelican_pin import PELICAN, PELICAN_LIMITS, JointLimits, PelicanError, PelicanParams
+from pelican_pin.params import parse_params
 
 
 def test_pelican_is_table_5_1():
@@ -93,3 +94,88 @@ def test_joint_limits_defaults():
 def test_joint_limits_validation(kwargs, message):
     with pytest.raises(PelicanError, match=message):
         JointLimits(**kwargs)
+
+
+# --- parse_params: the one parser of --params / --set ------------------------------------------
+
+
+def test_parse_params_pairs_mapping_and_passthrough():
+    assert parse_params(None) is PELICAN
+    assert parse_params("m2=3.0") == PELICAN.replace(m2=3.0)
+    assert parse_params("m2=3 l1=0.3") == PELICAN.replace(m2=3.0, l1=0.3)
+    assert parse_params(["m2=3,lc1=0.05", "l1=0.06"]) == PELICAN.replace(m2=3.0, lc1=0.05, l1=0.06)
+    assert parse_params({"I2": 0.02}) == PELICAN.replace(I2=0.02)
+    variant = PELICAN.replace(g=0.0)
+    assert parse_params(variant) is variant
+    assert parse_params("m1=7", base=variant) == variant.replace(m1=7.0)
+    assert PelicanParams.from_mapping({"m2": 3}) == PELICAN.replace(m2=3.0)
+
+
+def test_parse_params_files(tmp_path):
+    (tmp_path / "arm.json").write_text('{"m2": 3.0, "l2": 0.3}', encoding="utf-8")
+    (tmp_path / "arm.toml").write_text("m2 = 3.0\nl2 = 0.3\n", encoding="utf-8")
+    want = PELICAN.replace(m2=3.0, l2=0.3)
+    assert parse_params(tmp_path / "arm.json") == want
+    assert parse_params(str(tmp_path / "arm.toml")) == want
+    # a file and pairs together; values are validated together, not per source
+    assert parse_params([str(tmp_path / "arm.toml"), "lc2=0.29"]) == want.replace(lc2=0.29)
+
+
+ACCEPTED = "accepted names: l1, l2, lc1, lc2, m1, m2, I1, I2, g"
+
+
+@pytest.mark.parametrize(
+    ("spec", "message"),
+    [
+        ("m3=1", "unknown parameter 'm3'.*did you mean 'm2'"),
+        ("i1=0.2", "unknown parameter 'i1'.*did you mean 'I1'"),
+        ("m2=heavy", "parameter m2: 'heavy' is not a number"),
+        ("m2=-1", r"m2 must be > 0"),
+        ("lc1=0.5", "beyond the end of its link"),
+        ("m2=nan", "m2 must be finite"),
+        ({"m2": "3.0"}, "parameter m2 must be a number, got '3.0'"),
+        ({"g": True}, "parameter g must be a number"),
+        ("m2", "is not NAME=VALUE"),
+        ("=3", "is not NAME=VALUE"),
+    ],
+    ids=repr,
+)
+def test_parse_params_errors_list_the_accepted_names(spec, message):
+    with pytest.raises(PelicanError, match=message) as exc:
+        parse_params(spec)
+    assert ACCEPTED in str(exc.value)
+
+
+def test_parse_params_file_errors(tmp_path):
+    with pytest.raises(PelicanError, match="parameter file not found"):
+        parse_params(str(tmp_path / "none.json"))
+    bad = tmp_path / "bad.json"
+    bad.write_text("{m2: 3", encoding="utf-8")
+    with pytest.raises(PelicanError, match="malformed parameter file"):
+        parse_params(bad)
+    listed = tmp_path / "list.json"
+    listed.write_text("[3.0]", encoding="utf-8")
+    with pytest.raises(PelicanError, match="must hold one table"):
+        parse_params(listed)
+    nested = tmp_path / "nested.toml"
+    nested.write_text("[arm]\nm2 = 3.0\n", encoding="utf-8")
+    with pytest.raises(PelicanError, match=f"unknown parameter 'arm' in {nested}.*{ACCEPTED}"):
+        parse_params(nested)
+    other = tmp_path / "arm.yaml"
+    other.write_text("m2: 3.0", encoding="utf-8")
+    with pytest.raises(PelicanError, match=r"must end in \.json or \.toml"):
+        parse_params(other)
+
+
+def test_parse_params_rejects_a_name_given_twice(tmp_path):
+    with pytest.raises(PelicanError, match="m2 is given twice"):
+        parse_params("m2=1 m2=2")
+    (tmp_path / "arm.json").write_text('{"m2": 3.0}', encoding="utf-8")
+    with pytest.raises(PelicanError, match="m2 is given twice"):
+        parse_params([str(tmp_path / "arm.json"), "m2=2"])
+
+
+@pytest.mark.parametrize("spec", ["", 3.0, [3.0]], ids=repr)
+def test_parse_params_rejects_other_types(spec):
+    with pytest.raises(PelicanError):
+        parse_params(spec)

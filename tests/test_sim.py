@@ -4,7 +4,10 @@ Each closed-loop test checks a statement of the theory (chapters 6-10 of the boo
 Pelican of chapter 5), not merely that a run finishes. Seeds are fixed; tolerances are stated.
 """
 
+import itertools
 import math
+import re
+import sys
 
 import numpy as np
 import pytest
@@ -12,6 +15,7 @@ from scipy.linalg import expm
 from scipy.optimize import fsolve
 
 import book
+import pelican_pin._io
 from pelican_pin import PELICAN, PelicanError, analytic, control, sim
 from pelican_pin.cli import main
 from pelican_pin.control import PD, PID, ComputedTorque, PDDesiredGravity, PDGravity, PDPlus
@@ -376,3 +380,212 @@ def test_cli_regulator_default_set_point_and_saturation(capsys):
     code = main(["simulate", "--controller", "pd-gravity", "--qd", "1.5", "1.0", "--t", "0.2"])
     assert code == 0
     assert "clipped" in capsys.readouterr().out
+
+
+# --- divergence: a too-large step says so, when, and what to do ---------------------------------
+
+
+def diverged_at(message):
+    """The time in "the simulation diverged at t = ... s", as a float."""
+    found = re.search(r"the simulation diverged at t = ([0-9.e+-]+) s", message)
+    assert found, message
+    return float(found.group(1))
+
+
+@pytest.mark.parametrize("backend", ["analytic", "pinocchio"])
+@pytest.mark.parametrize("method", ["rk4", "euler"])
+def test_a_too_large_step_is_reported_as_divergence(method, backend):
+    ctrl, dt = PD(KP, KV, QD), 0.2  # the elbow's closed-loop pole (~ -330 /s) needs dt < ~8 ms
+    with pytest.raises(PelicanError) as exc:
+        sim.simulate(ctrl, [0.0, 0.0], [0.0, 0.0], 5.0, dt=dt, method=method, backend=backend)
+    message = str(exc.value)
+    assert "dt = 0.2 s is too large" in message and "smaller dt (e.g. 0.02 s" in message
+    assert "contains NaN or inf" not in message  # not blamed on the input
+    t = diverged_at(message)
+    # the reported time is the first grid instant whose state is not finite
+    assert t > dt
+    before = sim.simulate(
+        ctrl, [0.0, 0.0], [0.0, 0.0], t - dt, dt=dt, method=method, backend=backend
+    )
+    assert np.isfinite(before.q).all() and np.isfinite(before.dq).all()
+
+
+@pytest.mark.parametrize("method", ["rk4", "euler", "dop853"])
+def test_a_blow_up_is_reported_with_its_time_for_every_method(method):
+    # finite torque, but one the arm's acceleration overflows on: the state becomes inf
+    def kick(t, q, dq):
+        return np.full(2, 1e308 if t > 0.05 else 0.0)
+
+    with pytest.raises(PelicanError, match="the simulation diverged at t = ") as exc:
+        sim.simulate(kick, [0.0, 0.0], [0.0, 0.0], 0.2, dt=1e-2, method=method, saturate=False)
+    assert 0.05 < diverged_at(str(exc.value)) <= 0.08
+    assert "dt" in str(exc.value)
+
+
+def test_cli_too_large_step_says_diverged(capsys):
+    assert main(["simulate", "--controller", "pd", "--dt", "0.2"]) == 2
+    err = capsys.readouterr().err
+    assert err.startswith("pelican-pin simulate: error: the simulation diverged at t = ")
+    assert "use a smaller dt" in err and "--dt" in err
+
+
+# --- digital control: sample and hold -------------------------------------------------------------
+
+
+def test_sample_and_hold_torque_is_piecewise_constant(rng):
+    q0, dq0 = near_set_point(rng, 3)
+    ctrl = PDGravity(KP, KV, QD)
+    res = sim.simulate(ctrl, q0, dq0, 0.5, dt=1e-3, control_period=1e-2)
+    assert res.meta["control_period"] == pytest.approx(1e-2)
+    u = res.tau_cmd  # (501, 3, 2): the commanded torque at every grid instant
+    held = u[:500].reshape(50, 10, 3, 2)
+    assert (held == held[:, :1]).all()  # constant over each period of 10 steps
+    assert (np.abs(np.diff(held[:, 0], axis=0)) > 0).any(axis=(1, 2)).all()  # new at each sample
+    # each held value is the controller at the sample instant, on the state sampled there
+    for i in (0, 70, 490, 500):
+        assert np.array_equal(u[i], ctrl.evaluate(res.t[i], res.q[i], res.dq[i], None))
+    # continuous control (the default) evaluates the controller at every instant instead
+    cont = sim.simulate(ctrl, q0, dq0, 0.5, dt=1e-3)
+    assert cont.meta["control_period"] is None
+    assert (np.abs(np.diff(cont.tau_cmd[:10], axis=0)) > 0).all()
+    # the power balance holds for the held torque too
+    assert np.abs(sim.power_residual(res)).max() < 1e-6
+
+
+def test_sample_and_hold_integrates_the_controller_state_per_period(rng):
+    """PID's integral under sample and hold: z grows by T q̃(t_k) over each period (Euler)."""
+    q0, dq0 = near_set_point(rng, 2)
+    period, dt = 5e-3, 1e-3
+    res = sim.simulate(PID(KP, KV, KI, QD), q0, dq0, 0.2, dt=dt, control_period=period)
+    k = np.arange(0, 200, 5)
+    dz = res.z[k + 5] - res.z[k]
+    assert np.abs(dz - period * (QD - res.q[k])).max() < 1e-14
+    # the adaptive reference integrates the same sampled-data loop; the difference is RK4's own
+    # error at 1 ms (measured 1.1e-10 rad, 16 times less at 0.5 ms), not the hold
+    ref = sim.simulate(
+        PID(KP, KV, KI, QD), q0, dq0, 0.2, dt=dt, control_period=period, method="dop853"
+    )
+    assert np.abs(ref.q - res.q).max() < 1e-9 and np.abs(ref.z - res.z).max() < 1e-10
+    assert np.abs(ref.tau_cmd - res.tau_cmd).max() < 1e-6
+
+
+def test_short_control_periods_approach_continuous_control(rng):
+    q0, dq0 = near_set_point(rng, 2)
+    ctrl, dt = PDGravity(KP, KV, QD), 5e-4
+    cont = sim.simulate(ctrl, q0, dq0, 0.5, dt=dt)
+    periods = (4e-3, 2e-3, 1e-3, 5e-4)
+    errs = [
+        np.abs(sim.simulate(ctrl, q0, dq0, 0.5, dt=dt, control_period=p).q - cont.q).max()
+        for p in periods
+    ]
+    # a zero-order hold lags by T/2 on average: the error is O(T), halved with T (measured 2.0x)
+    for longer, shorter in itertools.pairwise(errs):
+        assert 1.7 < longer / shorter < 2.4
+    assert errs[-1] < 0.02 * np.ptp(cont.q)  # at 0.5 ms: within 2 % of the motion
+
+
+def test_a_long_control_period_destabilises_the_elbow(rng):
+    # sampled at 10 ms, the elbow's velocity loop (Kv2 = 3 N m s/rad on ~0.009 kg m²) has
+    # T Kv2 / M22 > 2: the held torque overshoots at every sample, although the step is fine
+    q0, dq0 = near_set_point(rng, 1)
+    ctrl = PDGravity(KP, KV, QD)
+    sim.simulate(ctrl, q0, dq0, 1.0, dt=1e-3, control_period=5e-3)  # stable
+    with pytest.raises(PelicanError, match=r"the control period 0\.01 s") as exc:
+        sim.simulate(ctrl, q0, dq0, 1.0, dt=1e-3, control_period=1e-2, saturate=False)
+    assert "shorter control_period" in str(exc.value)
+
+
+@pytest.mark.parametrize(
+    ("period", "match"),
+    [
+        (0.0, "control_period must be a number > 0"),
+        (-1e-3, "control_period must be a number > 0"),
+        (math.nan, "control_period contains NaN or inf"),
+        ("fast", "control_period must hold real numbers"),
+        (1.5e-3, r"whole number of steps dt = 0.001 s.*use e.g. 0.001, 0.002 s"),
+        (5e-4, "whole number of steps dt = 0.001 s"),
+    ],
+    ids=repr,
+)
+def test_bad_control_periods(period, match):
+    with pytest.raises(PelicanError, match=match):
+        sim.simulate(PDGravity(KP, KV, QD), [0.0, 0.0], [0.0, 0.0], 0.1, control_period=period)
+
+
+def test_cli_control_period(capsys, tmp_path):
+    out = tmp_path / "run.npz"
+    code = main(["simulate", "--t", "0.1", "--control-period", "0.005", "--out", str(out)])
+    assert code == 0
+    assert "control: sample and hold every 0.005 s (5 steps)" in capsys.readouterr().out
+    assert sim.SimResult.load_npz(out).meta["control_period"] == pytest.approx(5e-3)
+    assert main(["simulate", "--t", "0.1"]) == 0
+    assert "control: continuous" in capsys.readouterr().out
+    assert main(["simulate", "--t", "0.1", "--control-period", "0.0015"]) == 2
+    assert "whole number of steps" in capsys.readouterr().err
+
+
+# --- outputs and extras are checked before the simulation -------------------------------------------
+
+
+def no_simulation(*args, **kwargs):
+    raise AssertionError("the simulation ran before the outputs were checked")
+
+
+def test_cli_plot_without_matplotlib_fails_before_simulating(monkeypatch, tmp_path, capsys):
+    monkeypatch.setitem(sys.modules, "matplotlib", None)  # as if not installed
+    monkeypatch.setattr(sim, "simulate", no_simulation)
+    fig = tmp_path / "run.png"
+    assert main(["simulate", "--t", "20", "--plot", str(fig)]) == 2
+    err = capsys.readouterr().err
+    assert "needs matplotlib" in err and "pip install 'pelican-pin[plot]'" in err
+    assert not fig.exists()
+
+
+@pytest.mark.parametrize("option", ["--out", "--plot"])
+def test_cli_outputs_into_a_missing_folder_fail_before_simulating(
+    monkeypatch, tmp_path, capsys, option
+):
+    monkeypatch.setattr(sim, "simulate", no_simulation)
+    name = "run.npz" if option == "--out" else "run.png"
+    assert main(["simulate", option, str(tmp_path / "missing" / name)]) == 2
+    err = capsys.readouterr().err
+    assert "does not exist" in err and "missing" in err
+
+
+def test_cli_plot_suffix_is_checked_before_simulating(monkeypatch, tmp_path, capsys):
+    monkeypatch.setattr(sim, "simulate", no_simulation)
+    assert main(["simulate", "--plot", str(tmp_path / "run.bmp")]) == 2
+    assert "must end in one of .png, .pdf, .svg" in capsys.readouterr().err
+
+
+def interrupt_writes(monkeypatch):
+    """Make every atomic write stop half-way (after the data, before the rename)."""
+
+    def interrupted(fd):
+        raise KeyboardInterrupt
+
+    monkeypatch.setattr(pelican_pin._io.os, "fsync", interrupted)
+
+
+def test_save_npz_is_atomic_and_checks_its_folder(tmp_path, rng):
+    q0, dq0 = near_set_point(rng, 1)
+    res = sim.simulate(PDGravity(KP, KV, QD), q0, dq0, 0.05)
+    with pytest.raises(PelicanError, match="does not exist"):
+        res.save_npz(tmp_path / "missing" / "run.npz")
+    path = tmp_path / "run.npz"
+    path.write_bytes(b"previous run")
+    with pytest.MonkeyPatch.context() as mp:
+        interrupt_writes(mp)
+        with pytest.raises(KeyboardInterrupt):
+            res.save_npz(path)
+    assert path.read_bytes() == b"previous run"  # the old file, not half of the new one
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["run.npz"]  # no temporary left
+    res.save_npz(path)
+    assert np.array_equal(sim.SimResult.load_npz(path).q, res.q)
+
+
+def test_cli_simulate_params(capsys):
+    assert main(["simulate", "--t", "0.05", "--params", "m2=3.0"]) == 0
+    assert "arm: Table 5.1 with m2 = 3" in capsys.readouterr().out
+    assert main(["simulate", "--t", "0.05", "--params", "mass=3.0"]) == 2
+    assert "unknown parameter 'mass'" in capsys.readouterr().err

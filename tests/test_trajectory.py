@@ -1,6 +1,7 @@
 """The reference trajectory (5.7), its torques and limits, and `pelican-pin plot reference`."""
 
 import math
+import sys
 
 import numpy as np
 import pytest
@@ -8,8 +9,9 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 import book
+import pelican_pin._io
 from pelican_pin import AnalyticFace, JointLimits, PelicanError
-from pelican_pin import trajectory as T  # noqa: N812
+from pelican_pin import trajectory as T
 from pelican_pin.cli import main
 
 
@@ -215,3 +217,41 @@ def test_plot_reference_bad_arguments(tmp_path, capsys):
     assert "t_final" in capsys.readouterr().err
     with pytest.raises(SystemExit):
         main(["plot", "reference"])  # --out is required
+
+
+def test_plot_reference_without_matplotlib_names_the_extra(monkeypatch, tmp_path, capsys):
+    monkeypatch.setitem(sys.modules, "matplotlib", None)  # as if not installed
+    out = tmp_path / "fig55.png"
+    assert main(["plot", "reference", "--out", str(out)]) == 2
+    err = capsys.readouterr().err
+    assert err.startswith("pelican-pin plot: error:") and "needs matplotlib" in err
+    assert "pip install 'pelican-pin[plot]'" in err
+    assert not out.exists()
+    with pytest.raises(PelicanError, match=r"pelican-pin\[plot\]"):
+        T.plot_reference(out)
+
+
+def test_plot_reference_checks_the_path_first_and_writes_atomically(monkeypatch, tmp_path):
+    def no_work(*args, **kwargs):
+        raise AssertionError("computed before the path was checked")
+
+    with monkeypatch.context() as mp:
+        mp.setattr(T, "reference", no_work)
+        with pytest.raises(PelicanError, match="does not exist"):
+            T.plot_reference(tmp_path / "missing" / "fig.png")
+        with pytest.raises(PelicanError, match="is a folder"):
+            T.plot_reference(tmp_path)
+    out = tmp_path / "fig.svg"
+    out.write_text("old figure", encoding="utf-8")
+
+    def interrupted(fd):
+        raise KeyboardInterrupt
+
+    with monkeypatch.context() as mp:
+        mp.setattr(pelican_pin._io.os, "fsync", interrupted)
+        with pytest.raises(KeyboardInterrupt):
+            T.plot_reference(out, t_final=1.0)
+    assert out.read_text(encoding="utf-8") == "old figure"
+    assert [p.name for p in tmp_path.iterdir()] == ["fig.svg"]  # no temporary file left
+    assert T.plot_reference(out, t_final=1.0) == out
+    assert out.read_text(encoding="utf-8").lstrip().startswith("<?xml")

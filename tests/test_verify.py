@@ -4,12 +4,16 @@ import json
 import subprocess
 import sys
 
+import numpy as np
 import pytest
 
 import book
-from pelican_pin import PELICAN, PelicanError, urdf_string, verify
+import pelican_pin._io
+import states
+from pelican_pin import PELICAN, PelicanError, PelicanParams, urdf_string, verify
 from pelican_pin.cli import main
 from pelican_pin.report import Check
+from pelican_pin.urdf import write_urdf
 
 SHARED = {
     "fk",
@@ -230,3 +234,124 @@ def test_the_installed_command_runs():
     )
     assert run.returncode == 0, run.stdout + run.stderr
     assert "the model agrees" in run.stdout
+
+
+# --- any arm: --params / params= ------------------------------------------------------------------
+
+
+def test_a_variant_urdf_verifies_against_its_params(tmp_path, capsys):
+    path = tmp_path / "m2.urdf"
+    write_urdf(path, PELICAN.replace(m2=3.0))
+    # as the book's arm it fails (the URDF is not Table 5.1) ...
+    code, _, bad = verify_file(path, tmp_path)
+    assert code == 1 and ("book", "m2 (link 2 mass)") in bad
+    # ... as the arm it was generated from, everything agrees
+    code, data, bad = verify_file(path, tmp_path, "--params", "m2=3.0")
+    assert code == 0 and data["ok"] is True and not bad, bad
+    out = capsys.readouterr().out
+    assert "against the given params (m2 = 3 (Table 5.1: 2.0458))" in out
+    assert "the model agrees" in out
+    assert data["params"]["m2"] == 3.0 and data["params_are_table_5_1"] is False
+    sections = {c["section"] for c in data["checks"]}
+    assert sections == {"faces", "params", "properties", "trajectory"}  # "params" replaces "book"
+    # the book's printed numbers are not compared with this arm, and the report says why
+    assert set(data["skipped"]) == {"book", "Table 5.2 printed values"}
+    assert "not Table 5.1 (m2 = 3" in data["skipped"]["book"]
+    assert not [c for c in data["checks"] if c["name"].startswith("Table 5.2")]
+    assert all(e["book"] is None for e in data["bounds"].values())
+    assert "skipped: book:" in out and "skipped: Table 5.2 printed values:" in out
+    # the bounds of Table 5.2's formulas are recomputed for m2 = 3 (kC1 = n² m2 l1 lc2)
+    assert data["bounds"]["kC1"]["recomputed"] == pytest.approx(4 * 3.0 * book.L1 * book.LC2)
+
+
+def test_a_variant_urdf_fails_clearly_against_other_params(tmp_path, capsys):
+    path = tmp_path / "m2.urdf"
+    write_urdf(path, PELICAN.replace(m2=3.0))
+    code, data, bad = verify_file(path, tmp_path, "--params", "m2=2.5")
+    assert code == 1 and data["ok"] is False
+    out = capsys.readouterr().out
+    assert "FAIL params: m2 (link 2 mass)" in out and "vs the given params: 2.5 kg" in out
+    assert {("faces", "inertia"), ("faces", "torque"), ("params", "m2 (link 2 mass)")} <= bad
+    # the other parameters still agree: only m2 is named
+    assert {name for section, name in bad if section == "params"} == {"m2 (link 2 mass)"}
+
+
+def test_run_with_params_in_python(tmp_path):
+    variant = PelicanParams(**states.VARIANT)  # every parameter changed, g = 7.5 included
+    generated = verify.run(samples=100, params=variant)  # the URDF generated from it
+    assert generated.ok and generated.meta["urdf"] == "generated"
+    path = tmp_path / "variant.urdf"
+    write_urdf(path, variant)
+    # a URDF has no gravity: the model gets params.g, so the dynamics agree with g = 7.5;
+    # params= takes what --params takes (a mapping, NAME=VALUE pairs, a file)
+    assert verify.run(urdf=path, samples=100, params=states.VARIANT).ok
+    pairs = " ".join(f"{k}={v}" for k, v in states.VARIANT.items())
+    assert verify.run(urdf=path, samples=100, params=pairs).ok
+    assert not verify.run(urdf=path, samples=100).ok  # not the book's arm
+    # the IK targets follow the arm: inside its annulus |l1 - l2| < r < l1 + l2
+    p = verify._states(100, 0, variant)["p"]
+    r = np.hypot(p[:, 0], p[:, 1])
+    assert (r > 0.08).all() and (r < 0.54).all()
+    with pytest.raises(PelicanError, match="unknown parameter 'M2'"):
+        verify.run(params={"M2": 3.0})
+
+
+def test_params_from_a_file(tmp_path):
+    arm = tmp_path / "arm.json"
+    arm.write_text(json.dumps({"m2": 3.0, "I2": 0.02}), encoding="utf-8")
+    report = tmp_path / "report.json"
+    assert main(["verify", "--samples", "50", "--params", str(arm), "--json", str(report)]) == 0
+    data = json.loads(report.read_text(encoding="utf-8"))
+    assert data["urdf"] == "generated" and data["params"]["I2"] == 0.02
+
+
+@pytest.mark.parametrize(
+    ("params", "message"),
+    [
+        ("mass=3", "unknown parameter 'mass'"),
+        ("m2=heavy", "'heavy' is not a number"),
+        ("lc2=0.5", "beyond the end of its link"),
+        ("arm.toml", "parameter file not found"),
+    ],
+)
+def test_bad_params_exit_2_listing_the_names(capsys, monkeypatch, params, message):
+    monkeypatch.setattr(verify, "run", no_work)
+    assert main(["verify", "--params", params]) == 2
+    err = capsys.readouterr().err
+    assert err.startswith("pelican-pin verify: error:") and message in err
+    if "file" not in message:
+        assert "accepted names: l1, l2, lc1, lc2, m1, m2, I1, I2, g" in err
+
+
+def test_the_book_run_still_checks_the_printed_tables():
+    report = verify.run(samples=50, params=PELICAN)
+    names = {c.name for c in report.checks}
+    assert "PELICAN = Table 5.1" in names and "Table 5.2 kg: printed 23.94 vs formula" in names
+    assert "skipped" not in report.extra and report.meta["params_are_table_5_1"] is True
+
+
+# --- the JSON report: its path is checked first, the file written atomically ---------------------
+
+
+def no_work(*args, **kwargs):
+    raise AssertionError("the verification ran before its inputs were checked")
+
+
+def test_json_into_a_missing_folder_fails_before_the_work(tmp_path, capsys, monkeypatch):
+    monkeypatch.setattr(verify, "run", no_work)
+    assert main(["verify", "--json", str(tmp_path / "missing" / "r.json")]) == 2
+    err = capsys.readouterr().err
+    assert "cannot write the JSON report" in err and "does not exist" in err
+
+
+def test_json_report_is_written_atomically(tmp_path, monkeypatch):
+    out = tmp_path / "report.json"
+    out.write_text('{"previous": true}', encoding="utf-8")
+
+    def interrupted(fd):
+        raise KeyboardInterrupt
+
+    monkeypatch.setattr(pelican_pin._io.os, "fsync", interrupted)
+    assert main(["verify", "--samples", "10", "--json", str(out)]) == 130
+    assert json.loads(out.read_text(encoding="utf-8")) == {"previous": True}
+    assert [p.name for p in tmp_path.iterdir()] == ["report.json"]
