@@ -22,7 +22,19 @@ from .urdf import urdf_path, urdf_string, write_urdf
 
 __version__ = "0.1.0"
 
-_LAZY = ("pin_face", "verify", "properties", "trajectory", "viz", "sim", "mujoco_sim", "control")
+_LAZY = (
+    "pin_face",
+    "verify",
+    "properties",
+    "trajectory",
+    "viz",
+    "sim",
+    "mujoco_sim",
+    "control",
+    "frames",
+    "symbolic",
+    "formulas",
+)
 
 __all__ = [
     "__version__",

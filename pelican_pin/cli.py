@@ -1,4 +1,4 @@
-"""The ``pelican-pin`` command: verify | view | animate | plot | simulate | urdf."""
+"""The ``pelican-pin`` command: verify | view | animate | picture | plot | simulate | urdf | latex."""
 
 from __future__ import annotations
 
@@ -41,6 +41,20 @@ def _urdf_command(args: argparse.Namespace) -> int:
     return 0
 
 
+def _latex_command(args: argparse.Namespace) -> int:
+    from ._io import output_path, write_text
+    from .symbolic import latex
+
+    out = None if args.out == "-" else output_path(args.out, "LaTeX file (--out)")
+    text = latex(args.what) + "\n"
+    if out is None:
+        sys.stdout.write(text)
+    else:
+        write_text(out, text, "LaTeX file (--out)")
+        print(f"wrote {args.out}")
+    return 0
+
+
 def build_parser() -> argparse.ArgumentParser:
     parser = argparse.ArgumentParser(
         prog="pelican-pin",
@@ -68,6 +82,22 @@ def build_parser() -> argparse.ArgumentParser:
         "them from a .json/.toml file",
     )
     p.set_defaults(func=_urdf_command)
+    p = sub.add_parser(
+        "latex",
+        help="LaTeX of M, C, g (and more) derived by Euler-Lagrange (the symbolic extra)",
+        description="LaTeX of the model derived by Euler-Lagrange from Fig. 5.2's geometry "
+        "(pelican_pin.symbolic), for a notebook or a paper.",
+    )
+    p.add_argument(
+        "what",
+        nargs="*",
+        default=["M", "C", "g"],
+        metavar="NAME",
+        help="M C g tau K1 K2 U1 U2 K U L C1 C2 Mdot J Jdot com1 com2 tip dtau_dq dtau_dv Y "
+        "theta (default: M C g)",
+    )
+    p.add_argument("--out", default="-", help="file to write ('-' for standard output)")
+    p.set_defaults(func=_latex_command)
     for name in _CLI_MODULES:
         try:
             module = importlib.import_module(f"{__package__}.{name}")

@@ -13,6 +13,9 @@ Sections (each ``fn(model, samples, seed, params=PELICAN) -> (checks, extras)``,
 - ``properties`` (:func:`pelican_pin.properties.verify_section`): skew-symmetry, the chapter
   exercise, Table 5.2 and its inequalities; ``trajectory``
   (:func:`pelican_pin.trajectory.verify_section`): eq. (5.7), its torques and the limits.
+- ``derived`` (:func:`pelican_pin.symbolic.derived_section`, with the ``symbolic`` extra): the
+  formulas of :mod:`pelican_pin.formulas` proven equal, exactly, to the Euler-Lagrange
+  derivation from the geometry of Fig. 5.2; skipped, saying so, without sympy.
 
 Any arm (``params`` other than Table 5.1, ``pelican-pin verify --params m2=3.0``): the faces
 section compares the closed form *of those parameters* with Pinocchio on the URDF; the same
@@ -394,11 +397,31 @@ def _trajectory_section(
     return verify_section(model, samples, seed, params)
 
 
+def _derived_section(
+    model: pin.Model, samples: int, seed: int, params: PelicanParams = PELICAN
+) -> tuple[list[Check], dict]:
+    """The exact proofs of :mod:`pelican_pin.symbolic` (any arm: they hold for every parameter
+    value); skipped, with the reason, when sympy is not installed."""
+    from .symbolic import derived_section
+
+    checks, extras = derived_section(model, samples, seed)
+    why = extras.get("derived", {}).pop("skipped", None)
+    if why:
+        extras["skipped"] = {"derived": why}
+    return checks, extras
+
+
 Section = Callable[..., tuple[list[Check], dict]]
 
 #: The sections ``run`` walks, in order. Each is ``fn(model, samples, seed, params=PELICAN)``;
 #: with other ``params`` it checks the URDF against that arm (or says what it skipped).
-SECTIONS: list[Section] = [faces_section, book_section, _properties_section, _trajectory_section]
+SECTIONS: list[Section] = [
+    faces_section,
+    book_section,
+    _properties_section,
+    _trajectory_section,
+    _derived_section,
+]
 
 
 def _check_count(name: str, value: Any, minimum: int) -> int:
@@ -500,6 +523,9 @@ def _command(args: argparse.Namespace) -> int:
     if "skipped" in report.extra:
         print()
     print(report.table())
+    statement = report.extra.get("derived", {}).get("statement")
+    if statement:
+        print(f"\nderived: {statement}")
     failed = [c for c in report.checks if not c.ok]
     for c in failed:
         print(

@@ -131,3 +131,17 @@ def test_plot_commands_without_matplotlib_name_the_extra(tmp_path):
         assert "needs matplotlib" in run.stderr and "pip install 'pelican-pin[plot]'" in run.stderr
         assert "Traceback" not in run.stderr and run.stdout == ""
     assert list(tmp_path.iterdir()) == []
+
+
+def test_latex_prints_and_writes_the_derived_model(capsys, tmp_path):
+    pytest.importorskip("sympy", reason="the optional extra 'symbolic' is not installed")
+    assert main(["latex", "M", "g"]) == 0
+    text = capsys.readouterr().out
+    assert text.startswith("M(q) = ") and "g(q) = " in text and r"\cos{\left(q_{2} \right)}" in text
+    out = tmp_path / "model.tex"
+    assert main(["latex", "--out", str(out)]) == 0
+    assert out.read_text(encoding="utf-8").startswith("M(q) = ")
+    assert main(["latex", "mass"]) == 2
+    assert "unknown ['mass']" in capsys.readouterr().err
+    assert main(["latex", "--out", str(tmp_path / "missing" / "m.tex")]) == 2
+    assert "does not exist" in capsys.readouterr().err

@@ -54,7 +54,8 @@ def flip_axis(text, joint):
 def test_run_on_the_shipped_urdf_agrees():
     report = verify.run(samples=1000, seed=0)
     assert report.ok
-    assert {c.section for c in report.checks} == {"faces", "book", "properties", "trajectory"}
+    sections = {"faces", "book", "properties", "trajectory", "derived"}
+    assert {c.section for c in report.checks} == sections
     faces = {c.name for c in report.checks if c.section == "faces"}
     assert faces == SHARED
     book_checks = [c for c in report.checks if c.section == "book"]
@@ -253,7 +254,13 @@ def test_a_variant_urdf_verifies_against_its_params(tmp_path, capsys):
     assert "the model agrees" in out
     assert data["params"]["m2"] == 3.0 and data["params_are_table_5_1"] is False
     sections = {c["section"] for c in data["checks"]}
-    assert sections == {"faces", "params", "properties", "trajectory"}  # "params" replaces "book"
+    assert sections == {
+        "faces",
+        "params",
+        "properties",
+        "trajectory",
+        "derived",
+    }  # "params" replaces "book"
     # the book's printed numbers are not compared with this arm, and the report says why
     assert set(data["skipped"]) == {"book", "Table 5.2 printed values"}
     assert "not Table 5.1 (m2 = 3" in data["skipped"]["book"]
@@ -355,3 +362,22 @@ def test_json_report_is_written_atomically(tmp_path, monkeypatch):
     assert main(["verify", "--samples", "10", "--json", str(out)]) == 130
     assert json.loads(out.read_text(encoding="utf-8")) == {"previous": True}
     assert [p.name for p in tmp_path.iterdir()] == ["report.json"]
+
+
+def test_the_derived_section_says_the_formulas_are_proven(capsys):
+    pytest.importorskip("sympy", reason="the optional extra 'symbolic' is not installed")
+    assert main(["verify", "--samples", "50"]) == 0
+    out = capsys.readouterr().out
+    assert "derived: " in out and "proven equal to the Euler-Lagrange derivation" in out
+    report = verify.run(samples=20)
+    derived = [c for c in report.checks if c.section == "derived"]
+    assert len(derived) >= 30 and all(c.ok and c.max_error == 0 for c in derived)
+
+
+def test_without_sympy_the_derived_section_is_skipped_saying_why(monkeypatch, capsys):
+    import sys
+
+    monkeypatch.setitem(sys.modules, "sympy", None)
+    assert main(["verify", "--samples", "50"]) == 0
+    out = capsys.readouterr().out
+    assert "skipped: derived:" in out and "pelican-pin[symbolic]" in out
