@@ -408,6 +408,8 @@ def _derived_section(
     why = extras.get("derived", {}).pop("skipped", None)
     if why:
         extras["skipped"] = {"derived": why}
+    if params != PELICAN:  # the printed Table 5.2 is the book's arm's, as in "properties"
+        checks = [c for c in checks if not c.name.startswith("Table 5.2 ")]
     return checks, extras
 
 
