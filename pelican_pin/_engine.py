@@ -39,7 +39,15 @@ from .errors import PelicanError
 from .params import PELICAN, PelicanParams
 from .quantities import Quantity
 
-__all__ = ["BACKENDS", "BLOCK", "CALL_COST", "COMPILE_WORK", "compile_now", "evaluate"]
+__all__ = [
+    "BACKENDS",
+    "BLOCK",
+    "CALL_COST",
+    "COMPILE_WORK",
+    "compile_now",
+    "constants",
+    "evaluate",
+]
 
 BACKENDS = ("auto", "numba", "numpy")
 #: States per thread task (whole blocks of this size).
@@ -60,7 +68,7 @@ _WORK: dict[str, int] = {}  # numpy work so far, by quantity name
 _LAST: list[tuple[Any, Any, Any]] = [(PELICAN, None, None)]
 
 
-def _constants(params: Any) -> tuple[F.Combinations, np.ndarray]:
+def constants(params: Any) -> tuple[F.Combinations, np.ndarray]:
     """The combinations of ``params`` as floats and as a float64 vector."""
     last, k, vec = _LAST[0]
     if params is not last or k is None:
@@ -145,7 +153,7 @@ def _general(qty, values, params, out, workers, backend):
         raise PelicanError(
             f"workers must be an integer >= 1 (threads sharing the batch), got {workers!r}"
         )
-    k, vec = _constants(params)
+    k, vec = constants(params)
     if any(type(v).__module__.startswith("dask") for v in values):
         from ._dask import evaluate_lazily
 

@@ -461,8 +461,14 @@ def simulate(
                 tau_cmd[i] = np.broadcast_to(u, (*batch, 2))
                 i += 1
     else:
+        fused = None
+        if backend == "analytic":
+            from ._engine import constants
+
+            effort = lim if saturate else np.full(2, np.inf)
+            fused = (constants(params)[1], np.ascontiguousarray(effort, dtype=float))
         traj_q, traj_dq, traj_z, traj_w, tau_cmd = _run_fixed(
-            ctrl, fd, clip, monitor, q0, dq0, z0, grid, rec, method, progress, hold, dt
+            ctrl, fd, clip, monitor, q0, dq0, z0, grid, rec, method, progress, hold, dt, fused
         )
     tau = clip(tau_cmd)
     qd = _desired_at(ctrl, grid[rec], batch)
@@ -554,6 +560,56 @@ def _period(hold: int | None, dt: float) -> float | None:
     return None if hold is None else hold * dt
 
 
+class _FusedRK4:
+    """RK4 steps whose stages are one compiled pass each (:mod:`pelican_pin._rk4`): the
+    controller runs in Python at each stage, everything else in the pass."""
+
+    def __init__(self, fused: tuple[np.ndarray, np.ndarray], shape: tuple[int, ...], sample, nz):
+        from ._rk4 import stage
+
+        self.kernels = stage()
+        self.vec, self.lim = fused
+        self.shape, self.sample, self.nz = shape, sample, nz
+        n = math.prod(shape)
+        self.acc = [np.empty(n // 2) for _ in range(5)]  # the RK4 sums
+        # stage states (two, alternating) and the next step's state (swapped with the current)
+        self.a = [np.empty(n) for _ in range(2)]
+        self.b = [np.empty(n) for _ in range(2)]
+        self.next = [np.empty(n), np.empty(n), np.empty(n // 2)]
+
+    def _u(self, u: Any) -> np.ndarray:
+        return np.ascontiguousarray(np.broadcast_to(u, self.shape), dtype=float).reshape(-1)
+
+    def step(self, t, h, q, dq, z, w, u1, dz1, held):
+        (first, middle, last), vec, lim = self.kernels, self.vec, self.lim
+        nz, shape, sample, acc = self.nz, self.shape, self.sample, self.acc
+        (qa, dqa), (qb, dqb) = self.a, self.b
+        q0, dq0, w0 = q.reshape(-1), dq.reshape(-1), w.reshape(-1)
+        qn, dqn, wn = self.next
+        hh = 0.5 * h
+        bad = first(vec, q0, dq0, self._u(u1), lim, hh, 1.0, q0, dq0, w0, *acc, qa, dqa, wn)
+        z2 = z + hh * dz1 if nz else None
+        u2, dz2 = (
+            sample(t + hh, qa.reshape(shape), dqa.reshape(shape), z2) if held is None else held
+        )
+        bad |= middle(vec, qa, dqa, self._u(u2), lim, hh, 2.0, q0, dq0, w0, *acc, qb, dqb, wn)
+        z3 = z + hh * dz2 if nz else None
+        u3, dz3 = (
+            sample(t + hh, qb.reshape(shape), dqb.reshape(shape), z3) if held is None else held
+        )
+        bad |= middle(vec, qb, dqb, self._u(u3), lim, h, 2.0, q0, dq0, w0, *acc, qa, dqa, wn)
+        z4 = z + h * dz3 if nz else None
+        u4, dz4 = sample(t + h, qa.reshape(shape), dqa.reshape(shape), z4) if held is None else held
+        h6 = h / 6.0
+        bad |= last(vec, qa, dqa, self._u(u4), lim, h6, 1.0, q0, dq0, w0, *acc, qn, dqn, wn)
+        if nz:
+            z = z + h6 * (dz1 + 2.0 * dz2 + 2.0 * dz3 + dz4)
+        if bad:
+            raise _NonFiniteError
+        self.next = [q0, dq0, w0]  # the old state's memory takes the next step
+        return qn.reshape(shape), dqn.reshape(shape), z, wn.reshape(w.shape)
+
+
 class _NonFiniteError(Exception):
     """A right-hand side met a NaN or inf state (internal; reported by :func:`_diverged`)."""
 
@@ -590,14 +646,16 @@ def _diverged(t: float, method: str, dt: float, period: float | None = None) -> 
     )
 
 
-def _run_fixed(ctrl, fd, clip, monitor, q, dq, z, grid, rec, method, progress, hold, dt):
+def _run_fixed(ctrl, fd, clip, monitor, q, dq, z, grid, rec, method, progress, hold, dt, fused):
     """RK4 or semi-implicit Euler on the augmented state ``(q, q̇, z, W)``.
 
     ``W`` is the work of the applied torque, ``Ẇ = q̇ᵀτ``, integrated with the same method so
     that ``E - E(0) - W`` measures the integrator's energy error alone. Returns the recorded
     ``q``, ``q̇``, ``z``, ``W`` and commanded torque (the first stage of each step is the
     controller at the grid instant, so nothing is evaluated twice). ``hold``: steps per
-    control period (sample and hold), or None for continuous control.
+    control period (sample and hold), or None for continuous control. ``fused``: for RK4 on
+    the analytic backend, ``(vector of the arm's combinations, effort limits)``: each stage is
+    then one compiled pass (:mod:`pelican_pin._rk4`), with the same numbers.
     """
     batch = q.shape[:-1]
     nz = ctrl.state_dim
@@ -627,6 +685,9 @@ def _run_fixed(ctrl, fd, clip, monitor, q, dq, z, grid, rec, method, progress, h
         pw = dq[..., 0] * tau[..., 0] + dq[..., 1] * tau[..., 1]  # q̇ᵀτ, cheaper than a reduce
         return ddq, dz, tau_cmd, pw
 
+    rk4 = None
+    if fused is not None and method == "rk4":
+        rk4 = _FusedRK4(fused, q.shape, sample, nz)
     bar = None
     if progress:
         from tqdm import tqdm
@@ -643,14 +704,19 @@ def _run_fixed(ctrl, fd, clip, monitor, q, dq, z, grid, rec, method, progress, h
                 t, h = float(grid[k]), float(grid[k + 1] - grid[k])
                 if hold is not None and k % hold == 0:
                     held = sample(t, q, dq, z)
-                a1, w1, u1, p1 = f(t, q, dq, z, held)
+                if rk4 is not None:
+                    u1, w1 = sample(t, q, dq, z) if held is None else held
+                else:
+                    a1, w1, u1, p1 = f(t, q, dq, z, held)
                 monitor.see(t, u1)
                 if rec[j] == k:
                     out_q[j], out_dq[j], out_u[j], out_w[j] = q, dq, u1, w
                     if nz:
                         out_z[j] = z
                     j += 1
-                if method == "euler":
+                if rk4 is not None:
+                    q, dq, z, w = rk4.step(t, h, q, dq, z, w, u1, w1, held)
+                elif method == "euler":
                     w = w + h * p1
                     dq = dq + h * a1
                     q = q + h * dq
