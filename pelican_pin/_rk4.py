@@ -1,65 +1,94 @@
 """One RK4 stage of the analytic simulation, fused into one compiled loop over the batch.
 
-:func:`pelican_pin.sim.simulate` (``backend="analytic"``, ``method="rk4"``) evaluates the
-controller in Python at each stage and hands its torque here: one pass over the batch clips
-it, evaluates :func:`pelican_pin.formulas.forward_dynamics`, the power ``q̇ᵀτ``, adds the stage
-to the RK4 sums and writes the state of the next stage (or, at the last stage, of the next
-step). The arithmetic is that of the plain numpy step, in the same order, so the numbers are
-the same; only the ~25 array operations per step and their temporaries are gone.
+Used by :func:`pelican_pin.sim.simulate` (``backend="analytic"``, ``method="rk4"``). One pass
+over the batch computes the controller's torque (its law of :mod:`pelican_pin.laws`, the model
+terms from :mod:`pelican_pin.formulas` with the controller's parameters; or, for any other
+controller, the torque it computed in Python, :func:`pelican_pin.laws.given`), clips it to the
+effort limits, evaluates :func:`pelican_pin.formulas.forward_dynamics`, the power ``q̇ᵀτ`` and
+``ż = qd - q`` (PID's integral), adds the stage to the RK4 sums and writes the state of the
+next stage, or at the last stage that of the next step. The arithmetic is that of the numpy
+step of :mod:`pelican_pin.sim`, in the same order, so the numbers are the same.
 """
 
 from __future__ import annotations
 
+import hashlib
+from collections.abc import Callable
+from pathlib import Path
 from typing import Any
 
 from . import formulas as F
+from . import laws as L
 from ._numba import _unpack
 
 __all__ = ["stage"]
 
-_KERNEL: list[Any] = []
+_KERNELS: dict[tuple[str, int], Any] = {}
 _BIG = 1.7976931348623157e308
 
 
-def _make(stamp: str, mode: int) -> Any:
-    """The stage loop of one mode; ``stamp`` (the digest of the formulas) keys the disk cache."""
+def _make(stamp: str, mode: int, law: Callable[..., Any], rs: int) -> Any:
+    """The stage loop of one mode, law and reference stride ``rs`` (0: one desired state for
+    the batch, 2: one per state); ``stamp`` (the formulas' digest) keys the disk cache."""
 
-    def _stage(k, q, dq, u, lim, c, wgt, q0, dq0, w0, s1, s2, s3, s4, s5, q_out, dq_out, w_out):
-        """Stage of weight ``wgt`` at the state ``(q, dq)`` with commanded torque ``u`` (flat).
+    def _stage(kp, kc, gains, q, dq, z, u, qd, dqd, ddqd, lim, c, wgt, q0, dq0, w0, z0,
+               s1, s2, s3, s4, s5, s6, s7, q_out, dq_out, w_out, z_out, u_out):  # fmt: skip
+        """A stage of weight ``wgt`` at the state ``(q, q̇, z)`` (flat arrays).
 
-        ``s1 ... s5`` hold the RK4 sums of ``q̇1, q̇2, q̈1, q̈2, q̇ᵀτ`` (five arrays: LLVM
-        vectorises stores to separate arrays, not to rows of one at unknown offsets). Mode 0
-        (the first stage) starts them, mode 1 adds to them; both write ``(q0, dq0) + c (q̇, q̈)``,
-        the next stage's state. Mode 2 (the last stage) writes the step's result
-        ``(q0, dq0, w0) + c (sums + this stage)``. Returns 1 if anything is NaN or inf.
+        ``u``: the torque computed in Python (law ``given``); ``qd, q̇d, q̈d``: the desired
+        motion at the stage's time (one state, or one per state).
+        ``s1 ... s7`` hold the RK4 sums of ``q̇, q̈, q̇ᵀτ, ż`` (separate arrays: LLVM vectorises
+        stores to separate arrays). Mode 0 (the first stage) starts them and writes the
+        commanded torque to ``u_out``; mode 1 adds to them; both write ``(q0, q̇0, z0) + c (q̇,
+        q̈, ż)``, the next stage's state. Mode 2 (the last stage) writes the step's result
+        ``(q0, q̇0, W0, z0) + c (sums + this stage)``. Returns 1 if anything is NaN or inf.
         """
         n = q.size // 2
-        if stamp == "" or s1.size != n or s5.size != n:
+        if stamp == "" or s1.size != n or s7.size != n or z.size != 2 * n or qd.size < rs * n:
             return 2
-        K = _unpack(k)
+        Kp, Kc = _unpack(kp), _unpack(kc)
         l1, l2 = lim[0], lim[1]
         bad = False
         for i in range(n):
             q1, q2, v1, v2 = q[2 * i], q[2 * i + 1], dq[2 * i], dq[2 * i + 1]
-            u1, u2 = u[2 * i], u[2 * i + 1]
+            r = rs * i
+            e = (qd[r] - q1, qd[r + 1] - q2)
+            de = (dqd[r] - v1, dqd[r + 1] - v2)
+            t = F.angles(q1, q2)
+            C11, C12, C21, C22 = F.coriolis(Kc, t, (v1, v2))
+            m = L.Terms(
+                F.inertia(Kc, t),
+                (C11 * v1 + C12 * v2, C21 * v1 + C22 * v2),
+                (C11 * dqd[r] + C12 * dqd[r + 1], C21 * dqd[r] + C22 * dqd[r + 1]),
+                F.gravity(Kc, t),
+                F.gravity(Kc, F.angles(qd[r], qd[r + 1])),
+            )
+            u1, u2 = law(gains, e, de, (ddqd[r], ddqd[r + 1]), (z[2 * i], z[2 * i + 1]), m,
+                         (u[2 * i], u[2 * i + 1]))  # fmt: skip
             t1 = -l1 if u1 < -l1 else (l1 if u1 > l1 else u1)  # clip to the effort limits
             t2 = -l2 if u2 < -l2 else (l2 if u2 > l2 else u2)
-            a1, a2 = F.forward_dynamics(K, F.angles(q1, q2), (v1, v2), (t1, t2))
+            a1, a2 = F.forward_dynamics(Kp, t, (v1, v2), (t1, t2))
             p = v1 * t1 + v2 * t2
+            y1, y2 = e
             if mode == 0:
-                s1[i], s2[i], s3[i], s4[i], s5[i] = v1, v2, a1, a2, p
+                s1[i], s2[i], s3[i], s4[i], s5[i], s6[i], s7[i] = v1, v2, a1, a2, p, y1, y2
+                u_out[2 * i], u_out[2 * i + 1] = u1, u2
             elif mode == 1:
                 s1[i] += wgt * v1
                 s2[i] += wgt * v2
                 s3[i] += wgt * a1
                 s4[i] += wgt * a2
                 s5[i] += wgt * p
+                s6[i] += wgt * y1
+                s7[i] += wgt * y2
             else:
                 v1, v2 = s1[i] + wgt * v1, s2[i] + wgt * v2
                 a1, a2, p = s3[i] + wgt * a1, s4[i] + wgt * a2, s5[i] + wgt * p
+                y1, y2 = s6[i] + wgt * y1, s7[i] + wgt * y2
             n1, n2 = q0[2 * i] + c * v1, q0[2 * i + 1] + c * v2
             m1, m2 = dq0[2 * i] + c * a1, dq0[2 * i + 1] + c * a2
             q_out[2 * i], q_out[2 * i + 1], dq_out[2 * i], dq_out[2 * i + 1] = n1, n2, m1, m2
+            z_out[2 * i], z_out[2 * i + 1] = z0[2 * i] + c * y1, z0[2 * i + 1] + c * y2
             if mode == 2:
                 w_out[i] = w0[i] + c * p
             bad |= (not abs(n1) <= _BIG) | (not abs(n2) <= _BIG) | (not abs(u1) <= _BIG)
@@ -69,21 +98,28 @@ def _make(stamp: str, mode: int) -> Any:
     return _stage
 
 
-def stage() -> tuple[Any, Any, Any]:
-    """The compiled stage loops of modes 0, 1, 2 (compiled on first use, cached on disk)."""
-    if not _KERNEL:
-        from . import _numba
+def stage(law: Callable[..., Any] = L.given, rs: int = 0) -> tuple[Any, Any, Any]:
+    """The compiled stage loops of modes 0, 1, 2 for ``law`` and reference stride ``rs``
+    (compiled on first use, cached on disk)."""
+    from . import _numba
 
+    found = [_KERNELS.get((law.__name__, rs, mode)) for mode in (0, 1, 2)]
+    if None in found:
         _numba.require()
         _numba._register()
         nb = _numba.nb
+        if not _KERNELS:
+            for fn in (*(getattr(L, name) for name in L.__all__ if name != "Terms"), L._k):
+                nb.extending.register_jitable(inline="always")(fn)
+        laws = hashlib.sha256(Path(L.__file__).read_bytes()).hexdigest()[:16]
         ro = nb.types.Array(nb.float64, 1, "C", readonly=True)
         rw = nb.types.Array(nb.float64, 1, "C")
-        f64 = nb.float64
-        sig = nb.int64(ro, ro, ro, ro, ro, f64, f64, ro, ro, ro, *(rw,) * 8)
+        f64, i64 = nb.float64, nb.int64
+        sig = i64(*(ro,) * 11, f64, f64, *(ro,) * 4, *(rw,) * 12)
         for mode in (0, 1, 2):
-            loop = _make(_numba._stamp(), mode)
-            loop.__qualname__ = loop.__name__ = f"stage{mode}"
+            loop = _make(_numba._stamp() + laws, mode, law, rs)
+            loop.__qualname__ = loop.__name__ = f"stage{mode}_{law.__name__}_{rs}"
             fn = nb.njit(sig, nogil=True, cache=True, error_model="numpy")(loop)
-            _KERNEL.append(fn)
-    return _KERNEL[0], _KERNEL[1], _KERNEL[2]
+            _KERNELS[law.__name__, rs, mode] = fn
+        found = [_KERNELS[law.__name__, rs, mode] for mode in (0, 1, 2)]
+    return found[0], found[1], found[2]

@@ -43,6 +43,7 @@ from typing import Any
 
 import numpy as np
 
+from . import laws
 from ._validate import as_float_array, as_vectors, broadcast_vectors
 from .errors import PelicanError
 from .params import PELICAN, PelicanParams
@@ -180,8 +181,30 @@ def _face(face: Any) -> Any:
     return face
 
 
+_TILES: dict[tuple[bytes, tuple[int, ...]], np.ndarray] = {}
+
+
+def _full(a: np.ndarray, shape: tuple[int, ...]) -> np.ndarray:
+    """``a`` of shape (2,) repeated to ``shape`` (..., 2), cached: numpy's loops over a (2,)
+    operand broadcast against an (N, 2) batch are about 4x slower than over two (N, 2) arrays,
+    and a controller in a simulation meets the same batch shape at every stage."""
+    if a.shape == shape or a.ndim != 1:
+        return a
+    key = (a.tobytes(), shape)
+    tile = _TILES.get(key)
+    if tile is None:
+        if len(_TILES) > 64:
+            _TILES.clear()
+        tile = np.broadcast_to(a, shape).copy()
+        tile.flags.writeable = False
+        _TILES[key] = tile
+    return tile
+
+
 def _mv(k: np.ndarray, x: np.ndarray) -> np.ndarray:
     """``K x`` for a 2×2 ``K`` and a batch ``x`` of shape (..., 2)."""
+    if k[0, 1] == 0.0 and k[1, 0] == 0.0:  # diagonal gains: one product, the same numbers
+        return x * _full(k.diagonal(), x.shape)
     return x @ k.T
 
 
@@ -367,7 +390,8 @@ class _PDBase(Controller):
 
     def _pd(self, t, q, dq):
         qd, dqd, ddqd = self._desired(t)
-        return qd, dqd, ddqd, _mv(self.kp, qd - q) + _mv(self.kv, dqd - dq)
+        e, de = _full(qd, q.shape) - q, _full(dqd, dq.shape) - dq
+        return qd, dqd, ddqd, _mv(self.kp, e) + _mv(self.kv, de)
 
     def __repr__(self) -> str:
         ki = f", ki={self.ki.tolist()}" if hasattr(self, "ki") else ""
@@ -383,6 +407,7 @@ class PD(_PDBase):
     """
 
     name = "pd"
+    law = staticmethod(laws.pd)  # the same law, compiled in simulations
 
     def __init__(self, kp: Any, kv: Any, qd: Any, face: Any = None) -> None:
         super().__init__(kp, kv, qd, face)
@@ -403,6 +428,7 @@ class PDGravity(_PDBase):
     """
 
     name = "pd-gravity"
+    law = staticmethod(laws.pd_gravity)  # the same law, compiled in simulations
 
     def __init__(self, kp: Any, kv: Any, qd: Any, face: Any = None) -> None:
         super().__init__(kp, kv, qd, face)
@@ -430,6 +456,7 @@ class PDDesiredGravity(_PDBase):
     """
 
     name = "pd-desired-gravity"
+    law = staticmethod(laws.pd_desired_gravity)  # the same law, compiled in simulations
 
     def __init__(self, kp: Any, kv: Any, qd: Any, face: Any = None) -> None:
         super().__init__(kp, kv, qd, face)
@@ -454,6 +481,7 @@ class PID(_PDBase):
     """
 
     name = "pid"
+    law = staticmethod(laws.pid)  # the same law, compiled in simulations
     state_dim = 2
 
     def __init__(self, kp: Any, kv: Any, ki: Any, qd: Any, face: Any = None) -> None:
@@ -486,6 +514,7 @@ class PDPlus(_PDBase):
     """
 
     name = "pd-plus"
+    law = staticmethod(laws.pd_plus)  # the same law, compiled in simulations
 
     def __init__(self, kp: Any, kv: Any, qd: Any = None, face: Any = None) -> None:
         super().__init__(kp, kv, qd, face)
@@ -510,6 +539,7 @@ class ComputedTorque(_PDBase):
     """
 
     name = "computed-torque"
+    law = staticmethod(laws.computed_torque)  # the same law, compiled in simulations
 
     def __init__(self, kp: Any, kv: Any, qd: Any = None, face: Any = None) -> None:
         super().__init__(kp, kv, qd, face)

@@ -320,6 +320,12 @@ def _pinocchio_dynamics(params: PelicanParams, model: Any) -> Dynamics:
 # --- simulate -----------------------------------------------------------------------------------
 
 
+#: Runs of at least this many state-steps (batch size × steps) on the analytic backend with
+#: RK4 take the compiled passes of :mod:`pelican_pin._rk4` (compiled once, cached on disk:
+#: a few seconds the first time); smaller runs stay on numpy, which needs no compiler.
+FUSE_AT = 1_000_000
+
+
 class _Monitor:
     """Counts limit exceedances of the commanded torque at the grid instants."""
 
@@ -329,9 +335,13 @@ class _Monitor:
         self.first = np.full(2, np.nan)
         self.runs = np.zeros(batch, dtype=bool)
         self.batch = batch
+        # the limits repeated over the batch: numpy compares two (N, 2) arrays ~4x faster than
+        # an (N, 2) array with a (2,) one, and this runs at every step
+        self.full = np.ascontiguousarray(np.broadcast_to(self.lim, (*batch, 2)))
 
     def see(self, t: float, tau_cmd: np.ndarray) -> None:
-        over = np.abs(tau_cmd) > self.lim
+        lim = self.full if np.shape(tau_cmd) == self.full.shape else self.lim
+        over = np.abs(tau_cmd) > lim
         if over.any():
             over = np.broadcast_to(over, (*self.batch, 2))
             per_joint = over.reshape(-1, 2).sum(axis=0)
@@ -462,11 +472,12 @@ def simulate(
                 i += 1
     else:
         fused = None
-        if backend == "analytic":
+        if backend == "analytic" and math.prod(batch) * steps >= FUSE_AT:
             from ._engine import constants
 
             effort = lim if saturate else np.full(2, np.inf)
-            fused = (constants(params)[1], np.ascontiguousarray(effort, dtype=float))
+            law = _compiled_law(ctrl, batch)
+            fused = (constants(params)[1], np.ascontiguousarray(effort, dtype=float), law)
         traj_q, traj_dq, traj_z, traj_w, tau_cmd = _run_fixed(
             ctrl, fd, clip, monitor, q0, dq0, z0, grid, rec, method, progress, hold, dt, fused
         )
@@ -560,54 +571,112 @@ def _period(hold: int | None, dt: float) -> float | None:
     return None if hold is None else hold * dt
 
 
-class _FusedRK4:
-    """RK4 steps whose stages are one compiled pass each (:mod:`pelican_pin._rk4`): the
-    controller runs in Python at each stage, everything else in the pass."""
+def _compiled_law(ctrl: Any, batch: tuple[int, ...]) -> tuple[Any, np.ndarray, np.ndarray] | None:
+    """``(law, controller's parameter vector, gains)`` when ``ctrl`` can run inside the
+    compiled RK4 passes: a controller of :mod:`pelican_pin.control` with a law of
+    :mod:`pelican_pin.laws`, on the analytic face, whose desired motion is one state or one per
+    run of the batch; else None (it then runs in Python at each stage)."""
+    from ._engine import constants
+    from .analytic import AnalyticFace
 
-    def __init__(self, fused: tuple[np.ndarray, np.ndarray], shape: tuple[int, ...], sample, nz):
+    law = getattr(type(ctrl), "law", None)
+    face = getattr(ctrl, "face", None)
+    if law is None or not isinstance(face, AnalyticFace):
+        return None
+    ref = ctrl.desired(0.0)
+    if ref is None or any(np.shape(x) not in ((2,), (*batch, 2)) for x in ref):
+        return None
+    gains = np.zeros(12)
+    for j, name in enumerate(("kp", "kv", "ki")):
+        if hasattr(ctrl, name):
+            gains[4 * j : 4 * j + 4] = np.asarray(getattr(ctrl, name), dtype=float).reshape(4)
+    gains.flags.writeable = False
+    return law, constants(face.params)[1], gains
+
+
+class _FusedRK4:
+    """RK4 steps whose stages are one compiled pass each (:mod:`pelican_pin._rk4`).
+
+    With ``law`` (a controller of :mod:`pelican_pin.control` on the analytic face: its
+    :mod:`pelican_pin.laws` function, gains and model parameters) the controller runs inside
+    the pass too; otherwise it runs in Python at each stage and the pass takes its torque.
+    """
+
+    def __init__(self, fused, shape, sample, nz, ctrl, law) -> None:
+        from . import laws
         from ._rk4 import stage
 
-        self.kernels = stage()
         self.vec, self.lim = fused
-        self.shape, self.sample, self.nz = shape, sample, nz
+        self.shape, self.sample, self.nz, self.ctrl = shape, sample, nz, ctrl
+        self.law = law
+        self.rs = 0
+        if law:
+            ref = ctrl.desired(0.0)
+            self.rs = 0 if np.size(ref[0]) == 2 else 2
+        self.kernels = stage(law[0] if law else laws.given, self.rs)
         n = math.prod(shape)
-        self.acc = [np.empty(n // 2) for _ in range(5)]  # the RK4 sums
-        # stage states (two, alternating) and the next step's state (swapped with the current)
-        self.a = [np.empty(n) for _ in range(2)]
-        self.b = [np.empty(n) for _ in range(2)]
-        self.next = [np.empty(n), np.empty(n), np.empty(n // 2)]
+        self.acc = [np.empty(n // 2) for _ in range(7)]  # the RK4 sums
+        self.a = [np.empty(n) for _ in range(3)]  # stage states (two sets, alternating)
+        self.b = [np.empty(n) for _ in range(3)]
+        self.next = [np.empty(n), np.empty(n), np.empty(n // 2), np.empty(n)]  # the next step
+        self.zero = np.zeros(n)
+        self.nogains = np.zeros(12)
+        self.u1 = np.empty(n)
 
     def _u(self, u: Any) -> np.ndarray:
+        if type(u) is np.ndarray and u.shape == self.shape and u.dtype == np.float64:
+            return u.reshape(-1)  # a view when contiguous (the usual controller output)
         return np.ascontiguousarray(np.broadcast_to(u, self.shape), dtype=float).reshape(-1)
 
-    def step(self, t, h, q, dq, z, w, u1, dz1, held):
-        (first, middle, last), vec, lim = self.kernels, self.vec, self.lim
-        nz, shape, sample, acc = self.nz, self.shape, self.sample, self.acc
-        (qa, dqa), (qb, dqb) = self.a, self.b
+    def _ref(self, t: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        qd, dqd, ddqd = self.ctrl.desired(t)
+        flat = [np.ascontiguousarray(x, dtype=float).reshape(-1) for x in (qd, dqd, ddqd)]
+        return flat[0], flat[1], flat[2]
+
+    def step(self, t, h, q, dq, z, w, u1=None, dz1=None, held=None):
+        """One step from ``(q, q̇, z, W)``; returns the next state and the torque commanded at
+        ``t`` (from the law, or ``u1`` given)."""
+        (first, middle, last), lim, nz, shape = self.kernels, self.lim, self.nz, self.shape
+        law, acc, sample = self.law, self.acc, self.sample
+        kp = self.vec
+        kc, gains = (law[1], law[2]) if law else (kp, self.nogains)
+        (qa, dqa, za), (qb, dqb, zb) = self.a, self.b
         q0, dq0, w0 = q.reshape(-1), dq.reshape(-1), w.reshape(-1)
-        qn, dqn, wn = self.next
-        hh = 0.5 * h
-        bad = first(vec, q0, dq0, self._u(u1), lim, hh, 1.0, q0, dq0, w0, *acc, qa, dqa, wn)
-        z2 = z + hh * dz1 if nz else None
-        u2, dz2 = (
-            sample(t + hh, qa.reshape(shape), dqa.reshape(shape), z2) if held is None else held
-        )
-        bad |= middle(vec, qa, dqa, self._u(u2), lim, hh, 2.0, q0, dq0, w0, *acc, qb, dqb, wn)
-        z3 = z + hh * dz2 if nz else None
-        u3, dz3 = (
-            sample(t + hh, qb.reshape(shape), dqb.reshape(shape), z3) if held is None else held
-        )
-        bad |= middle(vec, qb, dqb, self._u(u3), lim, h, 2.0, q0, dq0, w0, *acc, qa, dqa, wn)
-        z4 = z + h * dz3 if nz else None
-        u4, dz4 = sample(t + h, qa.reshape(shape), dqa.reshape(shape), z4) if held is None else held
-        h6 = h / 6.0
-        bad |= last(vec, qa, dqa, self._u(u4), lim, h6, 1.0, q0, dq0, w0, *acc, qn, dqn, wn)
-        if nz:
+        z0 = z.reshape(-1) if nz else self.zero
+        qn, dqn, wn, zn = self.next
+        hh, h6 = 0.5 * h, h / 6.0
+        ref = self._ref(t) if law else (self.zero, self.zero, self.zero)
+        mid = self._ref(t + hh) if law else ref
+        end = self._ref(t + h) if law else ref
+
+        def run(kern, qs, dqs, zs, u, r, c, wgt, outs):
+            return kern(kp, kc, gains, qs, dqs, zs, u, *r, lim, c, wgt, q0, dq0, w0, z0, *acc,
+                        *outs, self.u1)  # fmt: skip
+
+        def torque(ts, qs, dqs, zs, dz_prev, c):
+            if law:
+                return self.zero, None
+            zz = (z + c * dz_prev) if nz else None
+            u, dz = sample(ts, qs.reshape(shape), dqs.reshape(shape), zz) if held is None else held
+            return self._u(u), dz
+
+        u, dz = (self.zero, None) if law else (self._u(u1), dz1)
+        bad = run(first, q0, dq0, z0, u, ref, hh, 1.0, (qa, dqa, wn, za))
+        u, dz2 = torque(t + hh, qa, dqa, za, dz, hh)
+        bad |= run(middle, qa, dqa, za, u, mid, hh, 2.0, (qb, dqb, wn, zb))
+        u, dz3 = torque(t + hh, qb, dqb, zb, dz2, hh)
+        bad |= run(middle, qb, dqb, zb, u, mid, h, 2.0, (qa, dqa, wn, za))
+        u, dz4 = torque(t + h, qa, dqa, za, dz3, h)
+        bad |= run(last, qa, dqa, za, u, end, h6, 1.0, (qn, dqn, wn, zn))
+        if nz and not law:
             z = z + h6 * (dz1 + 2.0 * dz2 + 2.0 * dz3 + dz4)
+        elif nz:
+            z = zn.reshape(z.shape).copy()
         if bad:
             raise _NonFiniteError
-        self.next = [q0, dq0, w0]  # the old state's memory takes the next step
-        return qn.reshape(shape), dqn.reshape(shape), z, wn.reshape(w.shape)
+        self.next = [q0, dq0, w0, zn if z0 is self.zero else z0]
+        u_cmd = self.u1.reshape(shape).copy() if law else u1
+        return qn.reshape(shape), dqn.reshape(shape), z, wn.reshape(w.shape), u_cmd
 
 
 class _NonFiniteError(Exception):
@@ -687,7 +756,8 @@ def _run_fixed(ctrl, fd, clip, monitor, q, dq, z, grid, rec, method, progress, h
 
     rk4 = None
     if fused is not None and method == "rk4":
-        rk4 = _FusedRK4(fused, q.shape, sample, nz)
+        vec, lim, law = fused
+        rk4 = _FusedRK4((vec, lim), q.shape, sample, nz, ctrl, law if hold is None else None)
     bar = None
     if progress:
         from tqdm import tqdm
@@ -704,8 +774,12 @@ def _run_fixed(ctrl, fd, clip, monitor, q, dq, z, grid, rec, method, progress, h
                 t, h = float(grid[k]), float(grid[k + 1] - grid[k])
                 if hold is not None and k % hold == 0:
                     held = sample(t, q, dq, z)
-                if rk4 is not None:
+                if rk4 is not None and rk4.law:  # the controller runs inside the passes
+                    nxt = rk4.step(t, h, q, dq, z, w)
+                    u1 = nxt[4]
+                elif rk4 is not None:
                     u1, w1 = sample(t, q, dq, z) if held is None else held
+                    nxt = rk4.step(t, h, q, dq, z, w, u1, w1, held)
                 else:
                     a1, w1, u1, p1 = f(t, q, dq, z, held)
                 monitor.see(t, u1)
@@ -715,7 +789,7 @@ def _run_fixed(ctrl, fd, clip, monitor, q, dq, z, grid, rec, method, progress, h
                         out_z[j] = z
                     j += 1
                 if rk4 is not None:
-                    q, dq, z, w = rk4.step(t, h, q, dq, z, w, u1, w1, held)
+                    q, dq, z, w = nxt[:4]
                 elif method == "euler":
                     w = w + h * p1
                     dq = dq + h * a1
@@ -736,7 +810,8 @@ def _run_fixed(ctrl, fd, clip, monitor, q, dq, z, grid, rec, method, progress, h
                     w = w + h6 * (p1 + 2.0 * p2 + 2.0 * p3 + p4)
                     if nz:
                         z = z + h6 * (w1 + 2.0 * w2 + 2.0 * w3 + w4)
-                if not _finite(q, dq):  # every step: the report gives the time of the blow-up
+                if rk4 is None and not _finite(q, dq):  # every step (the fused passes check
+                    # their own): the report gives the time of the blow-up
                     raise _NonFiniteError
                 if bar is not None and (k + 1) % chunk == 0:
                     bar.update(chunk)
