@@ -44,7 +44,7 @@ def require() -> None:
 
 
 def _unpack(k: Any) -> F.Combinations:
-    return F.Combinations(k[0], k[1], k[2], k[3], k[4], k[5], k[6])
+    return F.Combinations(k[0], k[1], k[2], k[3], k[4], k[5], k[6], k[7])
 
 
 def _bad(v: float) -> bool:

@@ -1,11 +1,14 @@
-"""The ``pelican-pin`` command: verify | view | animate | picture | plot | simulate | urdf | latex."""
+"""The ``pelican-pin`` command: verify | view | animate | picture | plot | simulate | identify |
+urdf | latex."""
 
 from __future__ import annotations
 
 import argparse
 import importlib
+import math
 import sys
 from collections.abc import Sequence
+from typing import Any
 
 from . import __version__
 from .errors import PelicanError
@@ -55,6 +58,66 @@ def _latex_command(args: argparse.Namespace) -> int:
     return 0
 
 
+def _identify_command(args: argparse.Namespace) -> int:
+    from .identification import command
+
+    print(
+        command(
+            args.run,
+            excite=args.excite,
+            periods=args.periods,
+            sigma=tuple(args.sigma),
+            quantum=args.quantum,
+            seed=args.seed,
+            form=args.form,
+            period=args.period,
+            harmonics=args.harmonics,
+            smoothing=args.smoothing,
+            use_dq=args.use_dq,
+        )
+    )
+    return 0
+
+
+def _add_identify(sub: Any) -> None:
+    p = sub.add_parser(
+        "identify",
+        help="estimate the base parameters θ from a recorded run (t, q, tau)",
+        description="Least-squares identification of θ = [a, b, d, m1 lc1 + m2 l1, m2 lc2] from "
+        "a run file (.npz with t, q, tau and optionally dq; `pelican-pin simulate --out` files "
+        "work). Prints the estimate, its standard errors, the regressor's condition number and "
+        "whether positive masses and inertias produce it; with --excite, first simulates the "
+        "excitation experiment with sensor noise and writes RUN.npz.",
+    )
+    p.add_argument("run", metavar="RUN.npz", help="run to identify (written first with --excite)")
+    p.add_argument("--excite", action="store_true", help="simulate the excitation experiment first")
+    p.add_argument("--periods", type=int, default=8, metavar="P", help="--excite: periods (8)")
+    p.add_argument(
+        "--sigma", nargs=2, type=float, default=(0.5, 0.05), metavar=("S1", "S2"),
+        help="--excite: torque noise, N m",
+    )  # fmt: skip
+    p.add_argument(
+        "--quantum", type=float, default=2 * math.pi / 2**14, metavar="RAD",
+        help="--excite: position resolution, rad",
+    )  # fmt: skip
+    p.add_argument("--seed", type=int, default=0, help="--excite: noise seed (0)")
+    p.add_argument(
+        "--form", choices=("direct", "energy"), default="direct",
+        help="τ = Y θ, or the energy form (no q̈)",
+    )  # fmt: skip
+    p.add_argument(
+        "--period", default="auto", metavar="T|auto|none",
+        help="period of a periodic record, s; auto: the file's own",
+    )  # fmt: skip
+    p.add_argument("--harmonics", type=int, default=20, help="Fourier harmonics kept (20)")
+    p.add_argument(
+        "--smoothing", type=float, default=0.1, metavar="S",
+        help="local differentiation window, s (0.1)",
+    )  # fmt: skip
+    p.add_argument("--use-dq", action="store_true", help="use the file's dq, not differentiated q")
+    p.set_defaults(func=_identify_command)
+
+
 def build_parser() -> argparse.ArgumentParser:
     parser = argparse.ArgumentParser(
         prog="pelican-pin",
@@ -98,6 +161,7 @@ def build_parser() -> argparse.ArgumentParser:
     )
     p.add_argument("--out", default="-", help="file to write ('-' for standard output)")
     p.set_defaults(func=_latex_command)
+    _add_identify(sub)
     for name in _CLI_MODULES:
         try:
             module = importlib.import_module(f"{__package__}.{name}")

@@ -16,7 +16,12 @@ The parameter combinations (Table 5.1's symbols; ``h(q) = b sin q2``, Sect. 5.3)
 - ``a = m1 lc1² + m2 (l1² + lc2²) + I1 + I2``, so that ``M11 = a + 2 b cos q2``;
 - ``b = m2 l1 lc2``;
 - ``d = m2 lc2² + I2``, so that ``M22 = d`` and ``M12 = d + b cos q2``;
-- ``k1 = (m1 lc1 + m2 l1) g`` and ``k2 = m2 lc2 g``, the gravity terms.
+- ``k1 = (m1 lc1 + m2 l1) g`` and ``k2 = m2 lc2 g``, the gravity terms, and ``g`` itself
+  (the regressor keeps ``g`` in ``Y``).
+
+The last section has the derivatives of (5.3)-(5.4) that linearisation, DDP/iLQR and MPC use,
+and the regressor ``τ = Y(q, q̇, q̈) θ`` on the base parameters
+``θ = [a, b, d, m1 lc1 + m2 l1, m2 lc2]`` (:func:`base_parameters`).
 """
 
 from __future__ import annotations
@@ -30,24 +35,37 @@ __all__ = [
     "Combinations",
     "angles",
     "angles_of",
+    "base_parameters",
     "combinations",
     "coriolis",
     "coriolis_exercise",
+    "coriolis_torque_dq",
+    "coriolis_torque_dv",
     "det_jacobian",
+    "energy_regressor",
     "fk",
     "forward_dynamics",
+    "forward_dynamics_dq",
+    "forward_dynamics_dv",
     "gravity",
+    "gravity_dq",
     "inertia",
     "inertia_dot",
+    "inertia_inverse",
     "jacobian",
     "jacobian_dot",
     "kinetic_energy",
     "lagrangian",
     "nonlinear_effects",
     "potential_energy",
+    "regressor",
     "sincos",
     "state_derivative",
+    "state_derivative_dtau",
+    "state_derivative_dx",
     "torque",
+    "torque_dq",
+    "torque_dv",
     "total_energy",
 ]
 
@@ -62,19 +80,13 @@ class Combinations(NamedTuple):
     d: Any
     k1: Any
     k2: Any
+    g: Any
 
 
 def combinations(p: Any) -> Combinations:
     """The :class:`Combinations` of a parameter set (anything with Table 5.1's attributes)."""
-    return Combinations(
-        l1=p.l1,
-        l2=p.l2,
-        a=p.m1 * p.lc1**2 + p.m2 * (p.l1**2 + p.lc2**2) + p.I1 + p.I2,
-        b=p.m2 * p.l1 * p.lc2,
-        d=p.m2 * p.lc2**2 + p.I2,
-        k1=(p.m1 * p.lc1 + p.m2 * p.l1) * p.g,
-        k2=p.m2 * p.lc2 * p.g,
-    )
+    a, b, d, beta1, beta2 = base_parameters(p)
+    return Combinations(l1=p.l1, l2=p.l2, a=a, b=b, d=d, k1=beta1 * p.g, k2=beta2 * p.g, g=p.g)
 
 
 class Angles(NamedTuple):
@@ -292,3 +304,149 @@ def total_energy(k: Combinations, t: Angles, dq: tuple[Any, Any]) -> Any:
 def lagrangian(k: Combinations, t: Angles, dq: tuple[Any, Any]) -> Any:
     """The Lagrangian ``L = K - U`` (Sect. 5.3)."""
     return kinetic_energy(k, t, dq) - potential_energy(k, t)
+
+
+# --- derivatives of (5.3)-(5.4) ------------------------------------------------------------------
+# Row-major Jacobians: entry (i, j) is ∂(component i)/∂(argument j). M and C depend on q only
+# through q2 (h = b sin q2, whose derivative is b cos q2); g through q1 and q1 + q2.
+
+
+def gravity_dq(k: Combinations, t: Angles) -> tuple[Any, Any, Any, Any]:
+    """``∂g/∂q`` of (5.4): ``[[k1 cos q1 + k2 cos q12, k2 cos q12], [k2 cos q12, k2 cos q12]]``."""
+    G11 = k.k1 * t.c1 + k.k2 * t.c12
+    G12 = k.k2 * t.c12
+    return G11, G12, G12, G12
+
+
+def coriolis_torque_dq(
+    k: Combinations, t: Angles, dq: tuple[Any, Any]
+) -> tuple[Any, Any, Any, Any]:
+    """``∂(C(q, q̇) q̇)/∂q`` of (5.3): ``C q̇ = h [-(2 q̇1 q̇2 + q̇2²), q̇1²]``, ``∂h/∂q2 = b cos q2``."""
+    dq1, dq2 = dq
+    h_q2 = k.b * t.c2
+    return 0.0, -h_q2 * (2 * dq1 * dq2 + dq2 * dq2), 0.0, h_q2 * dq1 * dq1
+
+
+def coriolis_torque_dv(
+    k: Combinations, t: Angles, dq: tuple[Any, Any]
+) -> tuple[Any, Any, Any, Any]:
+    """``∂(C(q, q̇) q̇)/∂q̇ = 2 C(q, q̇)``: the Christoffel ``C`` of (5.3) is linear in ``q̇`` and
+    ``C(q, v) w = C(q, w) v`` (its symbols are symmetric), so ``C q̇`` is a quadratic form."""
+    C11, C12, C21, C22 = coriolis(k, t, dq)
+    return 2 * C11, 2 * C12, 2 * C21, 2 * C22
+
+
+def torque_dq(
+    k: Combinations, t: Angles, dq: tuple[Any, Any], ddq: tuple[Any, Any]
+) -> tuple[Any, Any, Any, Any]:
+    """``∂τ/∂q`` of ``τ = M q̈ + C q̇ + g``: ``(∂M/∂q2) q̈`` in column 2, plus the two above."""
+    ddq1, ddq2 = ddq
+    D11, D12, D21, D22 = coriolis_torque_dq(k, t, dq)
+    G11, G12, G21, G22 = gravity_dq(k, t)
+    # Ṁ at q̇ = (0, 1) is ∂M/∂q2 (M does not depend on q1).
+    N11, N12, N21, N22 = inertia_dot(k, t, (0, 1))
+    return (
+        G11 + D11,
+        G12 + D12 + N11 * ddq1 + N12 * ddq2,
+        G21 + D21,
+        G22 + D22 + N21 * ddq1 + N22 * ddq2,
+    )
+
+
+def torque_dv(k: Combinations, t: Angles, dq: tuple[Any, Any]) -> tuple[Any, Any, Any, Any]:
+    """``∂τ/∂q̇ = ∂(C q̇)/∂q̇ = 2 C(q, q̇)`` (``∂τ/∂q̈`` is ``M(q)``, :func:`inertia`)."""
+    return coriolis_torque_dv(k, t, dq)
+
+
+def inertia_inverse(k: Combinations, t: Angles) -> tuple[Any, Any, Any, Any]:
+    """``M(q)⁻¹`` (5.3), the 2×2 inverse in closed form; it is also ``∂q̈/∂τ``."""
+    M11, M12, M21, M22 = inertia(k, t)
+    det = M11 * M22 - M12 * M21
+    return M22 / det, -M12 / det, -M21 / det, M11 / det
+
+
+def forward_dynamics_dq(
+    k: Combinations, t: Angles, dq: tuple[Any, Any], tau: tuple[Any, Any]
+) -> tuple[Any, Any, Any, Any]:
+    """``∂q̈/∂q = -M⁻¹ ∂τ/∂q``, at the ``q̈`` of :func:`forward_dynamics` (``τ`` held fixed)."""
+    W11, W12, W21, W22 = inertia_inverse(k, t)
+    D11, D12, D21, D22 = torque_dq(k, t, dq, forward_dynamics(k, t, dq, tau))
+    return (
+        -(W11 * D11 + W12 * D21),
+        -(W11 * D12 + W12 * D22),
+        -(W21 * D11 + W22 * D21),
+        -(W21 * D12 + W22 * D22),
+    )
+
+
+def forward_dynamics_dv(
+    k: Combinations, t: Angles, dq: tuple[Any, Any]
+) -> tuple[Any, Any, Any, Any]:
+    """``∂q̈/∂q̇ = -M⁻¹ ∂τ/∂q̇ = -2 M⁻¹ C(q, q̇)``; it does not depend on ``τ``."""
+    W11, W12, W21, W22 = inertia_inverse(k, t)
+    D11, D12, D21, D22 = torque_dv(k, t, dq)
+    return (
+        -(W11 * D11 + W12 * D21),
+        -(W11 * D12 + W12 * D22),
+        -(W21 * D11 + W22 * D21),
+        -(W21 * D12 + W22 * D22),
+    )
+
+
+def state_derivative_dx(
+    k: Combinations, t: Angles, dq: tuple[Any, Any], tau: tuple[Any, Any]
+) -> tuple[Any, ...]:
+    """``∂f/∂x`` (4×4) of the state-space form ``f = [q̇; q̈]``: ``[[0, I], [∂q̈/∂q, ∂q̈/∂q̇]]``."""
+    A11, A12, A21, A22 = forward_dynamics_dq(k, t, dq, tau)
+    B11, B12, B21, B22 = forward_dynamics_dv(k, t, dq)
+    return (
+        0.0, 0.0, 1.0, 0.0,
+        0.0, 0.0, 0.0, 1.0,
+        A11, A12, B11, B12,
+        A21, A22, B21, B22,
+    )  # fmt: skip
+
+
+def state_derivative_dtau(
+    k: Combinations, t: Angles, dq: tuple[Any, Any], tau: tuple[Any, Any]
+) -> tuple[Any, ...]:
+    """``∂f/∂τ`` (4×2) of the state-space form: ``[[0], [M⁻¹]]`` (``dq`` and ``τ`` unused)."""
+    W11, W12, W21, W22 = inertia_inverse(k, t)
+    return 0.0, 0.0, 0.0, 0.0, W11, W12, W21, W22
+
+
+# --- the regressor: τ = Y(q, q̇, q̈) θ ------------------------------------------------------------
+# θ = [a, b, d, m1 lc1 + m2 l1, m2 lc2]: every coefficient of (5.3)-(5.4) is one of them (times g
+# for the gravity terms), so Y holds only sines, cosines, q̇, q̈ and g, no mass nor length.
+
+
+def base_parameters(p: Any) -> tuple[Any, Any, Any, Any, Any]:
+    """``θ = [a, b, d, m1 lc1 + m2 l1, m2 lc2]`` of a parameter set (Table 5.1's attributes):
+    ``a = m1 lc1² + m2 (l1² + lc2²) + I1 + I2``, ``b = m2 l1 lc2``, ``d = m2 lc2² + I2``."""
+    a = p.m1 * p.lc1**2 + p.m2 * (p.l1**2 + p.lc2**2) + p.I1 + p.I2
+    b = p.m2 * p.l1 * p.lc2
+    d = p.m2 * p.lc2**2 + p.I2
+    return a, b, d, p.m1 * p.lc1 + p.m2 * p.l1, p.m2 * p.lc2
+
+
+def regressor(
+    k: Combinations, t: Angles, dq: tuple[Any, Any], ddq: tuple[Any, Any]
+) -> tuple[Any, ...]:
+    """``Y(q, q̇, q̈)`` (2×5) with ``τ = Y θ`` (5.3)-(5.4), ``θ`` as in :func:`base_parameters`."""
+    dq1, dq2 = dq
+    ddq1, ddq2 = ddq
+    Y12 = t.c2 * (2 * ddq1 + ddq2) - t.s2 * (2 * dq1 * dq2 + dq2 * dq2)
+    Y22 = t.c2 * ddq1 + t.s2 * dq1 * dq1
+    g = k.g
+    return (
+        ddq1, Y12, ddq2, g * t.s1, g * t.s12,
+        0.0, Y22, ddq1 + ddq2, 0.0, g * t.s12,
+    )  # fmt: skip
+
+
+def energy_regressor(k: Combinations, t: Angles, dq: tuple[Any, Any]) -> tuple[Any, ...]:
+    """``φ(q, q̇)`` (5 entries) with ``E = K + U = φᵀ θ``; ``dE/dt = q̇ᵀ τ`` needs no ``q̈``."""
+    dq1, dq2 = dq
+    g = k.g
+    # K = ½ a q̇1² + b cos q2 q̇1 (q̇1 + q̇2) + ½ d q̇2 (2 q̇1 + q̇2), U = -g (θ4 cos q1 + θ5 cos q12).
+    return dq1 * dq1 / 2, t.c2 * dq1 * (dq1 + dq2), dq2 * (2 * dq1 + dq2) / 2, -g * t.c1, -g * t.c12

@@ -36,6 +36,29 @@ How each quantity is obtained (``base_link`` is the book frame, ``tip`` the end 
   ``base_link``, as in (5.2)), ``computeMechanicalEnergy``.
 - ``ik``: pure kinematics; it delegates to :func:`pelican_pin.analytic.ik` with the link
   lengths measured on the model (shoulder to elbow, elbow to ``tip``, at ``q = 0``).
+
+The derivatives and the regressor (:data:`DERIVATIVES`, the names of
+:data:`pelican_pin.analytic.DERIVATIVES`):
+
+- ``torque_dq``, ``torque_dv``: ``computeRNEADerivatives`` (its ``dtau_da`` is ``crba``'s ``M``);
+  ``gravity_dq``: ``computeGeneralizedGravityDerivatives``; ``coriolis_torque_dq``: the RNEA
+  derivative at ``q̈ = 0`` minus the gravity derivative, ``coriolis_torque_dv``: the RNEA
+  derivative in ``q̇`` (gravity does not depend on ``q̇``).
+- ``inertia_inverse``: ``computeMinverse``; ``forward_dynamics_dq``/``_dv`` and
+  ``state_derivative_dx``/``_dtau``: ``computeABADerivatives`` (``ddq_dq``, ``ddq_dv``,
+  ``ddq_dtau``).
+- ``regressor``: ``computeJointTorqueRegressor`` (2 × 20: ten dynamic parameters per body,
+  ``[m, m c, I about the joint origin]``) mapped onto ``θ``. The book's arm has each centre of
+  mass on its link line; along the unit vector ``u`` from joint to next joint (``tip`` for
+  link 2) and about the joint axis ``z``, the columns of the first moment ``m c·u`` and of the
+  axial moment ``zᵀ I z`` are ``Y_pin e``. With ``θ = [a, b, d, θ4, θ5]``:
+  ``a = ZZ1 + ZZ2 + m2 l1²``, ``b = l1 MX2``, ``d = ZZ2``, ``θ4 = MX1 + m2 l1``, ``θ5 = MX2``,
+  so ``Y_a = Y_ZZ1``, ``Y_d = Y_ZZ2 - Y_ZZ1``, ``Y_θ4 = Y_MX1``, and ``Y_MX2 = l1 Y_b + Y_θ5``
+  splits by ``Y_θ5 = g sin(q1+q2) [1, 1]`` being the column at rest (``q̇ = q̈ = 0``), where
+  ``Y_b`` vanishes. ``l1`` is measured on the model.
+- ``energy_regressor``: ``computeKineticEnergyRegressor`` + ``computePotentialEnergyRegressor``
+  mapped the same way (``φ_b`` vanishes at ``q̇ = 0``).
+- ``base_parameters``: from ``model.inertias[i].toDynamicParameters()`` by the same map.
 """
 
 from __future__ import annotations
@@ -56,17 +79,26 @@ if TYPE_CHECKING:  # pinocchio is imported when a model is first used
     import pinocchio as pin
 
 __all__ = [
+    "DERIVATIVES",
     "FUNCTIONS",
     "PinocchioFace",
+    "base_parameters",
     "coriolis",
     "coriolis_exercise",
+    "coriolis_torque_dq",
+    "coriolis_torque_dv",
     "det_jacobian",
+    "energy_regressor",
     "fk",
     "forward_dynamics",
+    "forward_dynamics_dq",
+    "forward_dynamics_dv",
     "gravity",
+    "gravity_dq",
     "ik",
     "inertia",
     "inertia_dot",
+    "inertia_inverse",
     "is_singular",
     "jacobian",
     "jacobian_dot",
@@ -74,13 +106,21 @@ __all__ = [
     "lagrangian",
     "nonlinear_effects",
     "potential_energy",
+    "regressor",
     "state_derivative",
+    "state_derivative_dtau",
+    "state_derivative_dx",
     "torque",
+    "torque_dq",
+    "torque_dv",
     "total_energy",
 ]
 
 #: The model quantities this face computes (the names it shares with the analytic face).
 FUNCTIONS = analytic.FACE_FUNCTIONS
+#: The derivatives, the regressor and the base parameters (``analytic.DERIVATIVES``).
+DERIVATIVES = analytic.DERIVATIVES
+_BOUND = frozenset(FUNCTIONS + DERIVATIVES)
 
 
 class _Context:
@@ -116,6 +156,36 @@ class _Context:
             self.l1 = float(np.linalg.norm(elbow - shoulder))
             self.l2 = float(np.linalg.norm(tip - elbow))
         self._kin_params: PelicanParams | None = None
+        self._directions: tuple[np.ndarray, np.ndarray] | None = None
+
+    def directions(self) -> tuple[np.ndarray, np.ndarray]:
+        """Per body (rows), the directions ``e = ∂π/∂p`` in the ten dynamic parameters ``π``
+        of the book's first moment ``p = m c·u`` (``u`` along the link) and axial moment
+        ``p = zᵀ I z`` (``z`` the joint axis): ``Y_pin[:, body] @ e`` is ``p``'s column."""
+        if self._directions is None:
+            pin, model = self.pin, self.model
+            q0 = np.zeros(model.nq)
+            pin.framesForwardKinematics(model, self.data, q0)
+            ends = [self.data.oMi[2].translation, self.data.oMf[self.tip].translation]
+            first, axial = np.zeros((2, 10)), np.zeros((2, 10))
+            for i, joint in enumerate((1, 2)):
+                placement = self.data.oMi[joint]
+                u = placement.rotation.T @ (ends[i] - placement.translation)
+                first[i, 1:4] = u / np.linalg.norm(u)
+                column = model.joints[joint].idx_v
+                z = pin.computeJointJacobian(model, self.data, q0, joint)[3:, column]
+                z = z / np.linalg.norm(z)
+                # [Ixx, Ixy, Iyy, Ixz, Iyz, Izz]: the entries of z zᵀ, so that π · e = zᵀ I z.
+                axial[i, 4:] = [
+                    z[0] ** 2,
+                    z[0] * z[1],
+                    z[1] ** 2,
+                    z[0] * z[2],
+                    z[1] * z[2],
+                    z[2] ** 2,
+                ]
+            self._directions = (first, axial)
+        return self._directions
 
     def kin_params(self) -> PelicanParams:
         """Parameters carrying this model's link lengths, for the closed-form IK (5.2)."""
@@ -482,11 +552,246 @@ def lagrangian(
     return _evaluate(one, [q, dq], ())
 
 
+# --- derivatives (computeRNEADerivatives, computeABADerivatives, ...) and the regressor ----------
+
+
+def _rnea_derivatives(ctx: _Context, q: np.ndarray, v: np.ndarray, a: np.ndarray):
+    """Copies of ``(∂τ/∂q, ∂τ/∂q̇, ∂τ/∂q̈)`` (Pinocchio returns views into its ``Data``)."""
+    out = ctx.pin.computeRNEADerivatives(ctx.model, ctx.data, q, v, a)
+    return tuple(np.array(m) for m in out)
+
+
+def _aba_derivatives(ctx: _Context, q: np.ndarray, v: np.ndarray, tau: np.ndarray):
+    """Copies of ``(∂q̈/∂q, ∂q̈/∂q̇, ∂q̈/∂τ)``, the last made symmetric from its upper triangle."""
+    dq, dv, dtau = (
+        np.array(m) for m in ctx.pin.computeABADerivatives(ctx.model, ctx.data, q, v, tau)
+    )
+    return dq, dv, np.triu(dtau) + np.triu(dtau, 1).T
+
+
+def torque_dq(
+    q: np.ndarray,
+    dq: np.ndarray,
+    ddq: np.ndarray,
+    params: PelicanParams = PELICAN,
+    *,
+    model: pin.Model | None = None,
+):
+    """``∂τ/∂q`` (5.3)–(5.4) from ``computeRNEADerivatives``; shape (..., 2, 2)."""
+    ctx = _context(params, model)
+    q, dq, ddq = broadcast_vectors({"q": q, "dq": dq, "ddq": ddq})
+    return _evaluate(lambda qi, vi, ai: _rnea_derivatives(ctx, qi, vi, ai)[0], [q, dq, ddq], (2, 2))
+
+
+def torque_dv(
+    q: np.ndarray,
+    dq: np.ndarray,
+    params: PelicanParams = PELICAN,
+    *,
+    model: pin.Model | None = None,
+):
+    """``∂τ/∂q̇`` from ``computeRNEADerivatives`` (at ``q̈ = 0``; it does not depend on ``q̈``)."""
+    ctx = _context(params, model)
+    q, dq = broadcast_vectors({"q": q, "dq": dq})
+    zero = np.zeros(2)
+    return _evaluate(lambda qi, vi: _rnea_derivatives(ctx, qi, vi, zero)[1], [q, dq], (2, 2))
+
+
+def gravity_dq(q: np.ndarray, params: PelicanParams = PELICAN, *, model: pin.Model | None = None):
+    """``∂g/∂q`` (5.4) from ``computeGeneralizedGravityDerivatives``; shape (..., 2, 2)."""
+    ctx = _context(params, model)
+    q = as_vectors("q", q)
+    pin = ctx.pin
+    return _evaluate(
+        lambda qi: np.array(pin.computeGeneralizedGravityDerivatives(ctx.model, ctx.data, qi)),
+        [q],
+        (2, 2),
+    )
+
+
+def coriolis_torque_dq(
+    q: np.ndarray,
+    dq: np.ndarray,
+    params: PelicanParams = PELICAN,
+    *,
+    model: pin.Model | None = None,
+):
+    """``∂(C q̇)/∂q``: ``∂rnea/∂q`` at ``q̈ = 0`` minus ``∂g/∂q``, both from Pinocchio; (..., 2, 2)."""
+    ctx = _context(params, model)
+    q, dq = broadcast_vectors({"q": q, "dq": dq})
+    pin, zero = ctx.pin, np.zeros(2)
+
+    def one(qi: np.ndarray, vi: np.ndarray) -> np.ndarray:
+        dg = np.array(pin.computeGeneralizedGravityDerivatives(ctx.model, ctx.data, qi))
+        return _rnea_derivatives(ctx, qi, vi, zero)[0] - dg
+
+    return _evaluate(one, [q, dq], (2, 2))
+
+
+def coriolis_torque_dv(
+    q: np.ndarray,
+    dq: np.ndarray,
+    params: PelicanParams = PELICAN,
+    *,
+    model: pin.Model | None = None,
+):
+    """``∂(C q̇)/∂q̇``: ``∂rnea/∂q̇`` (gravity does not depend on ``q̇``); shape (..., 2, 2)."""
+    return torque_dv(q, dq, params, model=model)
+
+
+def inertia_inverse(
+    q: np.ndarray, params: PelicanParams = PELICAN, *, model: pin.Model | None = None
+):
+    """``M(q)⁻¹`` from ``computeMinverse`` (its upper triangle, mirrored); shape (..., 2, 2)."""
+    ctx = _context(params, model)
+    q = as_vectors("q", q)
+
+    def one(qi: np.ndarray) -> np.ndarray:
+        m = np.array(ctx.pin.computeMinverse(ctx.model, ctx.data, qi))
+        return np.triu(m) + np.triu(m, 1).T
+
+    return _evaluate(one, [q], (2, 2))
+
+
+def forward_dynamics_dq(
+    q: np.ndarray,
+    dq: np.ndarray,
+    tau: np.ndarray,
+    params: PelicanParams = PELICAN,
+    *,
+    model: pin.Model | None = None,
+):
+    """``∂q̈/∂q`` from ``computeABADerivatives``; shape (..., 2, 2)."""
+    ctx = _context(params, model)
+    q, dq, tau = broadcast_vectors({"q": q, "dq": dq, "tau": tau})
+    return _evaluate(lambda qi, vi, ti: _aba_derivatives(ctx, qi, vi, ti)[0], [q, dq, tau], (2, 2))
+
+
+def forward_dynamics_dv(
+    q: np.ndarray,
+    dq: np.ndarray,
+    params: PelicanParams = PELICAN,
+    *,
+    model: pin.Model | None = None,
+):
+    """``∂q̈/∂q̇`` from ``computeABADerivatives`` (at ``τ = 0``; it does not depend on ``τ``)."""
+    ctx = _context(params, model)
+    q, dq = broadcast_vectors({"q": q, "dq": dq})
+    zero = np.zeros(2)
+    return _evaluate(lambda qi, vi: _aba_derivatives(ctx, qi, vi, zero)[1], [q, dq], (2, 2))
+
+
+def state_derivative_dx(
+    x: np.ndarray,
+    tau: np.ndarray,
+    params: PelicanParams = PELICAN,
+    *,
+    model: pin.Model | None = None,
+):
+    """``∂f/∂x = [[0, I], [∂q̈/∂q, ∂q̈/∂q̇]]`` from ``computeABADerivatives``; (..., 4, 4)."""
+    ctx = _context(params, model)
+    x, tau = broadcast_vectors({"x": x, "tau": tau}, sizes={"x": 4})
+
+    def one(xi: np.ndarray, ti: np.ndarray) -> np.ndarray:
+        dq, dv, _ = _aba_derivatives(ctx, xi[:2], xi[2:], ti)
+        return np.block([[np.zeros((2, 2)), np.eye(2)], [dq, dv]])
+
+    return _evaluate(one, [x, tau], (4, 4))
+
+
+def state_derivative_dtau(
+    x: np.ndarray,
+    tau: np.ndarray,
+    params: PelicanParams = PELICAN,
+    *,
+    model: pin.Model | None = None,
+):
+    """``∂f/∂τ = [[0], [∂q̈/∂τ]]`` from ``computeABADerivatives``; shape (..., 4, 2)."""
+    ctx = _context(params, model)
+    x, tau = broadcast_vectors({"x": x, "tau": tau}, sizes={"x": 4})
+
+    def one(xi: np.ndarray, ti: np.ndarray) -> np.ndarray:
+        return np.vstack([np.zeros((2, 2)), _aba_derivatives(ctx, xi[:2], xi[2:], ti)[2]])
+
+    return _evaluate(one, [x, tau], (4, 2))
+
+
+def _to_theta(ctx: _Context, full: Any, at_rest: Any) -> np.ndarray:
+    """Columns ``[a, b, d, θ4, θ5]`` from a Pinocchio regressor (``(..., 20)`` rows) at a state
+    and at the same ``q`` at rest (see the module text)."""
+    first, axial = ctx.directions()
+    full, at_rest = np.asarray(full), np.asarray(at_rest)
+    zz1, zz2 = full[..., :10] @ axial[0], full[..., 10:] @ axial[1]
+    mx1, mx2 = full[..., :10] @ first[0], full[..., 10:] @ first[1]
+    theta5 = at_rest[..., 10:] @ first[1]
+    return np.stack([zz1, (mx2 - theta5) / ctx.l1, zz2 - zz1, mx1, theta5], -1)
+
+
+def regressor(
+    q: np.ndarray,
+    dq: np.ndarray,
+    ddq: np.ndarray,
+    params: PelicanParams = PELICAN,
+    *,
+    model: pin.Model | None = None,
+):
+    """``Y`` with ``τ = Y θ`` from ``computeJointTorqueRegressor`` mapped onto ``θ``; (..., 2, 5)."""
+    ctx = _context(params, model)
+    q, dq, ddq = broadcast_vectors({"q": q, "dq": dq, "ddq": ddq})
+    pin, zero = ctx.pin, np.zeros(2)
+
+    def one(qi: np.ndarray, vi: np.ndarray, ai: np.ndarray) -> np.ndarray:
+        full = np.array(pin.computeJointTorqueRegressor(ctx.model, ctx.data, qi, vi, ai))
+        rest = np.array(pin.computeJointTorqueRegressor(ctx.model, ctx.data, qi, zero, zero))
+        return _to_theta(ctx, full, rest)
+
+    return _evaluate(one, [q, dq, ddq], (2, 5))
+
+
+def energy_regressor(
+    q: np.ndarray,
+    dq: np.ndarray,
+    params: PelicanParams = PELICAN,
+    *,
+    model: pin.Model | None = None,
+):
+    """``φ`` with ``E = φᵀ θ`` from Pinocchio's kinetic and potential energy regressors; (..., 5)."""
+    ctx = _context(params, model)
+    q, dq = broadcast_vectors({"q": q, "dq": dq})
+    pin, zero = ctx.pin, np.zeros(2)
+
+    def energy(qi: np.ndarray, vi: np.ndarray) -> np.ndarray:
+        kinetic = np.array(pin.computeKineticEnergyRegressor(ctx.model, ctx.data, qi, vi))
+        return kinetic + np.array(pin.computePotentialEnergyRegressor(ctx.model, ctx.data, qi))
+
+    return _evaluate(lambda qi, vi: _to_theta(ctx, energy(qi, vi), energy(qi, zero)), [q, dq], (5,))
+
+
+def base_parameters(params: PelicanParams = PELICAN, *, model: pin.Model | None = None):
+    """``θ = [a, b, d, m1 lc1 + m2 l1, m2 lc2]`` from the model's inertias; shape (5,).
+
+    From each body's dynamic parameters ``π`` (``toDynamicParameters``): the axial moments
+    ``ZZ1``, ``ZZ2`` about the joints, the first moments ``MX1``, ``MX2`` along the links, ``m2``
+    and the measured ``l1``. Components of the centres of mass off the link lines, which the
+    book's model has not, are not represented (then ``regressor @ θ`` differs from ``torque``).
+    """
+    ctx = _context(params, model)
+    first, axial = ctx.directions()
+    pi1, pi2 = (np.array(ctx.model.inertias[j].toDynamicParameters()) for j in (1, 2))
+    # zᵀ I z counts each product of inertia twice; the column directions count it once.
+    twice = np.array([1.0, 1, 1, 1, 1, 2, 1, 2, 2, 1])
+    zz1, zz2 = pi1 @ (axial[0] * twice), pi2 @ (axial[1] * twice)
+    mx1, mx2 = pi1 @ first[0], pi2 @ first[1]
+    m2, l1 = pi2[0], ctx.l1
+    return np.array([zz1 + zz2 + m2 * l1**2, l1 * mx2, zz2, mx1 + m2 * l1, mx2])
+
+
 class PinocchioFace:
     """The Pinocchio face bound to one model: ``PinocchioFace(model).inertia(q)``.
 
-    Has every function of :data:`FUNCTIONS` as a method without ``params``/``model``, like
-    :class:`pelican_pin.analytic.AnalyticFace`, so code written against a face runs on either.
+    Has every function of :data:`FUNCTIONS` and :data:`DERIVATIVES` as a method without
+    ``params``/``model``, like :class:`pelican_pin.analytic.AnalyticFace`, so code written
+    against a face runs on either.
 
     Args:
         model: a ``pinocchio.Model`` of the Pelican; None for the default model of ``params``.
@@ -500,7 +805,7 @@ class PinocchioFace:
         self.name = "pinocchio"
 
     def __getattr__(self, name: str):
-        if name in FUNCTIONS:
+        if name in _BOUND:
             fn = globals()[name]
             model = self.model
             params = self.params
@@ -514,7 +819,7 @@ class PinocchioFace:
         raise AttributeError(name)
 
     def __dir__(self) -> list[str]:
-        return sorted(set(super().__dir__()) | set(FUNCTIONS))
+        return sorted(set(super().__dir__()) | _BOUND)
 
     def __repr__(self) -> str:
         return f"PinocchioFace(model with nq={self.model.nq}, params={self.params!r})"

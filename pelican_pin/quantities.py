@@ -59,5 +59,18 @@ QUANTITIES: dict[str, Quantity] = {
         quantity("potential_energy", F.potential_energy, ("q",), ()),
         quantity("total_energy", F.total_energy, ("q", "dq"), ()),
         quantity("lagrangian", F.lagrangian, ("q", "dq"), ()),
+        # derivatives of (5.3)-(5.4) and the regressor
+        quantity("torque_dq", F.torque_dq, ("q", "dq", "ddq"), (2, 2)),
+        quantity("torque_dv", F.torque_dv, ("q", "dq"), (2, 2)),
+        quantity("gravity_dq", F.gravity_dq, ("q",), (2, 2)),
+        quantity("coriolis_torque_dq", F.coriolis_torque_dq, ("q", "dq"), (2, 2)),
+        quantity("coriolis_torque_dv", F.coriolis_torque_dv, ("q", "dq"), (2, 2)),
+        quantity("inertia_inverse", F.inertia_inverse, ("q",), (2, 2)),
+        quantity("forward_dynamics_dq", F.forward_dynamics_dq, ("q", "dq", "tau"), (2, 2)),
+        quantity("forward_dynamics_dv", F.forward_dynamics_dv, ("q", "dq"), (2, 2)),
+        quantity("state_derivative_dx", F.state_derivative_dx, ("x", "tau"), (4, 4)),
+        quantity("state_derivative_dtau", F.state_derivative_dtau, ("x", "tau"), (4, 2)),
+        quantity("regressor", F.regressor, ("q", "dq", "ddq"), (2, 5)),
+        quantity("energy_regressor", F.energy_regressor, ("q", "dq"), (5,)),
     )
 }

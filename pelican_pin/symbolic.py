@@ -160,8 +160,13 @@ def _from_canon(e: Any, q: tuple[Any, Any]) -> Any:
 
 def _is_zero(e: Any, q: tuple[Any, Any], rational: bool = False) -> bool:
     """``e`` is identically zero (for a rational function: its numerator)."""
-    if rational:
-        e = _sympy().fraction(_sympy().together(e))[0]
+    if rational:  # sines and cosines first made symbols: together() is then far quicker
+        sp = _sympy()
+        e = sp.sympify(e)
+        e = sp.expand_trig(e.xreplace({f: sp.Rational(f) for f in e.atoms(sp.Float)}))
+        S1, C1, S2, C2 = _placeholders()
+        trig = {sp.sin(q[0]): S1, sp.cos(q[0]): C1, sp.sin(q[1]): S2, sp.cos(q[1]): C2}
+        e = _from_canon(sp.fraction(sp.together(e.xreplace(trig)))[0], q)
     return _canon(e, q) == 0
 
 
@@ -370,7 +375,12 @@ def _equal(name: str, statement: str, got: Sequence[Any], want: Sequence[Any], l
 
 def _formula_specs(d: Derivation) -> dict[str, tuple[str, str, list[Any], tuple[int, ...]]]:
     """formula -> (entry label, what it is, derived entries, shape)."""
-    n = d.C * _sympy().Matrix(d.dq) + d.g
+    sp = _sympy()
+    cqd = d.C * sp.Matrix(d.dq)
+    n = cqd + d.g
+    minv = d.M.inv()
+    ddq = minv * (sp.Matrix(d.u) - n)
+    f = sp.Matrix([*d.dq, *ddq])
     return {
         "fk": ("x", "the tip of Fig. 5.2 (Sect. 5.1)", list(d.tip), (2,)),
         "jacobian": ("J", "J(q) = ∂φ/∂q (Sect. 5.1)", list(d.J), (2, 2)),
@@ -390,7 +400,21 @@ def _formula_specs(d: Derivation) -> dict[str, tuple[str, str, list[Any], tuple[
         "torque_dq": ("∂τ/∂q", "∂τ/∂q of (5.3)-(5.4)", list(d.dtau_dq), (2, 2)),
         "torque_dv": ("∂τ/∂q̇", "∂τ/∂q̇ of (5.3)-(5.4)", list(d.dtau_dv), (2, 2)),
         "gravity_dq": ("∂g/∂q", "∂g/∂q", list(d.g.jacobian(d.q)), (2, 2)),
-    }
+        "coriolis_torque_dq": ("∂(Cq̇)/∂q", "∂(C q̇)/∂q", list(cqd.jacobian(d.q)), (2, 2)),
+        "coriolis_torque_dv": ("∂(Cq̇)/∂q̇", "∂(C q̇)/∂q̇", list(cqd.jacobian(d.dq)), (2, 2)),
+        "inertia_inverse": ("M⁻¹", "M(q)⁻¹", list(minv), (2, 2)),
+        "forward_dynamics_dq": ("∂q̈/∂q", "∂/∂q of M⁻¹(τ - C q̇ - g)", list(ddq.jacobian(d.q)), (2, 2)),
+        "forward_dynamics_dv": ("∂q̈/∂q̇", "∂/∂q̇ of M⁻¹(τ - C q̇ - g)", list(ddq.jacobian(d.dq)), (2, 2)),
+        "state_derivative_dx": ("A", "∂f/∂x, f = [q̇; q̈]", list(f.jacobian([*d.q, *d.dq])), (4, 4)),
+        "state_derivative_dtau": ("B", "∂f/∂τ, f = [q̇; q̈]", list(f.jacobian(d.u)), (4, 2)),
+    }  # fmt: skip
+
+
+#: Formulas with entries of M⁻¹ (rational functions of cos q2): compared by their numerators.
+_RATIONAL = {
+    "inertia_inverse", "forward_dynamics_dq", "forward_dynamics_dv", "state_derivative_dx",
+    "state_derivative_dtau",
+}  # fmt: skip
 
 
 def _formula_proofs(d: Derivation) -> dict[str, _Thunk]:
@@ -398,7 +422,10 @@ def _formula_proofs(d: Derivation) -> dict[str, _Thunk]:
     sp = _sympy()
 
     def same(name: str, what: str, want: list[Any], labels: list[str]) -> Proof:
-        return _equal(name, f"formulas.{name} = {what}", _call(d, name), want, labels, d.q)
+        rational = name in _RATIONAL
+        return _equal(
+            name, f"formulas.{name} = {what}", _call(d, name), want, labels, d.q, rational
+        )
 
     def solves(name: str) -> Proof:  # M q̈ + C q̇ + g = τ with the formula's q̈
         got = _call(d, name)
@@ -538,9 +565,17 @@ def _regressor_proofs(d: Derivation) -> dict[str, _Thunk]:
         detail = f"{pr.detail}; {m} parameters of the span of θ: {span}; Y free of masses: {free}"
         return Proof("formulas_regressor", what, pr.ok and span and free, detail, pr.failed)
 
+    def energy() -> Proof:
+        what = "formulas.energy_regressor times formulas.base_parameters = K + U"
+        phi, thf = _call(d, "energy_regressor"), _flat(formulas.base_parameters(d.p))
+        e = sum(a * b for a, b in zip(phi, thf))
+        return _equal("energy_regressor", what, [e], [d.K + d.U], ["E"], d.q)
+
     out: dict[str, _Thunk] = {"regressor": regressor, "base_parameters": base}
     if hasattr(formulas, "regressor") and hasattr(formulas, "base_parameters"):
         out["formulas_regressor"] = of_formulas
+    if hasattr(formulas, "energy_regressor") and hasattr(formulas, "base_parameters"):
+        out["energy_regressor"] = energy
     return out
 
 
@@ -598,6 +633,7 @@ def _not_covered(d: Derivation) -> list[str]:
     """Functions of :mod:`pelican_pin.formulas` that no proof covers."""
     skip = {"angles", "combinations", "sincos", "coriolis_exercise", "regressor"}
     skip |= {"base_parameters", "forward_dynamics", "state_derivative", "angles_of"}
+    skip |= {"energy_regressor"}
     skip |= set(_formula_specs(d))
     return [
         n
@@ -657,12 +693,18 @@ def latex(what: str | Any | Sequence[str | Any] = ("M", "C", "g")) -> str:
     return "\n".join(lines)
 
 
-def derived_section(model: Any = None, samples: int = 0, seed: int = 0) -> tuple[list[Check], dict[str, Any]]:  # fmt: skip
+#: Proofs that take seconds (sympy cancels large rational functions of cos q2): the test
+#: suite runs them; ``verify`` says it left them to the tests unless ``slow=True``.
+SLOW_PROOFS = ("forward_dynamics_dq", "state_derivative_dx")
+
+
+def derived_section(model: Any = None, samples: int = 0, seed: int = 0, slow: bool = False) -> tuple[list[Check], dict[str, Any]]:  # fmt: skip
     """``verify``'s "derived" section: every proof of :func:`prove` as a check.
 
     The signature of the other sections; ``model``, ``samples`` and ``seed`` are not used (the
     proofs are exact). A check's error counts the entries not proven equal (tolerance 0).
-    Without sympy: no checks, and ``extras["derived"]["skipped"]`` says why.
+    The proofs of :data:`SLOW_PROOFS` run only with ``slow`` (``extras["derived"]["left"]``
+    names them). Without sympy: no checks, and ``extras["derived"]["skipped"]`` says why.
     """
     from .report import Check
 
@@ -672,7 +714,12 @@ def derived_section(model: Any = None, samples: int = 0, seed: int = 0) -> tuple
     except PelicanError as exc:
         return [], {"derived": {"skipped": str(exc)}}
     start = time.perf_counter()
-    proofs = prove()
+    d = derive()
+    table: dict[str, _Thunk] = {}
+    for group in _GROUPS:
+        table.update(group(d))
+    left = [] if slow else [n for n in SLOW_PROOFS if n in table]
+    proofs = prove([n for n in table if n not in left])
     seconds = time.perf_counter() - start
     checks = [
         Check.of(pr.statement, 0.0 if pr.ok else max(len(pr.failed), 1), 0.0, "derived", pr.detail)
@@ -684,6 +731,8 @@ def derived_section(model: Any = None, samples: int = 0, seed: int = 0) -> tuple
         f"{proven} of {len(proofs)} exact proofs hold: the formulas of pelican_pin.formulas "
     )
     statement += f"{verdict} proven equal to the Euler-Lagrange derivation from Fig. 5.2's geometry"
+    if left:
+        statement += f" ({', '.join(left)}: by the test suite or --all-proofs, seconds each)"
     extras = {
         "statement": statement,
         "proofs": len(proofs),
@@ -692,5 +741,6 @@ def derived_section(model: Any = None, samples: int = 0, seed: int = 0) -> tuple
         "sympy": sp.__version__,
         "base_parameters": [str(t) for t in derive().theta],
         "not_covered": _not_covered(derive()),
+        "left": left,
     }
     return checks, {"derived": extras}

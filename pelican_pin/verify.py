@@ -13,6 +13,9 @@ Sections (each ``fn(model, samples, seed, params=PELICAN) -> (checks, extras)``,
 - ``properties`` (:func:`pelican_pin.properties.verify_section`): skew-symmetry, the chapter
   exercise, Table 5.2 and its inequalities; ``trajectory``
   (:func:`pelican_pin.trajectory.verify_section`): eq. (5.7), its torques and the limits.
+- ``derivatives`` (:func:`pelican_pin.verify_derivatives.derivatives_section`): every name of
+  ``analytic.DERIVATIVES`` on both faces, ``∂τ/∂q̈ = M``, Pinocchio's ``Y π = rnea`` and the
+  closed-form ``Y θ(URDF) = rnea``.
 - ``derived`` (:func:`pelican_pin.symbolic.derived_section`, with the ``symbolic`` extra): the
   formulas of :mod:`pelican_pin.formulas` proven equal, exactly, to the Euler-Lagrange
   derivation from the geometry of Fig. 5.2; skipped, saying so, without sympy.
@@ -397,14 +400,31 @@ def _trajectory_section(
     return verify_section(model, samples, seed, params)
 
 
-def _derived_section(
+def _derivatives_section(
     model: pin.Model, samples: int, seed: int, params: PelicanParams = PELICAN
 ) -> tuple[list[Check], dict]:
-    """The exact proofs of :mod:`pelican_pin.symbolic` (any arm: they hold for every parameter
-    value); skipped, with the reason, when sympy is not installed."""
-    from .symbolic import derived_section
+    from .verify_derivatives import derivatives_section
 
-    checks, extras = derived_section(model, samples, seed)
+    return derivatives_section(model, samples, seed, params)
+
+
+def _derived_section(
+    model: pin.Model,
+    samples: int,
+    seed: int,
+    params: PelicanParams = PELICAN,
+    slow: bool = False,
+    _done: Any = None,
+) -> tuple[list[Check], dict]:
+    """The exact proofs of :mod:`pelican_pin.symbolic` (any arm: they hold for every parameter
+    value); skipped, with the reason, when sympy is not installed. ``_done``: the result
+    computed by a second process while the numeric sections ran (see :func:`run`)."""
+    if _done is not None:
+        checks, extras = _done
+    else:
+        from .symbolic import derived_section
+
+        checks, extras = derived_section(model, samples, seed, slow)
     why = extras.get("derived", {}).pop("skipped", None)
     if why:
         extras["skipped"] = {"derived": why}
@@ -420,6 +440,7 @@ Section = Callable[..., tuple[list[Check], dict]]
 SECTIONS: list[Section] = [
     faces_section,
     book_section,
+    _derivatives_section,
     _properties_section,
     _trajectory_section,
     _derived_section,
@@ -434,18 +455,44 @@ def _check_count(name: str, value: Any, minimum: int) -> int:
     return int(value)
 
 
+def _derived_in_parallel(slow: bool) -> Any:
+    """The derived section computed in a second process (sympy is pure Python: a thread would
+    not run beside the numeric sections), or None where processes cannot be forked."""
+    import multiprocessing
+    from concurrent.futures import ProcessPoolExecutor
+
+    if "fork" not in multiprocessing.get_all_start_methods():
+        return None
+    from .symbolic import derived_section
+
+    pool = ProcessPoolExecutor(1, mp_context=multiprocessing.get_context("fork"))
+    return pool, pool.submit(derived_section, None, 0, 0, slow)
+
+
+def _result(parallel: Any) -> Any:
+    """The second process's result; the process is gone when this returns."""
+    pool, future = parallel
+    try:
+        return future.result()
+    finally:
+        pool.shutdown(wait=True)
+
+
 def run(
     urdf: str | Path | None = None,
     samples: int = 1000,
     seed: int = 0,
     *,
     params: Any = None,
+    all_proofs: bool = False,
 ) -> Report:
     """Run every section of :data:`SECTIONS` on the URDF of the arm ``params``.
 
     Args:
         urdf: the URDF file to check; None: the shipped file for Table 5.1, or the URDF
             generated in memory from ``params`` for another arm.
+        all_proofs: also run the slow proofs of the derived section
+            (:data:`pelican_pin.symbolic.SLOW_PROOFS`, seconds each; the tests run them).
         params: the arm the URDF should describe: None (Table 5.1), a
             :class:`~pelican_pin.PelicanParams`, a mapping ``{"m2": 3.0}``, ``"m2=3.0 l1=0.3"``
             or a .json/.toml file (see :func:`pelican_pin.params.parse_params`). The URDF's
@@ -480,13 +527,20 @@ def run(
         }
     )
     skipped: dict[str, str] = {}
-    for section in SECTIONS:
-        # every section takes params= (Table 5.1 by default); the book's run needs no keyword
-        extra_args = {} if is_book else {"params": params}
-        checks, extras = section(model, samples, seed, **extra_args)
-        skipped.update(extras.pop("skipped", {}))
-        report.add(*checks)
-        report.extra.update(extras)
+    derived = _derived_in_parallel(all_proofs) if _derived_section in SECTIONS else None
+    try:
+        for section in SECTIONS:
+            # every section takes params= (Table 5.1 by default); the book's run needs none
+            extra_args: dict[str, Any] = {} if is_book else {"params": params}
+            if section is _derived_section:
+                extra_args.update(slow=all_proofs, _done=_result(derived) if derived else None)
+            checks, extras = section(model, samples, seed, **extra_args)
+            skipped.update(extras.pop("skipped", {}))
+            report.add(*checks)
+            report.extra.update(extras)
+    finally:
+        if derived:  # an error before the derived section: stop the second process too
+            derived[0].shutdown(wait=True, cancel_futures=True)
     if skipped:
         report.extra["skipped"] = skipped
     report.meta["seconds"] = round(time.perf_counter() - start, 3)
@@ -497,7 +551,13 @@ def _command(args: argparse.Namespace) -> int:
     # Checked before the work: the JSON file's folder and the parameters.
     json_path = output_path(args.json, "the JSON report") if args.json not in (None, "-") else None
     params = parse_params(args.params)
-    report = run(urdf=args.urdf, samples=args.samples, seed=args.seed, params=params)
+    report = run(
+        urdf=args.urdf,
+        samples=args.samples,
+        seed=args.seed,
+        params=params,
+        all_proofs=args.all_proofs,
+    )
     if args.json == "-":
         sys.stdout.write(report.to_json() + "\n")
         return 0 if report.ok else 1
@@ -561,6 +621,11 @@ def register_cli(subparsers: Any) -> None:
     p.add_argument("--urdf", metavar="PATH", default=None, help="URDF file (default: shipped)")
     p.add_argument("--samples", metavar="N", type=int, default=1000, help="random states (1000)")
     p.add_argument("--seed", metavar="S", type=int, default=0, help="random seed (0)")
+    p.add_argument(
+        "--all-proofs",
+        action="store_true",
+        help="also run the slow exact proofs of the derived section (seconds each)",
+    )
     p.add_argument(
         "--params",
         nargs="+",

@@ -34,6 +34,32 @@ ARG_KINDS = {
     "lagrangian": ("q", "dq"),
 }
 
+# The derivatives and the regressor (analytic.DERIVATIVES but base_parameters, which takes no
+# state) -> the kinds of their positional arguments. Kept apart from ARG_KINDS, which must equal
+# analytic.__all__ (the derivatives are not in it while FACE_FUNCTIONS is another's to extend).
+DERIVATIVE_ARG_KINDS = {
+    "torque_dq": ("q", "dq", "ddq"),
+    "torque_dv": ("q", "dq"),
+    "gravity_dq": ("q",),
+    "coriolis_torque_dq": ("q", "dq"),
+    "coriolis_torque_dv": ("q", "dq"),
+    "inertia_inverse": ("q",),
+    "forward_dynamics_dq": ("q", "dq", "tau"),
+    "forward_dynamics_dv": ("q", "dq"),
+    "state_derivative_dx": ("x", "tau"),
+    "state_derivative_dtau": ("x", "tau"),
+    "regressor": ("q", "dq", "ddq"),
+    "energy_regressor": ("q", "dq"),
+}
+#: Result shape per state of each of them.
+DERIVATIVE_TAILS = {
+    "state_derivative_dx": (4, 4),
+    "state_derivative_dtau": (4, 2),
+    "regressor": (2, 5),
+    "energy_regressor": (5,),
+}
+DERIVATIVE_TAILS = {n: DERIVATIVE_TAILS.get(n, (2, 2)) for n in DERIVATIVE_ARG_KINDS}
+
 
 def make_arg(kind, batch, rng):
     """A random argument of one kind with batch shape ``batch``: angles over the full circle,

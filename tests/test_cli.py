@@ -145,3 +145,23 @@ def test_latex_prints_and_writes_the_derived_model(capsys, tmp_path):
     assert "unknown ['mass']" in capsys.readouterr().err
     assert main(["latex", "--out", str(tmp_path / "missing" / "m.tex")]) == 2
     assert "does not exist" in capsys.readouterr().err
+
+
+def test_identify_excites_writes_and_identifies(capsys, tmp_path, monkeypatch):
+    from pelican_pin import identification
+
+    run = tmp_path / "run.npz"
+    assert main(["identify", "--excite", str(run), "--periods", "1"]) == 0
+    out = capsys.readouterr().out
+    assert run.is_file() and "condition number of the regressor" in out
+    assert "physically consistent" in out
+    assert main(["identify", str(run), "--form", "energy"]) == 0
+    assert "energy form" in capsys.readouterr().out
+
+    def must_not_run(*args, **kwargs):
+        raise AssertionError("simulated before checking the output folder")
+
+    monkeypatch.setattr(identification, "simulate_excitation", must_not_run)
+    assert main(["identify", "--excite", str(tmp_path / "missing" / "r.npz")]) == 2
+    assert "does not exist" in capsys.readouterr().err
+    assert main(["identify", str(tmp_path / "none.npz")]) == 2

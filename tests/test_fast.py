@@ -142,12 +142,78 @@ class Ref:
     def lagrangian(self, q, dq):
         return self.kinetic_energy(q, dq) - self.potential_energy(q)
 
+    # Derivatives: complex-step differentiation of the formulas above, f'(x) = Im f(x + ih)/h,
+    # exact to rounding (no difference is taken), so they meet the same 1e-12 as the rest.
+
+    @staticmethod
+    def _d(f, args, pos):
+        """Jacobian (..., m, n) of ``f(*args)`` in ``args[pos]`` (last axis n)."""
+        n, h, cols = args[pos].shape[-1], 1e-30, []
+        for j in range(n):
+            moved = [np.asarray(a, complex) for a in args]
+            moved[pos] = moved[pos] + 1j * h * np.eye(n)[j]
+            cols.append(f(*moved).imag / h)
+        return np.stack(cols, -1)
+
+    def torque_dq(self, q, dq, ddq):
+        return self._d(self.torque, (q, dq, ddq), 0)
+
+    def torque_dv(self, q, dq):
+        return self._d(self.torque, (q, dq, 0 * dq), 1)
+
+    def gravity_dq(self, q):
+        return self._d(self.gravity, (q,), 0)
+
+    def _cqd(self, q, dq):
+        return np.einsum("...ij,...j->...i", self.coriolis(q, dq), dq)
+
+    def coriolis_torque_dq(self, q, dq):
+        return self._d(self._cqd, (q, dq), 0)
+
+    def coriolis_torque_dv(self, q, dq):
+        return self._d(self._cqd, (q, dq), 1)
+
+    def inertia_inverse(self, q):
+        return np.linalg.inv(self.inertia(q))
+
+    def forward_dynamics_dq(self, q, dq, tau):
+        return self._d(self.forward_dynamics, (q, dq, tau), 0)
+
+    def forward_dynamics_dv(self, q, dq):
+        return self._d(self.forward_dynamics, (q, dq, 0 * dq), 1)
+
+    def state_derivative_dx(self, x, tau):
+        return self._d(self.state_derivative, (x, tau), 0)
+
+    def state_derivative_dtau(self, x, tau):
+        return self._d(self.state_derivative, (x, tau), 1)
+
+    def regressor(self, q, dq, ddq):
+        """τ = Y θ, θ = [a, b, d, m1 lc1 + m2 l1, m2 lc2], from the expanded (5.3)-(5.4)."""
+        _, _, s2, c2, _, _ = self._t(q)
+        s1, s12, g = np.sin(q[..., 0]), np.sin(q[..., 0] + q[..., 1]), self.p["g"]
+        w1, w2, a1, a2 = dq[..., 0], dq[..., 1], ddq[..., 0], ddq[..., 1]
+        zero = 0 * s1
+        row1 = [a1, 2 * c2 * a1 + c2 * a2 - 2 * s2 * w1 * w2 - s2 * w2**2, a2, g * s1, g * s12]
+        row2 = [zero, c2 * a1 + s2 * w1**2, a1 + a2, zero, g * s12]
+        return np.stack([np.stack(np.broadcast_arrays(*r), -1) for r in (row1, row2)], -2)
+
+    def energy_regressor(self, q, dq):
+        """E = φ θ: K = ½ (a - d) q̇1² + ½ d (q̇1 + q̇2)² + b cos q2 q̇1 (q̇1 + q̇2)."""
+        _, c1, _, c2, _, c12 = self._t(q)
+        w1, w12, g = dq[..., 0], dq[..., 0] + dq[..., 1], self.p["g"]
+        phi = [w1**2 / 2, c2 * w1 * w12, (w12**2 - w1**2) / 2, -g * c1, -g * c12]
+        return np.stack(np.broadcast_arrays(*phi), -1)
+
 
 KINDS = {n: k for n, k in ARG_KINDS.items() if n not in ("ik", "is_singular")}
 MATRICES = ("jacobian", "jacobian_dot", "inertia", "inertia_dot", "coriolis", "coriolis_exercise")
 SCALARS = ("det_jacobian", "kinetic_energy", "potential_energy", "total_energy", "lagrangian")
 TAILS = {n: (2, 2) if n in MATRICES else () if n in SCALARS else (2,) for n in KINDS}
 TAILS["state_derivative"] = (4,)
+# The derivatives and the regressor run through the same engine: every generic test covers them.
+KINDS |= states.DERIVATIVE_ARG_KINDS
+TAILS |= states.DERIVATIVE_TAILS
 NAMES = list(KINDS)
 SPECIAL_Q = [0.0, math.pi / 2, -math.pi / 2, math.pi, -math.pi, 2 * math.pi, 1e-300, -3.0]
 
@@ -185,7 +251,15 @@ BATCHES = [(), (1,), (7,), (3, 4), (2, 3, 5), (3 * BLOCK + 17,)]
 
 
 def test_every_fast_function_is_covered():
-    assert set(KINDS) == set(A.__all__) - {"AnalyticFace", "precompile", "ik", "is_singular"}
+    # base_parameters takes no state: tests/test_derivatives.py checks it.
+    batched = set(A.__all__) | set(A.DERIVATIVES)
+    assert set(KINDS) == batched - {
+        "AnalyticFace",
+        "precompile",
+        "ik",
+        "is_singular",
+        "base_parameters",
+    }
 
 
 @pytest.mark.parametrize("name", NAMES)
@@ -440,9 +514,7 @@ def test_bad_workers(workers, rng):
 
 
 def test_bad_backend(rng):
-    with pytest.raises(
-        PelicanError, match=r"backend must be one of \('auto', 'numba', 'numpy'\)"
-    ):
+    with pytest.raises(PelicanError, match=r"backend must be one of \('auto', 'numba', 'numpy'\)"):
         A.fk(make("q", (4,), rng), backend="cuda")
 
 

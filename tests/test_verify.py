@@ -54,7 +54,7 @@ def flip_axis(text, joint):
 def test_run_on_the_shipped_urdf_agrees():
     report = verify.run(samples=1000, seed=0)
     assert report.ok
-    sections = {"faces", "book", "properties", "trajectory", "derived"}
+    sections = {"faces", "book", "derivatives", "properties", "trajectory", "derived"}
     assert {c.section for c in report.checks} == sections
     faces = {c.name for c in report.checks if c.section == "faces"}
     assert faces == SHARED
@@ -257,6 +257,7 @@ def test_a_variant_urdf_verifies_against_its_params(tmp_path, capsys):
     assert sections == {
         "faces",
         "params",
+        "derivatives",
         "properties",
         "trajectory",
         "derived",
@@ -381,3 +382,17 @@ def test_without_sympy_the_derived_section_is_skipped_saying_why(monkeypatch, ca
     assert main(["verify", "--samples", "50"]) == 0
     out = capsys.readouterr().out
     assert "skipped: derived:" in out and "pelican-pin[symbolic]" in out
+
+
+def test_the_slow_proofs_run_with_all_proofs_and_are_named_otherwise(monkeypatch):
+    pytest.importorskip("sympy", reason="the optional extra 'symbolic' is not installed")
+    from pelican_pin import symbolic
+
+    report = verify.run(samples=20)
+    assert report.extra["derived"]["left"] == list(symbolic.SLOW_PROOFS)
+    assert "by the test suite or --all-proofs" in report.extra["derived"]["statement"]
+    monkeypatch.setattr(symbolic, "SLOW_PROOFS", ("torque_dq",))  # a quick one stands in
+    report = verify.run(samples=20, all_proofs=True)
+    assert report.extra["derived"]["left"] == []
+    names = {c.name for c in report.checks if c.section == "derived"}
+    assert any(n.startswith("formulas.torque_dq") for n in names)
