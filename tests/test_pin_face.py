@@ -15,8 +15,8 @@ import pytest
 import pelican_pin
 import states
 from pelican_pin import PELICAN, PelicanError, PelicanParams, pin_face
-from pelican_pin import analytic as A  # noqa: N812
-from pelican_pin import pin_face as P  # noqa: N812
+from pelican_pin import analytic as A
+from pelican_pin import pin_face as P
 from states import make_arg
 
 PI = math.pi

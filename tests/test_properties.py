@@ -11,7 +11,7 @@ from hypothesis import strategies as st
 import book
 import pelican_pin
 from pelican_pin import PELICAN, AnalyticFace, PelicanError, PelicanParams
-from pelican_pin import properties as P  # noqa: N812
+from pelican_pin import properties as P
 
 # m2 l1 lc2, the factor of every Coriolis term, from the book's Table 5.1 (hand-computed here).
 B = book.M2 * book.L1 * book.LC2
