@@ -10,7 +10,7 @@ help:
 	@echo "make verify    set up .venv, then run 'pelican-pin verify' (the main job)"
 	@echo "make test      set up .venv, then run the whole test suite"
 	@echo "make lint      ruff check and format check"
-	@echo "make bench     run the benchmarks in benchmarks/"
+	@echo "make bench     run the benchmarks and write benchmarks/README.md from their output"
 	@echo "make mutation  mutation testing of the analytic model and the URDF"
 	@echo "make urdf      regenerate urdf/pelican.urdf from pelican_pin.PELICAN"
 	@echo "make picture   redraw docs/pelican.png with the package and headless Chromium"
@@ -36,10 +36,10 @@ format: $(STAMP)
 	$(BIN)/ruff check --fix .
 
 bench: $(STAMP)
-	@for script in benchmarks/bench_*.py; do echo "== $$script"; $(BIN)/python $$script || exit 1; done
+	$(BIN)/python benchmarks/report.py
 
 mutation: $(STAMP)
-	$(BIN)/python tools/mutation.py
+	bash -o pipefail -c '$(BIN)/python tools/mutation.py | tee benchmarks/mutation.txt'
 
 urdf: $(STAMP)
 	$(BIN)/pelican-pin urdf --out urdf/pelican.urdf

@@ -1,9 +1,10 @@
 """A batch of closed-loop simulations: the analytic backend against Pinocchio's ``aba``.
 
 1,000 runs of 10 s at 1 kHz (RK4, PD + gravity compensation, chapter 7) from seeded random
-starts. The analytic backend integrates the whole batch at once (one vectorised call per RK4
-stage); the ``pinocchio`` backend calls ``pinocchio.aba`` per state in a Python loop. Both use
-the same controller (its gravity term from the analytic face), so the ratio is the backends'.
+starts. The analytic backend integrates the whole batch at once: each RK4 stage is one compiled
+pass over the batch with the controller's law (:mod:`pelican_pin.laws`) inside; the
+``pinocchio`` backend calls ``pinocchio.aba`` per state in a Python loop, with the same
+controller evaluated in Python (its gravity term from the analytic face).
 
 The ``aba`` run of the full batch (4e7 ``aba`` calls) takes minutes, so by default it is timed
 on the first ``--aba-steps`` steps and extrapolated linearly (the cost per step is constant:
@@ -108,8 +109,8 @@ def main() -> None:
           f"{np.abs(res_check.q[-1] - res_p.q[-1]).max():.1e} rad")  # fmt: skip
 
     ratio = t_pin / t_analytic
-    verdict = "meets" if ratio >= 5.0 else "MISSES"
-    print(f"\nanalytic is {ratio:.1f}x faster than aba ({verdict} the >= 5x target)")
+    verdict = "meets" if ratio >= 40.0 else "MISSES"
+    print(f"\nanalytic is {ratio:.1f}x faster than aba ({verdict} the >= 40x target)")
     stage = 4 * (t_fd_batch + t_ctrl)
     print(f"  per RK4 step: 4 stages x ({t_fd_batch * 1e6:.0f} us dynamics + {t_ctrl * 1e6:.0f} us "
           f"controller) = {stage * 1e3:.2f} ms predicted, "
