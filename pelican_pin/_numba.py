@@ -13,6 +13,7 @@ and cached on disk, keyed by the digest of the formulas.
 from __future__ import annotations
 
 import hashlib
+import inspect
 from pathlib import Path
 from typing import Any
 
@@ -163,9 +164,8 @@ def _register() -> None:
     if _READY:
         return
     jitable = nb.extending.register_jitable(inline="always")
-    for name in F.__all__:
-        obj = getattr(F, name)
-        if callable(obj) and not isinstance(obj, type):
+    for obj in vars(F).values():  # the formulas and their private helpers
+        if inspect.isfunction(obj) and obj.__module__ == F.__name__:
             jitable(obj)
     for fn in (_unpack, _bad, _wide, _apart, _store1, _store):
         jitable(fn)

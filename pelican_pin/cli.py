@@ -22,7 +22,7 @@ _CLI_MODULES = ("verify", "trajectory", "viz", "sim")
 
 
 def _urdf_command(args: argparse.Namespace) -> int:
-    from ._io import output_path, write_text
+    from ._io import output_path
     from .params import STANDARD_GRAVITY, parse_params
     from .urdf import urdf_string
 
@@ -35,26 +35,27 @@ def _urdf_command(args: argparse.Namespace) -> int:
             "with --params",
             file=sys.stderr,
         )
-    text = urdf_string(params)
-    if out is None:
-        sys.stdout.write(text)
-    else:
-        write_text(out, text, "URDF file (--out)")
-        print(f"wrote {args.out}")
+    _emit(urdf_string(params), out, "URDF file (--out)")
     return 0
 
 
-def _latex_command(args: argparse.Namespace) -> int:
-    from ._io import output_path, write_text
-    from .symbolic import latex
+def _emit(text: str, out: Any, what: str) -> None:
+    """``text`` to standard output (``out`` None) or atomically to the checked path ``out``."""
+    from ._io import write_text
 
-    out = None if args.out == "-" else output_path(args.out, "LaTeX file (--out)")
-    text = latex(args.what) + "\n"
     if out is None:
         sys.stdout.write(text)
     else:
-        write_text(out, text, "LaTeX file (--out)")
-        print(f"wrote {args.out}")
+        write_text(out, text, what)
+        print(f"wrote {out}")
+
+
+def _latex_command(args: argparse.Namespace) -> int:
+    from ._io import output_path
+    from .symbolic import latex
+
+    out = None if args.out == "-" else output_path(args.out, "LaTeX file (--out)")
+    _emit(latex(args.what) + "\n", out, "LaTeX file (--out)")
     return 0
 
 

@@ -369,13 +369,8 @@ def forward_dynamics_dq(
     k: Combinations, t: Angles, dq: tuple[Any, Any], tau: tuple[Any, Any]
 ) -> tuple[Any, Any, Any, Any]:
     """``∂q̈/∂q = -M⁻¹ ∂τ/∂q``, at the ``q̈`` of :func:`forward_dynamics` (``τ`` held fixed)."""
-    W11, W12, W21, W22 = inertia_inverse(k, t)
-    D11, D12, D21, D22 = torque_dq(k, t, dq, forward_dynamics(k, t, dq, tau))
-    return (
-        -(W11 * D11 + W12 * D21),
-        -(W11 * D12 + W12 * D22),
-        -(W21 * D11 + W22 * D21),
-        -(W21 * D12 + W22 * D22),
+    return _minus_product(
+        inertia_inverse(k, t), torque_dq(k, t, dq, forward_dynamics(k, t, dq, tau))
     )
 
 
@@ -383,8 +378,15 @@ def forward_dynamics_dv(
     k: Combinations, t: Angles, dq: tuple[Any, Any]
 ) -> tuple[Any, Any, Any, Any]:
     """``∂q̈/∂q̇ = -M⁻¹ ∂τ/∂q̇ = -2 M⁻¹ C(q, q̇)``; it does not depend on ``τ``."""
-    W11, W12, W21, W22 = inertia_inverse(k, t)
-    D11, D12, D21, D22 = torque_dv(k, t, dq)
+    return _minus_product(inertia_inverse(k, t), torque_dv(k, t, dq))
+
+
+def _minus_product(
+    W: tuple[Any, Any, Any, Any], D: tuple[Any, Any, Any, Any]
+) -> tuple[Any, Any, Any, Any]:
+    """``-W D`` for two 2×2 matrices given by their entries in row-major order."""
+    W11, W12, W21, W22 = W
+    D11, D12, D21, D22 = D
     return (
         -(W11 * D11 + W12 * D21),
         -(W11 * D12 + W12 * D22),
