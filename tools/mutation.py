@@ -404,7 +404,7 @@ _EXISTING = lambda *names: tuple(n for n in names if (ROOT / n).is_file())  # no
 # The analytic face's tests, on the no-compile path (see the module docstring).
 _FACE_TESTS = _EXISTING(
     "tests/test_analytic.py", "tests/test_pin_face.py", "tests/test_fast.py",
-    "tests/test_formulas.py",
+    "tests/test_formulas.py", "tests/test_derivatives.py",
 )  # fmt: skip
 _NO_NUMBA = "not numba and not compiled and not precompile and not compiles"
 TARGETS = [
