@@ -59,7 +59,7 @@ def _wide(q: float) -> bool:
 def _apart(x: Any, y: Any) -> bool:
     """The memory of ``x`` and ``y`` does not overlap (both C-contiguous float64)."""
     xa, ya = x.ctypes.data, y.ctypes.data
-    return xa + 8 * x.size <= ya or ya + 8 * y.size <= xa
+    return (xa + 8 * x.size <= ya) | (ya + 8 * y.size <= xa)
 
 
 def _store1(out: Any, i: int, nout: int, r: Any) -> None:
@@ -155,6 +155,13 @@ _KERNELS: dict[str, Any] = {}
 _READY: list[bool] = []
 
 
+#: Formulas left to LLVM's inliner rather than numba's: inlined into a caller that is itself
+#: inlined, ``angles_of`` (a named tuple two calls deep) stops LLVM from vectorising every
+#: loop (measured: torque 13 -> 28 ns per state), and the M⁻¹ products of the forward-dynamics
+#: derivatives grow the state-space Jacobian's loop until it compiles for 17 s.
+_NOT_INLINED = {"angles_of", "forward_dynamics_dq", "forward_dynamics_dv", "inertia_inverse"}
+
+
 def _stamp() -> str:
     return hashlib.sha256(Path(F.__file__).read_bytes()).hexdigest()[:16]
 
@@ -163,12 +170,11 @@ def _register() -> None:
     """Make the formulas and helpers callable from compiled code (they stay plain functions)."""
     if _READY:
         return
-    jitable = nb.extending.register_jitable(inline="always")
-    for obj in vars(F).values():  # the formulas and their private helpers
+    for name, obj in vars(F).items():  # the formulas and their private helpers
         if inspect.isfunction(obj) and obj.__module__ == F.__name__:
-            jitable(obj)
+            nb.extending.register_jitable(inline="never" if name in _NOT_INLINED else "always")(obj)
     for fn in (_unpack, _bad, _wide, _apart, _store1, _store):
-        jitable(fn)
+        nb.extending.register_jitable(inline="always")(fn)
     _READY.append(True)
 
 
