@@ -39,15 +39,7 @@ from .errors import PelicanError
 from .params import PELICAN, PelicanParams
 from .quantities import Quantity
 
-__all__ = [
-    "BACKENDS",
-    "BLOCK",
-    "CALL_COST",
-    "COMPILE_WORK",
-    "compile_now",
-    "constants",
-    "evaluate",
-]
+__all__ = ["BACKENDS", "COMPILE_WORK", "compile_now", "constants", "evaluate"]
 
 BACKENDS = ("auto", "numba", "numpy")
 #: States per thread task (whole blocks of this size).
