@@ -62,6 +62,7 @@ class Mutant:
     change: str
     text: str  # the whole mutated file
     source_line: str = ""  # the original line, stripped: identifies the mutant across edits
+    after: str = ""  # the mutated statement (unparsed): tells apart mutants of one line
 
 
 @dataclass
@@ -200,6 +201,15 @@ def _replace(tree: ast.AST, target: ast.AST, new: ast.AST) -> None:
     raise LookupError("node not found")
 
 
+def _statement(tree: ast.AST, node: ast.AST) -> ast.stmt | None:
+    """The innermost statement of ``tree`` that holds ``node``."""
+    found = None
+    for stmt in ast.walk(tree):
+        if isinstance(stmt, ast.stmt) and any(n is node for n in ast.walk(stmt)):
+            found = stmt if found is None or any(n is stmt for n in ast.walk(found)) else found
+    return found
+
+
 def _segment(source: str, node: ast.AST) -> str:
     text = ast.get_source_segment(source, node) or ""
     text = " ".join(text.split())
@@ -215,10 +225,12 @@ def python_mutants(path: str, source: str) -> list[Mutant]:
     for k, (node, kind) in enumerate(sites):
         mutated = copy.deepcopy(tree)
         twin, _ = list(_sites(mutated))[k]
+        statement = _statement(mutated, twin)
         replacement, desc = _apply(twin, kind)
         if replacement is not None:
             _replace(mutated, twin, replacement)
         line = node.lineno
+        after = " ".join(ast.unparse(statement).split()) if statement is not None else ""
         out.append(
             Mutant(
                 path,
@@ -226,6 +238,7 @@ def python_mutants(path: str, source: str) -> list[Mutant]:
                 f"`{_segment(source, node)}`: {desc}",
                 ast.unparse(mutated) + "\n",
                 lines[line - 1].strip(),
+                after,
             )
         )
     return out
@@ -326,6 +339,28 @@ EQUIVALENT: list[tuple[str, str, str]] = [
         r"^n2 = C21 \* dq1 \+ C22 \* dq2 \+ g2 \| `C21 \* dq1 \+ C22 \* dq2`: \+ -> -$",
         "C22 = 0 exactly (the Christoffel C of the Pelican): adding or subtracting 0 q̇2 is one",
     ),
+    # formulas.py, the derivatives: terms that are exactly zero for the Pelican (M and C do not
+    # depend on q1, C22 = 0, M22 is constant), so adding, subtracting or scaling them is one.
+    (
+        "pelican_pin/formulas.py",
+        r"=> return \(2 \* C11, 2 \* C12, 2 \* C21, 3 \* C22\)$",
+        "C22 = 0 (Christoffel C of the Pelican): 3 C22 is 2 C22",
+    ),
+    (
+        "pelican_pin/formulas.py",
+        r"^N11, N12, N21, N22 = inertia_dot\(k, t, \(0, 1\)\) \| `0`: 0 -> 1",
+        "inertia_dot reads q̇2 only (M depends on q2 alone): (1, 1) gives ∂M/∂q2 as (0, 1) does",
+    ),
+    (
+        "pelican_pin/formulas.py",
+        r"^G(11|21) \+ D(11|21),? \| `G(11|21) \+ D(11|21)`: \+ -> -$",
+        "D11 = D21 = ∂(C q̇)/∂q1 = 0 (C does not depend on q1): G - 0 is G + 0",
+    ),
+    (
+        "pelican_pin/formulas.py",
+        r"^G22 \+ D22 \+ N21 \* ddq1 \+ N22 \* ddq2,? \| .*: \+ -> - => .*N21 \* ddq1 - N22 \* ddq2\)$",
+        "N22 = ∂M22/∂q2 = 0 (M22 = d is constant): subtracting N22 q̈2 is adding it",
+    ),
     (
         "pelican_pin/formulas.py",
         r"^LIMIT = 1\.0e6 \| `1\.0e6`: 1000000\.0 -> 1000001\.0$",
@@ -386,9 +421,13 @@ EXCUSED: list[tuple[str, str, str]] = [
 
 
 def _match(m: Mutant, table: list[tuple[str, str, str]]) -> str | None:
+    """The reason of the first entry whose pattern matches "source line | change" or, to tell
+    apart mutants of one line with the same change text, "... => the mutated line"."""
     key = f"{m.source_line} | {m.change}"
     for path, pattern, reason in table:
-        if m.path == path and re.search(pattern, key):
+        if m.path == path and (
+            re.search(pattern, key) or re.search(pattern, f"{key} => {m.after}")
+        ):
             return reason
     return None
 
