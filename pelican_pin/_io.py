@@ -13,9 +13,12 @@ import io
 import os
 import tempfile
 from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 from .errors import PelicanError
+
+if TYPE_CHECKING:
+    import numpy as np
 
 __all__ = [
     "FIGURE_FORMATS",
@@ -93,3 +96,14 @@ def write_figure(path: Any, figure: Any, dpi: int = 100, what: str = "figure") -
     buffer = io.BytesIO()
     figure.savefig(buffer, format=FIGURE_FORMATS[target.suffix.lower()], dpi=dpi)
     return write_bytes(target, buffer.getvalue(), what)
+
+
+def read_npz(path: Any, what: str) -> dict[str, np.ndarray]:
+    """Every array of the ``.npz`` file ``path`` (no pickles), or :class:`PelicanError`."""
+    import numpy as np
+
+    try:
+        with np.load(Path(path), allow_pickle=False) as data:
+            return {k: data[k] for k in data.files}
+    except (OSError, ValueError) as exc:
+        raise PelicanError(f"cannot read {what} {str(path)!r}: {exc}") from exc

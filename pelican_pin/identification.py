@@ -413,11 +413,9 @@ class Record:
     @classmethod
     def load_npz(cls, path: str | Path) -> Record:
         """Read ``t``, ``q``, ``tau`` (and ``dq``, ``meta`` if present) from an ``.npz`` file."""
-        try:
-            with np.load(Path(path), allow_pickle=False) as data:
-                arrays = {k: data[k] for k in data.files}
-        except (OSError, ValueError) as exc:
-            raise PelicanError(f"cannot read {str(path)!r}: {exc}") from exc
+        from ._io import read_npz
+
+        arrays = read_npz(path, "identification record")
         missing = [k for k in ("t", "q", "tau") if k not in arrays]
         if missing:
             raise PelicanError(

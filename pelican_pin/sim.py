@@ -204,11 +204,9 @@ class SimResult:
     @classmethod
     def load_npz(cls, path: str | Path) -> SimResult:
         """Read a run written by :meth:`save_npz`."""
-        try:
-            with np.load(Path(path), allow_pickle=False) as data:
-                arrays = {k: data[k] for k in data.files}
-        except (OSError, ValueError) as exc:
-            raise PelicanError(f"cannot read simulation file {path}: {exc}") from exc
+        from ._io import read_npz
+
+        arrays = read_npz(path, "simulation file")
         if "meta" not in arrays:
             raise PelicanError(f"{path} is not a pelican-pin simulation file (no meta entry)")
         meta = json.loads(str(arrays["meta"]))
