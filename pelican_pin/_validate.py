@@ -2,14 +2,25 @@
 
 from __future__ import annotations
 
+import math
 from typing import Any
 
 import numpy as np
 
 from .errors import PelicanError
-from .params import PelicanParams
+from .params import PELICAN, PelicanParams
 
-__all__ = ["as_float_array", "as_vectors", "broadcast_vectors", "check_params", "positive_time"]
+__all__ = [
+    "as_float_array",
+    "as_vectors",
+    "broadcast_vectors",
+    "check_params",
+    "count",
+    "params_or_book",
+    "positive",
+    "positive_time",
+    "tolerance",
+]
 
 
 def as_float_array(name: str, value: Any) -> np.ndarray:
@@ -82,3 +93,40 @@ def positive_time(name: str, value: Any) -> float:
     if arr.ndim != 0 or not float(arr) > 0.0:
         raise PelicanError(f"{name} must be a number > 0 (seconds), got {value!r}")
     return float(arr)
+
+
+def _real(value: Any) -> bool:
+    """A real number that is not a bool (Python or numpy scalar)."""
+    return not isinstance(value, bool) and isinstance(
+        value, (int, float, np.integer, np.floating)
+    )
+
+
+def count(name: str, value: Any, minimum: int) -> int:
+    """``value`` as an int, which must be an integer (not a bool) ``>= minimum``."""
+    if isinstance(value, bool) or not isinstance(value, (int, np.integer)) or value < minimum:
+        raise PelicanError(f"{name} must be an integer >= {minimum}, got {value!r}")
+    return int(value)
+
+
+def positive(name: str, value: Any, unit: str = "") -> float:
+    """``value`` as a float, which must be a finite number > 0 (``unit``, e.g. ``" (seconds)"``,
+    is said in the message)."""
+    if not (_real(value) and math.isfinite(value) and value > 0):
+        raise PelicanError(f"{name} must be a finite number > 0{unit}, got {value!r}")
+    return float(value)
+
+
+def tolerance(tol: Any, name: str = "tol") -> float:
+    """``tol`` as a float, which must be a finite number >= 0."""
+    if not (_real(tol) and math.isfinite(tol) and tol >= 0):
+        raise PelicanError(f"{name} must be a finite number >= 0, got {tol!r}")
+    return float(tol)
+
+
+def params_or_book(params: Any) -> PelicanParams:
+    """``params`` checked, with None meaning the book's arm (Table 5.1)."""
+    if params is None:
+        return PELICAN
+    check_params(params)
+    return params

@@ -48,10 +48,10 @@ from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
-from ._io import output_path, write_text
-from .errors import PelicanError
-from .params import PELICAN, PELICAN_LIMITS, STANDARD_GRAVITY, PelicanParams, parse_params
-from .report import Check, Report
+from .._io import output_path, write_text
+from ..errors import PelicanError
+from ..params import PELICAN, PELICAN_LIMITS, STANDARD_GRAVITY, PelicanParams, parse_params
+from ..report import Check, Report
 
 if TYPE_CHECKING:
     import pinocchio as pin
@@ -218,7 +218,7 @@ def faces_section(
     Every quantity both faces share. The tolerances are set for arms of the Pelican's size
     (lengths, masses and inertias within a few times Table 5.1's).
     """
-    from . import analytic, pin_face
+    from .. import analytic, pin_face
 
     states = _states(samples, seed, params)
     shared = analytic.FACE_FUNCTIONS
@@ -403,7 +403,7 @@ def _trajectory_section(
 def _derivatives_section(
     model: pin.Model, samples: int, seed: int, params: PelicanParams = PELICAN
 ) -> tuple[list[Check], dict]:
-    from .verify_derivatives import derivatives_section
+    from .derivatives import derivatives_section
 
     return derivatives_section(model, samples, seed, params)
 
@@ -422,7 +422,7 @@ def _derived_section(
     if _done is not None:
         checks, extras = _done
     else:
-        from .symbolic import derived_section
+        from ..symbolic import derived_section
 
         checks, extras = derived_section(model, samples, seed, slow)
     why = extras.get("derived", {}).pop("skipped", None)
@@ -463,7 +463,7 @@ def _derived_in_parallel(slow: bool) -> Any:
 
     if "fork" not in multiprocessing.get_all_start_methods():
         return None
-    from .symbolic import derived_section
+    from ..symbolic import derived_section
 
     pool = ProcessPoolExecutor(1, mp_context=multiprocessing.get_context("fork"))
     return pool, pool.submit(derived_section, None, 0, 0, slow)
@@ -502,7 +502,7 @@ def run(
         PelicanError: ``samples`` < 1, ``seed`` < 0, bad ``params``, or the URDF is missing,
             malformed or not a Pelican arm.
     """
-    from .model import default_model, load_model
+    from ..model import default_model, load_model
 
     samples = _check_count("samples", samples, 1)
     seed = _check_count("seed", seed, 0)
@@ -572,7 +572,7 @@ def _command(args: argparse.Namespace) -> int:
     )
     print()
     if "bounds" in report.extra:
-        from .properties import bounds_table
+        from ..cli.properties import bounds_table
 
         if is_book:
             print("Table 5.2 (book) beside the recomputed and the tight constants:")

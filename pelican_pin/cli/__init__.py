@@ -10,8 +10,8 @@ import sys
 from collections.abc import Sequence
 from typing import Any
 
-from . import __version__
-from .errors import PelicanError
+from .. import __version__
+from ..errors import PelicanError
 
 __all__ = ["main"]
 
@@ -22,9 +22,9 @@ _CLI_MODULES = ("verify", "trajectory", "viz", "sim")
 
 
 def _urdf_command(args: argparse.Namespace) -> int:
-    from ._io import output_path
-    from .params import STANDARD_GRAVITY, parse_params
-    from .urdf import urdf_string
+    from .._io import output_path
+    from ..params import STANDARD_GRAVITY, parse_params
+    from ..urdf import urdf_string
 
     out = None if args.out == "-" else output_path(args.out, "URDF file (--out)")
     params = parse_params(args.params)
@@ -41,7 +41,7 @@ def _urdf_command(args: argparse.Namespace) -> int:
 
 def _emit(text: str, out: Any, what: str) -> None:
     """``text`` to standard output (``out`` None) or atomically to the checked path ``out``."""
-    from ._io import write_text
+    from .._io import write_text
 
     if out is None:
         sys.stdout.write(text)
@@ -51,8 +51,8 @@ def _emit(text: str, out: Any, what: str) -> None:
 
 
 def _latex_command(args: argparse.Namespace) -> int:
-    from ._io import output_path
-    from .symbolic import latex
+    from .._io import output_path
+    from ..symbolic import latex
 
     out = None if args.out == "-" else output_path(args.out, "LaTeX file (--out)")
     _emit(latex(args.what) + "\n", out, "LaTeX file (--out)")
@@ -60,7 +60,7 @@ def _latex_command(args: argparse.Namespace) -> int:
 
 
 def _identify_command(args: argparse.Namespace) -> int:
-    from .identification import command
+    from ..identification import command
 
     print(
         command(

@@ -23,8 +23,8 @@ from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
-from .params import PELICAN, PELICAN_LIMITS, PelicanParams
-from .report import Check
+from ..params import PELICAN, PELICAN_LIMITS, PelicanParams
+from ..report import Check
 
 if TYPE_CHECKING:
     import pinocchio as pin
@@ -60,7 +60,7 @@ _HAND_TAU = ((0.0, 0.0), (150.0, 0.0), (0.0, 15.0), (-150.0, -15.0))
 
 def _states(samples: int, seed: int) -> dict[str, np.ndarray]:
     """Random states followed by the hand-picked poses, each with four motions."""
-    from .verify import HAND_PICKED_Q
+    from . import HAND_PICKED_Q
 
     rng = np.random.default_rng(seed)
     effort = np.asarray(PELICAN_LIMITS.effort)
@@ -97,7 +97,7 @@ def derivatives_section(
     algorithms. The tolerances are sized for the book's arm (like the faces section's)."""
     import pinocchio as pin
 
-    from . import analytic, pin_face
+    from .. import analytic, pin_face
 
     states = _states(samples, seed)
     checks = []
