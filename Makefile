@@ -9,7 +9,7 @@ STAMP  := $(VENV)/.installed
 help:
 	@echo "make verify    set up .venv, then run 'pelican-pin verify' (the main job)"
 	@echo "make test      set up .venv, then run the whole test suite"
-	@echo "make lint      ruff check and format check"
+	@echo "make lint      ruff check, format check and mypy"
 	@echo "make bench     run the benchmarks and write benchmarks/README.md from their output"
 	@echo "make mutation  mutation testing of the analytic model and the URDF"
 	@echo "make urdf      regenerate urdf/pelican.urdf from pelican_pin.PELICAN"
@@ -30,6 +30,7 @@ test: $(STAMP) browser
 lint: $(STAMP)
 	$(BIN)/ruff check .
 	$(BIN)/ruff format --check .
+	$(BIN)/mypy
 
 format: $(STAMP)
 	$(BIN)/ruff format .

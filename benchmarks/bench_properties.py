@@ -4,8 +4,8 @@
 
 Prints wall times of ``tight_bounds()`` (closed form), ``search_bounds()`` (dense search plus
 scipy refinement, its import excluded), ``check_bounds(100_000)`` for the book and the tight
-constants, and ``verify_section`` (the part ``pelican-pin verify`` runs), with the throughput
-of the inequality check in pairs per second.
+constants, and ``verify_section`` of :mod:`pelican_pin.verify.properties` (the part
+``pelican-pin verify`` runs), with the throughput of the inequality check in pairs per second.
 """
 
 from __future__ import annotations
@@ -16,6 +16,7 @@ from collections.abc import Callable
 
 import pelican_pin
 from pelican_pin import properties
+from pelican_pin.verify.properties import verify_section
 
 
 def best_of(fn: Callable[[], object], repeat: int) -> float:
@@ -36,18 +37,18 @@ def main() -> None:
     import scipy.optimize  # noqa: F401  (import cost excluded from search_bounds)
 
     model = pelican_pin.load_model()
-    properties.verify_section(model, 1000, 0)  # warm up imports and caches
+    verify_section(model, 1000, 0)  # warm up imports and caches
     pairs = 100_000
     cases = [
         ("tight_bounds()", lambda: properties.tight_bounds(), None),
         ("search_bounds()", lambda: properties.search_bounds(), None),
-        ("check_bounds(100_000), book", lambda: properties.check_bounds(pairs), pairs),
+        ("check_bounds(100_000), book", lambda: properties.check_bounds(samples=pairs), pairs),
         (
             "check_bounds(100_000), tight",
-            lambda: properties.check_bounds(pairs, constants="tight"),
+            lambda: properties.check_bounds(samples=pairs, constants="tight"),
             pairs,
         ),
-        ("verify_section(1000 states)", lambda: properties.verify_section(model, 1000, 0), None),
+        ("verify_section(1000 states)", lambda: verify_section(model, 1000, 0), None),
     ]
     print(f"best of {repeat} runs")
     print(f"{'case':32s} {'time':>12s} {'pairs/s':>12s}")

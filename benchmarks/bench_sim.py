@@ -1,16 +1,16 @@
-"""A batch of closed-loop simulations: the analytic backend against Pinocchio's ``aba``.
+"""A batch of closed-loop simulations: the analytic face against Pinocchio's ``aba``.
 
 1,000 runs of 10 s at 1 kHz (RK4, PD + gravity compensation, chapter 7) from seeded random
-starts. The analytic backend integrates the whole batch at once: each RK4 stage is one compiled
+starts. The analytic face integrates the whole batch at once: each RK4 stage is one compiled
 pass over the batch with the controller's law (:mod:`pelican_pin.laws`) inside; the
-``pinocchio`` backend calls ``pinocchio.aba`` per state in a Python loop, with the same
+``pinocchio`` face calls ``pinocchio.aba`` per state in a Python loop, with the same
 controller evaluated in Python (its gravity term from the analytic face).
 
 The ``aba`` run of the full batch (4e7 ``aba`` calls) takes minutes, so by default it is timed
 on the first ``--aba-steps`` steps and extrapolated linearly (the cost per step is constant:
 same batch, same work per step); ``--full`` runs it to the end. Figures are from one run.
 
-    python benchmarks/bench_sim.py [--batch 1000] [--t 10] [--aba-steps 200] [--full]
+    python benchmarks/bench_sim.py [--batch 1000] [--t-final 10] [--aba-steps 200] [--full]
 """
 
 from __future__ import annotations
@@ -19,6 +19,7 @@ import argparse
 import math
 import time
 import timeit
+from collections.abc import Callable
 
 import numpy as np
 import pinocchio as pin
@@ -31,15 +32,17 @@ KP, KV = (30.0, 30.0), (7.0, 3.0)
 QD = np.array([math.pi / 10, math.pi / 30])
 
 
-def aba_loop(model, data, q, dq, tau):
-    """What the pinocchio backend does per RK4 stage: ``aba`` state by state."""
+def aba_loop(
+    model: pin.Model, data: pin.Data, q: np.ndarray, dq: np.ndarray, tau: np.ndarray
+) -> np.ndarray:
+    """What the pinocchio face does per RK4 stage: ``aba`` state by state."""
     out = np.empty_like(q)
     for i in range(q.shape[0]):
         out[i] = pin.aba(model, data, q[i], dq[i], tau[i])
     return out
 
 
-def per_call(fn, number: int) -> float:
+def per_call(fn: Callable[[], object], number: int) -> float:
     """Best of 3 timings of ``fn()``, seconds per call."""
     return min(timeit.repeat(fn, number=number, repeat=3)) / number
 
@@ -47,19 +50,19 @@ def per_call(fn, number: int) -> float:
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--batch", type=int, default=1000)
-    ap.add_argument("--t", type=float, default=10.0, help="simulated time, s")
+    ap.add_argument("--t-final", type=float, default=10.0, help="simulated time, s")
     ap.add_argument("--dt", type=float, default=1e-3)
     ap.add_argument("--aba-steps", type=int, default=200, help="steps timed for the aba run")
-    ap.add_argument("--full", action="store_true", help="run the aba backend to the end")
+    ap.add_argument("--full", action="store_true", help="run the pinocchio face to the end")
     args = ap.parse_args()
 
     rng = np.random.default_rng(2026)
     q0 = QD + rng.uniform(-0.4, 0.4, (args.batch, 2))
     dq0 = rng.uniform(-1.0, 1.0, (args.batch, 2))
     ctrl = PDGravity(KP, KV, QD)
-    steps = math.ceil(args.t / args.dt - 1e-9)
+    steps = math.ceil(args.t_final / args.dt - 1e-9)
     state_steps = args.batch * steps
-    print(f"batch {args.batch} x {steps} RK4 steps of {args.dt:g} s ({args.t:g} s simulated)")
+    print(f"batch {args.batch} x {steps} RK4 steps of {args.dt:g} s ({args.t_final:g} s simulated)")
 
     # --- per-call costs at the batch size (what one RK4 stage pays) -------------------------
     q, dq = q0.copy(), dq0.copy()
@@ -84,26 +87,26 @@ def main() -> None:
           f"({t_aba_loop / args.batch * 1e6:.2f} us per state, "
           f"{(t_aba_loop / args.batch - t_aba) * 1e6:.2f} us of it Python loop and copies)")  # fmt: skip
     print(f"  pin_face.forward_dynamics, batch:      {t_pin_face * 1e6:9.1f} us "
-          "(the same loop behind input checks; the backend loops over aba itself)")  # fmt: skip
+          "(the loop the pinocchio face runs per RK4 stage, behind input checks)")  # fmt: skip
 
-    # --- the analytic backend: the whole run --------------------------------------------------
+    # --- the analytic face: the whole run -----------------------------------------------------
     t0 = time.perf_counter()
-    res_a = sim.simulate(ctrl, q0, dq0, args.t, dt=args.dt, record_every=max(1, steps // 10))
+    res_a = sim.simulate(ctrl, q0, dq0, args.t_final, dt=args.dt, record_every=max(1, steps // 10))
     t_analytic = time.perf_counter() - t0
-    err = np.abs(res_a.error[-1]).max()
-    print(f"\nanalytic backend: {t_analytic:8.2f} s for the full run, "
+    err = np.abs(QD - res_a.q[-1]).max()
+    print(f"\nanalytic face:    {t_analytic:8.2f} s for the full run, "
           f"{state_steps / t_analytic:12.4g} state-steps/s; final max |q~| = {err:.1e} rad")  # fmt: skip
 
-    # --- the aba backend: the first aba-steps steps (or all), extrapolated -----------------------
+    # --- the pinocchio face: the first aba-steps steps (or all), extrapolated --------------------
     n_aba = steps if args.full else min(steps, args.aba_steps)
     t0 = time.perf_counter()
-    res_p = sim.simulate(ctrl, q0, dq0, n_aba * args.dt, dt=args.dt, backend="pinocchio")
+    res_p = sim.simulate(ctrl, q0, dq0, n_aba * args.dt, dt=args.dt, face="pinocchio")
     t_part = time.perf_counter() - t0
     t_pin = t_part * steps / n_aba
     how = "measured" if n_aba == steps else f"{t_part:.2f} s for {n_aba} steps, extrapolated"
-    print(f"aba backend:      {t_pin:8.2f} s for the full run ({how}), "
+    print(f"pinocchio face:   {t_pin:8.2f} s for the full run ({how}), "
           f"{state_steps / t_pin:12.4g} state-steps/s")  # fmt: skip
-    # the same states at the same times: the two backends agree
+    # the same states at the same times: the two faces agree
     res_check = sim.simulate(ctrl, q0, dq0, n_aba * args.dt, dt=args.dt)
     print(f"  agreement after {n_aba} steps: max |q_analytic - q_aba| = "
           f"{np.abs(res_check.q[-1] - res_p.q[-1]).max():.1e} rad")  # fmt: skip

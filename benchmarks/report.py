@@ -47,8 +47,8 @@ cost of each quantity (each in a new process on an empty numba cache) and from t
 targets of the issue with this run's figures.""",
     "bench_sim.py": """\
 A batch of closed-loop simulations: 1,000 runs of 10 s at 1 kHz (RK4, PD + gravity
-compensation) from seeded random starts, the analytic backend (each RK4 stage one compiled
-pass with the controller's law inside) against the `pinocchio` backend (`pinocchio.aba` state
+compensation) from seeded random starts, the analytic face (each RK4 stage one compiled
+pass with the controller's law inside) against the `pinocchio` face (`pinocchio.aba` state
 by state, the same controller in Python). The `aba` run is timed on its first steps and
 extrapolated (the cost per step is constant).""",
     "bench_properties.py": """Table 5.2's bounds and their checks.""",

@@ -1,13 +1,14 @@
 """One RK4 stage of the analytic simulation, fused into one compiled loop over the batch.
 
-Used by :func:`pelican_pin.sim.simulate` (``backend="analytic"``, ``method="rk4"``). One pass
+Used by :func:`pelican_pin.sim.simulate` (the analytic face, ``method="rk4"``; the steps are
+:class:`pelican_pin.sim.fused.FusedRK4`). One pass
 over the batch computes the controller's torque (its law of :mod:`pelican_pin.laws`, the model
 terms from :mod:`pelican_pin.formulas` with the controller's parameters; or, for any other
 controller, the torque it computed in Python, :func:`pelican_pin.laws.given`), clips it to the
 effort limits, evaluates :func:`pelican_pin.formulas.forward_dynamics`, the power ``q̇ᵀτ`` and
 ``ż = qd - q`` (PID's integral), adds the stage to the RK4 sums and writes the state of the
 next stage, or at the last stage that of the next step. The arithmetic is that of the numpy
-step of :mod:`pelican_pin.sim`, in the same order, so the numbers are the same.
+step of :mod:`pelican_pin.sim.integrators`, in the same order, so the numbers are the same.
 """
 
 from __future__ import annotations
@@ -15,15 +16,18 @@ from __future__ import annotations
 import hashlib
 from collections.abc import Callable
 from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 from . import formulas as F
 from . import laws as L
 from ._numba import _unpack
 
+if TYPE_CHECKING:
+    from numpy import ndarray as A  # the flat float64 arrays a stage reads and writes
+
 __all__ = ["stage"]
 
-_KERNELS: dict[tuple[str, int], Any] = {}
+_KERNELS: dict[tuple[str, int, int], Any] = {}
 _BIG = 1.7976931348623157e308
 
 
@@ -31,8 +35,9 @@ def _make(stamp: str, mode: int, law: Callable[..., Any], rs: int) -> Any:
     """The stage loop of one mode, law and reference stride ``rs`` (0: one desired state for
     the batch, 2: one per state); ``stamp`` (the formulas' digest) keys the disk cache."""
 
-    def _stage(kp, kc, gains, q, dq, z, u, qd, dqd, ddqd, lim, c, wgt, q0, dq0, w0, z0,
-               s1, s2, s3, s4, s5, s6, s7, q_out, dq_out, w_out, z_out, u_out):  # fmt: skip
+    def _stage(kp: A, kc: A, gains: A, q: A, dq: A, z: A, u: A, qd: A, dqd: A, ddqd: A, lim: A,
+               c: float, wgt: float, q0: A, dq0: A, w0: A, z0: A, s1: A, s2: A, s3: A, s4: A,
+               s5: A, s6: A, s7: A, q_out: A, dq_out: A, w_out: A, z_out: A, u_out: A) -> int:  # fmt: skip
         """A stage of weight ``wgt`` at the state ``(q, q̇, z)`` (flat arrays).
 
         ``u``: the torque computed in Python (law ``given``); ``qd, q̇d, q̈d``: the desired

@@ -8,7 +8,7 @@ from typing import Any
 import numpy as np
 
 from .errors import PelicanError
-from .params import PELICAN, PelicanParams
+from .params import PELICAN, PELICAN_LIMITS, JointLimits, PelicanParams
 
 __all__ = [
     "as_float_array",
@@ -16,6 +16,7 @@ __all__ = [
     "broadcast_vectors",
     "check_params",
     "count",
+    "limits_or_book",
     "params_or_book",
     "positive",
     "positive_time",
@@ -97,9 +98,7 @@ def positive_time(name: str, value: Any) -> float:
 
 def _real(value: Any) -> bool:
     """A real number that is not a bool (Python or numpy scalar)."""
-    return not isinstance(value, bool) and isinstance(
-        value, (int, float, np.integer, np.floating)
-    )
+    return not isinstance(value, bool) and isinstance(value, (int, float, np.integer, np.floating))
 
 
 def count(name: str, value: Any, minimum: int) -> int:
@@ -130,3 +129,12 @@ def params_or_book(params: Any) -> PelicanParams:
         return PELICAN
     check_params(params)
     return params
+
+
+def limits_or_book(limits: Any) -> JointLimits:
+    """``limits`` checked, with None meaning the shipped URDF's (:data:`PELICAN_LIMITS`)."""
+    if limits is None:
+        return PELICAN_LIMITS
+    if not isinstance(limits, JointLimits):
+        raise PelicanError(f"limits must be a JointLimits, got {type(limits).__name__}")
+    return limits

@@ -4,6 +4,8 @@ import math
 
 import numpy as np
 
+from pelican_pin.quantities import FACE_QUANTITIES
+
 #: An asymmetric arm unlike the Pelican (keyword arguments of PelicanParams): a formula that is
 #: right only for the book's numbers fails on it.
 VARIANT = {
@@ -11,54 +13,15 @@ VARIANT = {
     "g": 7.5,
 }  # fmt: skip
 
-# Every function of a face -> the kinds of its positional arguments.
-ARG_KINDS = {
-    "fk": ("q",),
-    "jacobian": ("q",),
-    "jacobian_dot": ("q", "dq"),
-    "det_jacobian": ("q",),
-    "is_singular": ("q",),
-    "ik": ("p",),
-    "inertia": ("q",),
-    "inertia_dot": ("q", "dq"),
-    "coriolis": ("q", "dq"),
-    "coriolis_exercise": ("q", "dq"),
-    "gravity": ("q",),
-    "nonlinear_effects": ("q", "dq"),
-    "torque": ("q", "dq", "ddq"),
-    "forward_dynamics": ("q", "dq", "tau"),
-    "state_derivative": ("x", "tau"),
-    "kinetic_energy": ("q", "dq"),
-    "potential_energy": ("q",),
-    "total_energy": ("q", "dq"),
-    "lagrangian": ("q", "dq"),
-}
-
-# The derivatives and the regressor (analytic.DERIVATIVES but base_parameters, which takes no
-# state) -> the kinds of their positional arguments. Kept apart from ARG_KINDS, which must equal
-# analytic.__all__ (the derivatives are not in it while FACE_FUNCTIONS is another's to extend).
+# Every function of a face -> the kinds of its positional arguments, from the registry (the
+# argument kinds are the package's interface, not a number of the book).
+ARG_KINDS = {n: q.args for n, q in FACE_QUANTITIES.items() if q.group != "derivatives"}
+# The derivatives and the regressor (but base_parameters, which takes no state).
 DERIVATIVE_ARG_KINDS = {
-    "torque_dq": ("q", "dq", "ddq"),
-    "torque_dv": ("q", "dq"),
-    "gravity_dq": ("q",),
-    "coriolis_torque_dq": ("q", "dq"),
-    "coriolis_torque_dv": ("q", "dq"),
-    "inertia_inverse": ("q",),
-    "forward_dynamics_dq": ("q", "dq", "tau"),
-    "forward_dynamics_dv": ("q", "dq"),
-    "state_derivative_dx": ("x", "tau"),
-    "state_derivative_dtau": ("x", "tau"),
-    "regressor": ("q", "dq", "ddq"),
-    "energy_regressor": ("q", "dq"),
+    n: q.args for n, q in FACE_QUANTITIES.items() if q.group == "derivatives" and q.args
 }
 #: Result shape per state of each of them.
-DERIVATIVE_TAILS = {
-    "state_derivative_dx": (4, 4),
-    "state_derivative_dtau": (4, 2),
-    "regressor": (2, 5),
-    "energy_regressor": (5,),
-}
-DERIVATIVE_TAILS = {n: DERIVATIVE_TAILS.get(n, (2, 2)) for n in DERIVATIVE_ARG_KINDS}
+DERIVATIVE_TAILS = {n: FACE_QUANTITIES[n].shape for n in DERIVATIVE_ARG_KINDS}
 
 
 def make_arg(kind, batch, rng):

@@ -22,6 +22,7 @@ from hypothesis import strategies as st
 import book
 from pelican_pin import PELICAN, PelicanError, PelicanParams
 from pelican_pin import analytic as A
+from pelican_pin.quantities import FACE_QUANTITIES
 from states import ARG_KINDS, VARIANT, make_arg
 
 BOOK = book.TABLE_5_1
@@ -677,7 +678,14 @@ def as_list(result):
 
 
 def test_batch_cases_cover_the_face():
-    assert set(BATCH_CASES) == set(A.__all__) - {"AnalyticFace", "precompile"}
+    # Every quantity of the registry but the derivatives (tests/test_derivatives.py) ...
+    quantities = {n for n, q in FACE_QUANTITIES.items() if q.group != "derivatives"}
+    assert set(BATCH_CASES) == quantities
+    # ... each a public function of the module, and nothing else public besides the face.
+    assert set(A.__all__) - {"AnalyticFace", "Options", "precompile"} == set(FACE_QUANTITIES)
+    assert all(callable(getattr(A, n)) for n in A.__all__)
+    # The shapes written out above are the registry's.
+    assert {n: FACE_QUANTITIES[n].shape for n in TAILS} == TAILS
 
 
 @pytest.mark.parametrize("name", list(BATCH_CASES))
@@ -794,12 +802,25 @@ def test_mismatched_batch_shapes_raise_naming_both(name, rng):
 
 
 @pytest.mark.parametrize("name", list(BATCH_CASES))
-@pytest.mark.parametrize("params", ["PELICAN", None, 1.0, PELICAN.as_dict()], ids=repr)
+@pytest.mark.parametrize("params", ["PELICAN", 1.0, PELICAN.as_dict()], ids=repr)
 def test_wrong_params_type(name, params, rng):
     fn = getattr(A, name)
     args = [make_arg(k, (), rng) for k in BATCH_CASES[name]]
     with pytest.raises(PelicanError, match="params must be a PelicanParams"):
         fn(*args, params=params)
+
+
+@pytest.mark.parametrize("name", list(BATCH_CASES))
+def test_params_none_is_the_books_arm(name, rng):
+    fn = getattr(A, name)
+    args = [make_arg(k, (3,), rng) for k in BATCH_CASES[name]]
+    for none, book_arm in zip(as_list(fn(*args, params=None)), as_list(fn(*args, params=PELICAN))):
+        np.testing.assert_array_equal(none, book_arm)
+    # ... and not any arm: the variant gives other numbers (but for is_singular's verdicts,
+    # which depend on q2 alone).
+    if name != "is_singular":
+        other = as_list(fn(*args, params=VARIANT_PARAMS))
+        assert not np.allclose(as_list(fn(*args, params=None))[0], other[0])
 
 
 @pytest.mark.parametrize("tol", [-1.0, float("nan"), float("inf"), "x", None, True, [1e-9], 1j])
@@ -818,8 +839,10 @@ def test_analytic_face_binds_params(rng):
     np.testing.assert_array_equal(A.AnalyticFace().inertia(q), A.inertia(q))
     with pytest.raises(AttributeError):
         face.no_such_quantity
-    with pytest.raises(PelicanError, match="params"):
-        A.AnalyticFace("book")
+    assert A.AnalyticFace(None).params is PELICAN  # None: the book's arm
+    for wrong in ("book", PELICAN.as_dict()):
+        with pytest.raises(PelicanError, match="params must be a PelicanParams"):
+            A.AnalyticFace(wrong)
 
 
 @pytest.mark.parametrize("radius", [0.0, 1e-15, 1e-12, 6e-8, 1e-4])

@@ -4,7 +4,7 @@ The page from ``export_html`` is opened from disk (no server runs) in headless C
 software WebGL. Pixels are classified by hue, since lighting changes the shade but not the
 hue of the links' colours (``pelican_pin.urdf.COLORS``: link 1 blue, link 2 orange). Where
 each link must appear is computed from the book's kinematics (5.1) and meshcat's camera: by
-default a 75° vertical field of view, ``viz.DEFAULT_DISTANCE`` in front of the book plane,
+default a 75° vertical field of view, ``framing.DEFAULT_DISTANCE`` in front of the book plane,
 looking at the shoulder, ``x`` right and ``y`` up (Fig. 5.2); a picture framed to fit the arm
 looks at another point, from elsewhere, through another lens (``viz.Camera``). Screenshots
 are kept in ``artifacts/``.
@@ -26,6 +26,7 @@ import book
 from pelican_pin import viz
 from pelican_pin.cli import main
 from pelican_pin.urdf import COLORS, GEOMETRY
+from pelican_pin.viz import framing, screenshots
 
 pytestmark = pytest.mark.slow
 
@@ -35,10 +36,12 @@ SIZE = (800, 600)
 
 @pytest.fixture(scope="module")
 def chromium() -> str:
-    exe = viz.find_chromium()
+    exe = screenshots.find_chromium()
     if exe is None:
         pytest.skip(
-            "no Chromium on PATH (tried " + ", ".join(viz.CHROMIUM_NAMES) + "); `make browser` "
+            "no Chromium on PATH (tried "
+            + ", ".join(screenshots.CHROMIUM_NAMES)
+            + "); `make browser` "
             "installs Debian's chromium package where it can"
         )
     return exe
@@ -69,10 +72,10 @@ def classify(png: Path, name: str) -> np.ndarray:
 def pixel(point_xy: np.ndarray, camera: viz.Camera | None = None) -> np.ndarray:
     """Book-plane point (x, y) in m -> pixel (column, row) in the screenshot.
 
-    ``camera`` None: the default one, ``viz.DEFAULT_DISTANCE`` from the shoulder, 75°.
+    ``camera`` None: the default one, ``framing.DEFAULT_DISTANCE`` from the shoulder, 75°.
     """
     if camera is None:
-        camera = viz.Camera((0.0, 0.0), viz.DEFAULT_DISTANCE)
+        camera = viz.Camera((0.0, 0.0), framing.DEFAULT_DISTANCE)
     focal = (SIZE[1] / 2) / math.tan(math.radians(camera.fov / 2))
     x, y = np.asarray(point_xy) - camera.center
     return np.array(
@@ -152,7 +155,7 @@ def test_exported_animation_renders(chromium, tmp_path):
     q, elsewhere = (1.0, -1.5), (-1.0, 1.5)
     t = np.linspace(0.0, 2.0, 9)
     with viz.Viewer() as v:
-        v.animate(t, np.tile(q, (len(t), 1)), path=False)
+        v.animate(t, np.tile(q, (len(t), 1)), trail=False)
         v.display(elsewhere)
         html = v.export_html(tmp_path / "anim.html")
     assert_arm_drawn_at(shoot(chromium, html, "browser-animation"), q)

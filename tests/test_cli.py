@@ -124,7 +124,7 @@ def run_without_matplotlib(*argv):
 def test_plot_commands_without_matplotlib_name_the_extra(tmp_path):
     for argv in (
         ["plot", "reference", "--out", str(tmp_path / "ref.png")],
-        ["simulate", "--t", "60", "--plot", str(tmp_path / "run.png")],  # 60 s: not simulated
+        ["simulate", "--t-final", "60", "--plot", str(tmp_path / "run.png")],  # 60 s: not simulated
     ):
         run = run_without_matplotlib(*argv)
         assert run.returncode == 2, run.stderr

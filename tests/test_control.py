@@ -1,11 +1,10 @@
-"""The controllers of pelican_pin.control: control laws, closed-loop identities, gains, tuning."""
+"""The controllers (pelican_pin.control.controllers): control laws, closed-loop identities,
+composition, faces and input checks."""
 
 import math
 
 import numpy as np
 import pytest
-from hypothesis import given, settings
-from hypothesis import strategies as st
 
 import book
 from pelican_pin import PELICAN, PelicanError, analytic, control
@@ -40,65 +39,6 @@ def ref_5_7(t):
 
 def states(rng, n=200):
     return rng.uniform(-math.pi, math.pi, (n, 2)), rng.uniform(-3.0, 3.0, (n, 2))
-
-
-# --- gains -----------------------------------------------------------------------------------
-
-
-def test_gain_forms():
-    assert np.array_equal(control.gain_matrix("kp", 3.0), 3.0 * np.eye(2))
-    assert np.array_equal(control.gain_matrix("kp", [3.0, 4.0]), np.diag([3.0, 4.0]))
-    assert np.array_equal(control.gain_matrix("kp", KP), KP)
-    assert not control.gain_matrix("kp", KP).flags.writeable
-
-
-@pytest.mark.parametrize("bad", [[1.0, 2.0, 3.0], np.ones((2, 3)), np.ones((2, 2, 2))])
-def test_gain_wrong_shape(bad):
-    with pytest.raises(PelicanError, match="kv must be a scalar, two numbers"):
-        PD(30.0, bad, QD)
-
-
-@pytest.mark.parametrize(
-    "bad, why",
-    [
-        ([[30.0, 1.0], [0.0, 30.0]], "symmetric"),
-        ([30.0, 0.0], "positive definite"),
-        ([30.0, -1.0], "positive definite"),
-        ([[1.0, 2.0], [2.0, 1.0]], "positive definite"),  # eigenvalues 3 and -1
-        (-5.0, "positive definite"),
-    ],
-)
-def test_gain_must_be_spd(bad, why):
-    for cls in (PD, PDGravity, PDDesiredGravity, PDPlus, ComputedTorque):
-        with pytest.raises(PelicanError, match=f"kp must be {why}"):
-            cls(bad, KV, QD)
-    with pytest.raises(PelicanError, match=f"ki must be {why}"):
-        PID(KP, KV, bad, QD)
-
-
-entries = st.floats(-50.0, 50.0, allow_nan=False)
-
-
-@settings(max_examples=200, deadline=None)
-@given(st.tuples(entries, entries, entries, entries), st.floats(1e-3, 10.0))
-def test_gain_spd_check_matches_the_eigenvalues(a, shift):
-    """Any A Aᵀ + s I is accepted unchanged; its negative (or a skewed copy) is refused."""
-    a = np.array(a).reshape(2, 2)
-    spd = a @ a.T + shift * np.eye(2)
-    assert np.allclose(control.gain_matrix("kp", spd), spd, rtol=1e-15, atol=0)
-    with pytest.raises(PelicanError, match="positive definite"):
-        control.gain_matrix("kp", -spd)
-    skewed = spd + np.array([[0.0, 1.0], [-1.0, 0.0]])
-    with pytest.raises(PelicanError, match="symmetric"):
-        control.gain_matrix("kp", skewed)
-    assert np.array_equal(control.gain_matrix("kp", skewed, spd=False), skewed)
-
-
-def test_gain_rejects_nan_and_strings():
-    with pytest.raises(PelicanError, match="kp contains NaN"):
-        PD([30.0, math.nan], KV, QD)
-    with pytest.raises(PelicanError, match="kp must hold real numbers"):
-        PD("thirty", KV, QD)
 
 
 # --- control laws, written out -----------------------------------------------------------------
@@ -197,6 +137,9 @@ def test_pinocchio_face_gives_the_same_torques(rng, model):
         a = cls(KP, KV, ref_5_7)(0.6, q, dq)
         b = cls(KP, KV, ref_5_7, face=face)(0.6, q, dq)
         assert np.abs(a - b).max() < 1e-11  # the faces agree to ~1e-14 in M, C, g
+        by_name = cls(KP, KV, ref_5_7, face="pinocchio")
+        assert by_name.face.name == "pinocchio"
+        np.testing.assert_array_equal(by_name(0.6, q, dq), b)
     variant = PELICAN.replace(m2=3.0)
     assert not np.allclose(
         PDGravity(KP, KV, QD, face=variant)(0.0, q, dq), PDGravity(KP, KV, QD)(0.0, q, dq)
@@ -232,55 +175,7 @@ def test_lyapunov_function_value(rng):
     assert np.allclose(ctrl.lyapunov(0.0, q, dq), want, rtol=1e-14)
 
 
-# --- tuning conditions -------------------------------------------------------------------------
-
-
-def test_pd_tuning_uses_table_5_2_kg():
-    ok = control.pd_tuning([30.0, 30.0])
-    assert ok.holds and bool(ok)
-    assert abs(ok.rhs - book.K_G) < 0.01  # 23.935, which the book prints as 23.94
-    assert ok.lhs == 30.0 and ok.margin == pytest.approx(30.0 - 23.9348, abs=1e-4)
-    bad = control.pd_tuning(np.diag([50.0, 20.0]))  # λmin = 20 < kg
-    assert not bad.holds and "FAILS" in str(bad) and "chapter 6" in bad.source
-    # the tight kg (about half) admits it
-    tight = control.pd_tuning(np.diag([50.0, 20.0]), tight=True)
-    assert tight.holds and tight.rhs < book.K_G / 1.5
-    # eigenvalues, not diagonal entries: [[30, 10], [10, 30]] has λmin = 20
-    assert not control.pd_desired_gravity_tuning([[30.0, 10.0], [10.0, 30.0]]).holds
-    assert PDDesiredGravity([31.0, 25.0], KV, QD).tuning().holds
-    assert "chapter 8" in PDDesiredGravity(31.0, KV, QD).tuning().source
-
-
-def test_pid_tuning():
-    first, second = control.pid_tuning(30.0, [7.0, 3.0], [70.0, 100.0])
-    assert first.holds  # λmin(Kp) = 30 > 23.94
-    # λmin(Kv) must exceed λmax(Ki)/(λmin(Kp) - kg) · λMax(M)²/λmin(M): far beyond Kv = 3 here
-    lam_max, lam_min = 0.7193, 0.0109  # Table 5.2 and the tight minimum (PELICAN.md)
-    assert second.rhs == pytest.approx(100.0 / (30.0 - book.K_G) * lam_max**2 / lam_min, rel=2e-3)
-    assert not second.holds
-    strong = control.pid_tuning(30.0, 900.0, 1.0)
-    assert all(strong)
-    # no margin on Kp: the second condition cannot hold
-    weak = control.PID(20.0, 900.0, 1.0, QD).tuning()
-    assert not weak[0].holds and not weak[1].holds
-
-
-# --- by name, and bad input --------------------------------------------------------------------
-
-
-def test_make_controller():
-    assert set(control.CONTROLLERS) == {
-        "passive", "pd", "pd-gravity", "pd-desired-gravity", "pid", "pd-plus", "computed-torque",
-    }  # fmt: skip
-    for name in control.CONTROLLERS:
-        ctrl = control.make_controller(name, qd=QD)
-        assert ctrl.name == name
-    assert np.array_equal(control.make_controller("pd", kp=50.0, qd=QD).kp, 50.0 * np.eye(2))
-    assert isinstance(control.make_controller("pid", qd=QD), PID)
-    with pytest.raises(PelicanError, match="unknown controller 'lqr'; known controllers: passive"):
-        control.make_controller("lqr")
-    with pytest.raises(PelicanError, match="takes no ki gain"):
-        control.make_controller("pd", ki=1.0, qd=QD)
+# --- bad input ---------------------------------------------------------------------------------
 
 
 def test_bad_inputs():

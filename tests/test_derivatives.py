@@ -14,7 +14,8 @@ Three independent references:
 - **the Pinocchio face** (``computeRNEADerivatives``, ``computeABADerivatives``,
   ``computeGeneralizedGravityDerivatives``, ``computeMinverse``,
   ``computeJointTorqueRegressor``) on the shipped URDF and on the variant arm's in-memory URDF,
-  with the tolerances of :data:`pelican_pin.verify_derivatives.CASES` (100 times the rounding).
+  with the tolerances of the registry :data:`pelican_pin.quantities.FACE_QUANTITIES` (100
+  times the rounding).
 - **Table 5.1** (``tests/book.py``) for closed-form values at hand-picked states.
 
 The statements on the regressor: ``Y θ = τ`` to 1e-12 relative for Table 5.1 and two variant
@@ -33,8 +34,9 @@ import states
 from pelican_pin import PELICAN, PelicanError, PelicanParams, load_model
 from pelican_pin import analytic as A
 from pelican_pin import pin_face as P
-from pelican_pin.quantities import QUANTITIES
-from pelican_pin.verify_derivatives import CASES, derivatives_section
+from pelican_pin.pin_face.context import context
+from pelican_pin.quantities import FACE_QUANTITIES, QUANTITIES
+from pelican_pin.verify.derivatives import derivatives_section
 
 PI = math.pi
 VARIANT = PelicanParams(**states.VARIANT)
@@ -49,7 +51,13 @@ ARMS = [
 ]
 H = 1e-5
 FD_RTOL = 1e-8
-NAMES = [n for n in A.DERIVATIVES if n != "base_parameters"]
+DERIVATIVES = [n for n, q in FACE_QUANTITIES.items() if q.group == "derivatives"]
+# name -> (argument kinds, absolute tolerance, its reason), the registry's.
+CASES = {
+    n: (FACE_QUANTITIES[n].args, FACE_QUANTITIES[n].tol, FACE_QUANTITIES[n].why)
+    for n in DERIVATIVES
+}
+NAMES = [n for n in DERIVATIVES if n != "base_parameters"]
 
 
 def sample(rng, n):
@@ -79,7 +87,7 @@ def central(f, args, pos):
 
 def cqd(q, dq, params):
     """``C(q, q̇) q̇`` of the analytic face."""
-    return np.einsum("...ij,...j->...i", A.coriolis(q, dq, params), dq)
+    return np.einsum("...ij,...j->...i", A.coriolis(q, dq, params=params), dq)
 
 
 # name -> (function differentiated, its arguments from the state, position differentiated)
@@ -109,10 +117,10 @@ def test_each_derivative_equals_central_differences(name, params, rng):
     s = sample(rng, 400)
     f, kinds, pos = FD[name]
     args = [s[k] for k in kinds]
-    fd = central(lambda *a: f(*a, params), args, pos)
-    got = getattr(A, name)(*[s[k] for k in QUANTITIES[name].args], params)
+    fd = central(lambda *a: f(*a, params=params), args, pos)
+    got = getattr(A, name)(*[s[k] for k in QUANTITIES[name].args], params=params)
     assert got.shape == fd.shape
-    scale = state_scale(got, f(*args, params))
+    scale = state_scale(got, f(*args, params=params))
     err = np.abs(got - fd).reshape(len(got), -1).max(axis=1) / scale
     assert err.max() < FD_RTOL, f"{name}: {err.max():.2e}"
 
@@ -123,18 +131,20 @@ def test_the_energy_regressor_differentiates_to_the_power(params, rng):
     differences in t, step H s): the acceleration-free form is the energy theorem."""
     s = sample(rng, 300)
     q0, v, acc = s["q"], s["dq"], s["ddq"]
-    theta = A.base_parameters(params)
+    theta = A.base_parameters(params=params)
 
     def energy(t):
-        return A.energy_regressor(q0 + v * t + acc * t**2 / 2, v + acc * t, params) @ theta
+        return A.energy_regressor(q0 + v * t + acc * t**2 / 2, v + acc * t, params=params) @ theta
 
     rate = (energy(H) - energy(-H)) / (2 * H)
-    power = np.einsum("ij,ij->i", v, A.torque(q0, v, acc, params))
+    power = np.einsum("ij,ij->i", v, A.torque(q0, v, acc, params=params))
     scale = 1.0 + np.abs(power).max()
     np.testing.assert_allclose(rate, power, rtol=0, atol=FD_RTOL * scale)
     # and E = φᵀ θ is the total energy itself
     np.testing.assert_allclose(
-        A.energy_regressor(q0, v, params) @ theta, A.total_energy(q0, v, params), atol=1e-13
+        A.energy_regressor(q0, v, params=params) @ theta,
+        A.total_energy(q0, v, params=params),
+        atol=1e-13,
     )
 
 
@@ -161,7 +171,7 @@ def test_each_derivative_agrees_with_pinocchio(name, akw, pkw, rng):
 @pytest.mark.parametrize("params", [PELICAN, VARIANT, VARIANT2], ids=["book", "v1", "v2"])
 def test_base_parameters_agree_with_the_urdf(params):
     np.testing.assert_allclose(
-        P.base_parameters(params), A.base_parameters(params), rtol=1e-13, atol=0
+        P.base_parameters(params=params), A.base_parameters(params=params), rtol=1e-13, atol=0
     )
 
 
@@ -188,13 +198,13 @@ def test_single_states_and_batches_on_the_pinocchio_face(rng):
 def test_faces_bind_the_new_names(rng):
     s = sample(rng, 4)
     a, p = A.AnalyticFace(VARIANT), P.PinocchioFace(params=VARIANT)
-    for name in A.DERIVATIVES:
+    for name in DERIVATIVES:
         args = [s[k] for k in CASES[name][0]]
         np.testing.assert_allclose(
             getattr(p, name)(*args), getattr(a, name)(*args), atol=CASES[name][1]
         )
-    assert set(A.DERIVATIVES) <= set(dir(p))
-    assert P.DERIVATIVES == A.DERIVATIVES and set(P.DERIVATIVES) <= set(P.__all__)
+    assert set(DERIVATIVES) <= set(dir(p))
+    assert set(DERIVATIVES) <= set(P.__all__) and set(DERIVATIVES) <= set(A.__all__)
 
 
 @pytest.mark.parametrize("name", NAMES)
@@ -217,7 +227,7 @@ def test_bad_input_raises_pelican_error(name, rng):
     with pytest.raises(PelicanError, match="params must be a PelicanParams"):
         getattr(A, name)(*good, params="pelican")
     with pytest.raises(PelicanError, match="params must be a PelicanParams"):
-        A.base_parameters("pelican")
+        A.base_parameters(params="pelican")
 
 
 # --- closed-form values from Table 5.1 --------------------------------------------------------
@@ -276,19 +286,20 @@ def test_the_linearisation_at_the_hanging_rest():
 def test_identities_between_the_derivatives(params, rng):
     s = sample(rng, 200)
     q, dq, tau = s["q"], s["dq"], s["tau"]
-    minv = A.inertia_inverse(q, params)
-    np.testing.assert_allclose(minv @ A.inertia(q, params), np.broadcast_to(np.eye(2), minv.shape), atol=1e-12)  # fmt: skip
-    np.testing.assert_allclose(A.torque_dv(q, dq, params), 2 * A.coriolis(q, dq, params), atol=1e-15)  # fmt: skip
-    ddq = A.forward_dynamics(q, dq, tau, params)
+    kw = {"params": params}
+    minv = A.inertia_inverse(q, **kw)
+    np.testing.assert_allclose(minv @ A.inertia(q, **kw), np.broadcast_to(np.eye(2), minv.shape), atol=1e-12)  # fmt: skip
+    np.testing.assert_allclose(A.torque_dv(q, dq, **kw), 2 * A.coriolis(q, dq, **kw), atol=1e-15)  # fmt: skip
+    ddq = A.forward_dynamics(q, dq, tau, **kw)
     np.testing.assert_allclose(
-        A.forward_dynamics_dq(q, dq, tau, params),
-        -minv @ A.torque_dq(q, dq, ddq, params),
+        A.forward_dynamics_dq(q, dq, tau, **kw),
+        -minv @ A.torque_dq(q, dq, ddq, **kw),
         rtol=1e-12,
         atol=1e-12,
     )
     np.testing.assert_allclose(
-        A.torque_dq(q, dq, ddq, params),
-        A.gravity_dq(q, params) + A.coriolis_torque_dq(q, dq, params)
+        A.torque_dq(q, dq, ddq, **kw),
+        A.gravity_dq(q, **kw) + A.coriolis_torque_dq(q, dq, **kw)
         + np.einsum("...ijk,...j->...ik", _dm_dq(q, params), ddq),
         atol=1e-12,
     )  # fmt: skip
@@ -296,7 +307,7 @@ def test_identities_between_the_derivatives(params, rng):
 
 def _dm_dq(q, params):
     """``∂M/∂q_k`` as (..., i, j, k), by central differences of ``inertia``."""
-    return central(lambda x: A.inertia(x, params), [q], 0)
+    return central(lambda x: A.inertia(x, params=params), [q], 0)
 
 
 # --- the regressor -----------------------------------------------------------------------------
@@ -305,14 +316,14 @@ def _dm_dq(q, params):
 @pytest.mark.parametrize("params", ARMS)
 def test_y_theta_is_the_torque(params, rng):
     s = sample(rng, 2000)
-    tau = A.torque(s["q"], s["dq"], s["ddq"], params)
-    y = A.regressor(s["q"], s["dq"], s["ddq"], params)
-    got = np.einsum("...ij,j->...i", y, A.base_parameters(params))
+    tau = A.torque(s["q"], s["dq"], s["ddq"], params=params)
+    y = A.regressor(s["q"], s["dq"], s["ddq"], params=params)
+    got = np.einsum("...ij,j->...i", y, A.base_parameters(params=params))
     scale = np.abs(tau).max()
     assert np.abs(got - tau).max() <= 1e-12 * scale
     # Y reads nothing of the arm but g
     other = PelicanParams(g=params.g)
-    np.testing.assert_array_equal(A.regressor(s["q"], s["dq"], s["ddq"], other), y)
+    np.testing.assert_array_equal(A.regressor(s["q"], s["dq"], s["ddq"], params=other), y)
 
 
 def stacked(rng, n=200, model=None):
@@ -348,7 +359,7 @@ def test_ranks_and_column_spaces_against_pinocchio(rng):
     # The book's arms: each centre of mass on its link line. Their columns in Pinocchio's
     # parametrisation (m, first moment along the link, axial moment, per body) have rank 4
     # and lie in the span of ours: b = l1 θ5 ties two of our five.
-    first, axial = P._context(PELICAN, None).directions()
+    first, axial = context(PELICAN, None).directions()
     book_cols = np.column_stack(
         [theirs[:, 10 * i : 10 * i + 10] @ e for i in range(2) for e in (np.eye(10)[0], first[i], axial[i])]
     )  # fmt: skip
@@ -374,12 +385,14 @@ def test_pinocchio_face_regressor_is_mapped_from_computejointtorqueregressor(rng
     """The face's Y (2 × 5) comes from the 2 × 20 regressor alone, also for the variant."""
     for params in (PELICAN, VARIANT):
         s = sample(rng, 100)
-        got = P.regressor(s["q"], s["dq"], s["ddq"], params)
-        theta = P.base_parameters(params)
-        tau = P.torque(s["q"], s["dq"], s["ddq"], params)
+        got = P.regressor(s["q"], s["dq"], s["ddq"], params=params)
+        theta = P.base_parameters(params=params)
+        tau = P.torque(s["q"], s["dq"], s["ddq"], params=params)
         np.testing.assert_allclose(np.einsum("...ij,j->...i", got, theta), tau, atol=1e-11)
-        energy = P.energy_regressor(s["q"], s["dq"], params) @ theta
-        np.testing.assert_allclose(energy, P.total_energy(s["q"], s["dq"], params), atol=1e-12)
+        energy = P.energy_regressor(s["q"], s["dq"], params=params) @ theta
+        np.testing.assert_allclose(
+            energy, P.total_energy(s["q"], s["dq"], params=params), atol=1e-12
+        )
 
 
 # --- the verify section ------------------------------------------------------------------------
@@ -390,10 +403,15 @@ def test_the_verify_section_passes_on_the_shipped_urdf():
     failed = [c for c in checks if not c.ok]
     assert not failed, failed
     names = {c.name for c in checks}
-    assert set(A.DERIVATIVES) <= names and len(checks) == len(A.DERIVATIVES) + 3
+    assert set(DERIVATIVES) <= names and len(checks) == len(DERIVATIVES) + 3
     assert all(c.section == "derivatives" and c.detail for c in checks)
     assert extras["derivatives"]["random_states"] == 200
-    assert set(CASES) == set(A.DERIVATIVES)
+    # the thirteen quantities of the derivatives group, named here independently of the registry
+    assert DERIVATIVES == [
+        "torque_dq", "torque_dv", "gravity_dq", "coriolis_torque_dq", "coriolis_torque_dv",
+        "inertia_inverse", "forward_dynamics_dq", "forward_dynamics_dv", "state_derivative_dx",
+        "state_derivative_dtau", "regressor", "energy_regressor", "base_parameters",
+    ]  # fmt: skip
 
 
 def test_the_verify_section_fails_on_an_arm_one_percent_off():

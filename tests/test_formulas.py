@@ -2,7 +2,7 @@
 
 The formulas themselves are checked against the book (tests/book.py, written out independently)
 through the analytic face in test_analytic.py and test_fast.py, and proven equal to the
-Euler-Lagrange derivation in test_symbolic.py.
+Euler-Lagrange derivation in test_symbolic_derivation.py and test_symbolic_proofs.py.
 """
 
 import math

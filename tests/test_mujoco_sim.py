@@ -133,7 +133,7 @@ def test_default_reading_swings_like_the_book():
     m = mujoco.MjModel.from_xml_path(str(urdf_path()))
     m.opt.integrator, m.opt.timestep = mujoco.mjtIntegrator.mjINT_RK4, 1e-3
     calm = (np.array([0.3, 0.2]), np.zeros(2))
-    _, q, _ = mujoco_sim.mujoco_simulate(*calm, 2.0, model=m)
+    q = mujoco_sim.mujoco_simulate(*calm, 2.0, model=m).q
     _, ours, _ = _rk4(*calm, 2.0)
     assert np.abs(q).max() < 1.4  # the limits never engage
     assert np.abs(q - ours).max() < 1e-10  # measured 2e-14 rad
@@ -196,7 +196,8 @@ def test_forward_dynamics_agree_at_many_states(mj, rng):
 
 
 def test_passive_motion_agrees_over_one_second(mj):
-    t, q, dq = mujoco_sim.mujoco_simulate(*STATE, 1.0, model=mj)
+    run = mujoco_sim.mujoco_simulate(*STATE, 1.0, model=mj)
+    t, q, dq = run.t, run.q, run.dq
     ours = sim.simulate(control.Passive(), *STATE, 1.0, dt=1e-3, method="rk4")
     ref = sim.simulate(control.Passive(), *STATE, 1.0, dt=1e-3, method="dop853")
     assert np.allclose(t, ours.t, atol=1e-12)
@@ -210,15 +211,38 @@ def test_passive_motion_agrees_over_one_second(mj):
     assert np.abs(q - ref.q).max() < 1e-8
     # with a constant torque (held over each step by both) the agreement is the same
     tau = np.array([4.0, -0.5])
-    t, q, _ = mujoco_sim.mujoco_simulate(*STATE, 1.0, tau=tau, model=mj)
+    run = mujoco_sim.mujoco_simulate(*STATE, 1.0, tau=tau, model=mj)
     ours = sim.simulate(lambda t, q, dq: tau, *STATE, 1.0)
-    assert np.abs(q - ours.q).max() < 1e-10
+    assert np.abs(run.q - ours.q).max() < 1e-10
+
+
+def test_a_mujoco_run_is_a_sim_result(mj, tmp_path):
+    """The same result type as simulate: its energy balance, saturation report and file."""
+    tau = np.array([4.0, -0.5])
+    run = mujoco_sim.mujoco_simulate(*STATE, 1.0, tau=tau, model=mj)
+    assert isinstance(run, sim.SimResult)
+    assert (run.face, run.method, run.dt, run.steps) == ("mujoco", "rk4", 1e-3, 1000)
+    assert run.q.shape == run.tau.shape == (1001, 2) and run.z is None and run.error is None
+    np.testing.assert_array_equal(run.tau, np.broadcast_to(tau, (1001, 2)))
+    np.testing.assert_allclose(run.work, (run.q - run.q[0]) @ tau, rtol=0, atol=0)
+    # dE/dt = q̇ᵀτ holds for MuJoCo's run to RK4's energy error: measured 9e-10 J of ~4 J
+    assert np.abs(sim.power_residual(run)).max() < 1e-7
+    assert np.abs(run.work).max() > 1.0
+    assert not run.saturation.bit and not run.saturation.applied
+    back = sim.SimResult.load_npz(run.save_npz(tmp_path / "mujoco.npz"))
+    assert back.face == "mujoco" and np.array_equal(back.q, run.q)
+    assert back.meta["mujoco"] == mujoco.__version__
+    # beyond the elbow's 15 N m: monitored at every instant, not clipped (qfrc_applied)
+    over = mujoco_sim.mujoco_simulate(*STATE, 0.01, tau=[4.0, -16.0], model=mj)
+    sat = over.saturation
+    assert not sat.applied and sat.count == (0, 11) and sat.first_time[1] == 0.0
+    assert (over.tau[:, 1] == -16.0).all()
 
 
 def test_semi_implicit_euler_is_the_same_scheme():
     """MuJoCo's default integrator is semi-implicit Euler, the same as method='euler'."""
     m = mujoco_sim.mujoco_model(integrator="euler")
-    _, q, _ = mujoco_sim.mujoco_simulate(*STATE, 1.0, model=m)
+    q = mujoco_sim.mujoco_simulate(*STATE, 1.0, model=m).q
     ours = sim.simulate(control.Passive(), *STATE, 1.0, method="euler")
     assert np.abs(q - ours.q).max() < 1e-10  # measured 5e-14 rad
     ref = sim.simulate(control.Passive(), *STATE, 1.0, method="dop853")
@@ -227,17 +251,15 @@ def test_semi_implicit_euler_is_the_same_scheme():
 
 def test_contacts_change_nothing_and_limits_matter():
     # no contact ever arises: switching collision detection off gives the identical run
-    _, q_on, _ = mujoco_sim.mujoco_simulate(*STATE, 1.0)
-    _, q_off, _ = mujoco_sim.mujoco_simulate(
-        *STATE, 1.0, model=mujoco_sim.mujoco_model(contacts=False)
-    )
+    q_on = mujoco_sim.mujoco_simulate(*STATE, 1.0).q
+    q_off = mujoco_sim.mujoco_simulate(*STATE, 1.0, model=mujoco_sim.mujoco_model(contacts=False)).q
     np.testing.assert_array_equal(q_on, q_off)
     # limits only matter when a joint reaches ±π: a start near the limit shows it
     start = (np.array([0.0, 3.0]), np.array([0.0, 3.0]))
-    _, q_lim, _ = mujoco_sim.mujoco_simulate(
+    q_lim = mujoco_sim.mujoco_simulate(
         *start, 0.5, model=mujoco_sim.mujoco_model(joint_limits=True)
-    )
-    _, q_free, _ = mujoco_sim.mujoco_simulate(*start, 0.5, model=mujoco_sim.mujoco_model())
+    ).q
+    q_free = mujoco_sim.mujoco_simulate(*start, 0.5, model=mujoco_sim.mujoco_model()).q
     assert np.abs(q_free[:, 1]).max() > math.pi + 0.1
     assert np.abs(q_lim[:, 1]).max() < math.pi + 0.05 and np.abs(q_free - q_lim).max() > 0.1
 
@@ -269,6 +291,10 @@ def test_mujoco_helpers_reject_bad_input():
         mujoco_sim.mujoco_model("no/such/file.urdf")
     with pytest.raises(PelicanError, match="runs one state"):
         mujoco_sim.mujoco_simulate(np.zeros((3, 2)), np.zeros(2), 1.0)
+    with pytest.raises(PelicanError, match="limits must be a JointLimits"):
+        mujoco_sim.mujoco_simulate(np.zeros(2), np.zeros(2), 1.0, limits=(150.0, 15.0))
+    with pytest.raises(TypeError):
+        mujoco_sim.mujoco_simulate(np.zeros(2), np.zeros(2), 1.0, (1.0, 0.0))  # tau by keyword
 
 
 @pytest.mark.parametrize(

@@ -17,6 +17,8 @@ import states
 from pelican_pin import PELICAN, PelicanError, PelicanParams, pin_face
 from pelican_pin import analytic as A
 from pelican_pin import pin_face as P
+from pelican_pin.face import Face
+from pelican_pin.quantities import FACE_QUANTITIES
 from states import make_arg
 
 PI = math.pi
@@ -31,26 +33,9 @@ HAND_Q = [
     (1.0, -PI),
 ]
 
-# name -> (argument kinds, absolute tolerance, magnitude that sets it).
-CASES = {
-    "fk": (("q",), 1e-13, "|p| <= 0.54 m"),
-    "jacobian": (("q",), 1e-13, "entries <= 0.54 m"),
-    "jacobian_dot": (("q", "dq"), 1e-12, "entries <= 0.54 m x 6 rad/s"),
-    "det_jacobian": (("q",), 1e-13, "|det J| <= l1 l2 <= 0.072 m²"),
-    "inertia": (("q",), 1e-13, "entries <= 0.4 kg m²"),
-    "inertia_dot": (("q", "dq"), 1e-12, "dg/dq (~12 N m) is subtracted inside"),
-    "coriolis": (("q", "dq"), 1e-13, "entries <= 0.1 kg m²/s"),
-    "coriolis_exercise": (("q", "dq"), 1e-12, "row 1 is inertia_dot's"),
-    "gravity": (("q",), 1e-12, "entries <= 12 N m"),
-    "nonlinear_effects": (("q", "dq"), 1e-12, "entries <= 13 N m"),
-    "torque": (("q", "dq", "ddq"), 1e-11, "entries <= 25 N m"),
-    "forward_dynamics": (("q", "dq", "tau"), 1e-9, "q̈ up to 1e4 rad/s², cond(M) <= 35"),
-    "state_derivative": (("x", "tau"), 1e-9, "as forward_dynamics"),
-    "kinetic_energy": (("q", "dq"), 1e-12, "K <= 5 J"),
-    "potential_energy": (("q",), 1e-12, "|U| <= 12 J"),
-    "total_energy": (("q", "dq"), 1e-12, "|E| <= 17 J"),
-    "lagrangian": (("q", "dq"), 1e-12, "|L| <= 17 J"),
-}
+# The quantities compared here, with the registry's tolerances (float64 rounding of each
+# quantity's magnitude over these ranges, times about 100; the reasons are in the registry).
+CASES = {n: q for n, q in FACE_QUANTITIES.items() if q.group != "derivatives" and q.formula}
 
 
 def states(rng, n):
@@ -75,15 +60,26 @@ FACES = [
 
 
 def test_the_face_has_every_model_quantity_of_the_analytic_face():
-    quantities = set(A.__all__) - {"AnalyticFace", "precompile"}
-    assert set(P.FUNCTIONS) == quantities
-    assert set(P.FUNCTIONS) <= set(P.__all__)
+    quantities = set(A.__all__) - {"AnalyticFace", "Options", "precompile"}
+    assert set(FACE_QUANTITIES) == quantities == set(P.__all__) - {"PinocchioFace"}
+    face = P.PinocchioFace()
+    assert isinstance(face, Face) and isinstance(A.AnalyticFace(), Face)
+    for name in FACE_QUANTITIES:  # real methods: visible to dir() and tab completion
+        assert name in dir(P.PinocchioFace) and name in dir(A.AnalyticFace)
+        assert callable(getattr(P.PinocchioFace, name))
+
+
+def test_the_registry_states_a_tolerance_and_its_reason_for_every_quantity():
+    assert len(FACE_QUANTITIES) == 32
+    for q in FACE_QUANTITIES.values():
+        assert 0.0 <= q.tol <= 1e-8 and q.why  # far below a 1 % change of any parameter
+    assert FACE_QUANTITIES["is_singular"].tol == 0.0  # verdicts must agree exactly
 
 
 @pytest.mark.parametrize(("akw", "pkw"), FACES)
 @pytest.mark.parametrize("name", list(CASES))
 def test_every_quantity_agrees_with_the_analytic_face(name, akw, pkw, rng):
-    kinds, atol, _ = CASES[name]
+    kinds, atol = CASES[name].args, CASES[name].tol
     s = states(rng, 1000)
     args = [s[k] for k in kinds]
     want = getattr(A, name)(*args, **akw)
@@ -221,7 +217,7 @@ def test_potential_energy_is_zero_at_the_shoulder_height():
 
 # --- batches, scalars and bad input ------------------------------------------------------------
 
-KINDS = {name: kinds for name, (kinds, _, _) in CASES.items()}
+KINDS = {name: q.args for name, q in CASES.items()}
 KINDS.update({"is_singular": ("q",), "ik": ("p",)})
 
 
@@ -302,7 +298,7 @@ def test_pinocchio_face_binds_its_model(rng):
     q, dq = make_arg("q", (4,), rng), make_arg("dq", (4,), rng)
     np.testing.assert_array_equal(face.coriolis(q, dq), P.coriolis(q, dq, model=variant_model))
     np.testing.assert_allclose(face.inertia(q), A.inertia(q, params=VARIANT), atol=1e-13)
-    assert set(P.FUNCTIONS) <= set(dir(face))
+    assert set(FACE_QUANTITIES) <= set(dir(face))
     default = pin_face.PinocchioFace()
     assert default.model is pelican_pin.default_model()
     np.testing.assert_array_equal(default.gravity(q), P.gravity(q))

@@ -1,7 +1,11 @@
-"""The reference trajectory (5.7), its torques and limits, and `pelican-pin plot reference`."""
+"""The reference trajectory (5.7), its torques and limits (pelican_pin.trajectory), with its
+verify section (pelican_pin.verify.trajectory) and `pelican-pin plot reference`
+(pelican_pin.cli.trajectory)."""
 
+import ast
 import math
 import sys
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -13,6 +17,8 @@ import pelican_pin._io
 from pelican_pin import AnalyticFace, JointLimits, PelicanError
 from pelican_pin import trajectory as T
 from pelican_pin.cli import main
+from pelican_pin.cli.trajectory import plot_reference
+from pelican_pin.verify.trajectory import verify_section
 
 
 def by_hand(t, b=book.B, c=book.C, omega=book.OMEGA):
@@ -22,8 +28,8 @@ def by_hand(t, b=book.B, c=book.C, omega=book.OMEGA):
 
 
 def test_book_parameters():
-    assert pytest.approx(book.B, rel=1e-15) == T.B
-    assert pytest.approx(book.C, rel=1e-15) == T.C
+    assert pytest.approx(book.B, rel=1e-15) == T.OFFSET
+    assert pytest.approx(book.C, rel=1e-15) == T.AMPLITUDE
     assert T.OMEGA == book.OMEGA
 
 
@@ -40,6 +46,10 @@ def test_reference_shapes():
             assert a.shape == (*shape, 2)
             assert a.dtype == np.float64
     assert T.reference(2).__len__() == 3
+    motion = T.reference([0.5, 1.0])
+    assert isinstance(motion, T.Motion)
+    for name, a in zip(("q", "dq", "ddq"), motion):
+        assert getattr(motion, name) is a
 
 
 def test_reference_starts_at_rest():
@@ -107,7 +117,11 @@ def test_required_torque_equals_inverse_dynamics_and_rnea(rng, model):
     rnea = np.array([pin.rnea(model, data, a, b, c) for a, b, c in zip(qd, dqd, ddqd)])
     # Torques ~10 N m: both evaluations agree to float64 rounding.
     np.testing.assert_allclose(tau, rnea, rtol=0, atol=1e-11)
-    np.testing.assert_allclose(T.required_torque(t, PinocchioFace(model)), rnea, rtol=0, atol=0)
+    np.testing.assert_allclose(
+        T.required_torque(t, face=PinocchioFace(model)), rnea, rtol=0, atol=0
+    )
+    np.testing.assert_allclose(T.required_torque(t[:20], face="pinocchio"), rnea[:20], atol=0)
+    np.testing.assert_allclose(T.required_torque(t, face="analytic"), tau, rtol=0, atol=0)
     # Gravity dominates: at rest at the end point the torque is g(b + c sin ωt).
     assert np.abs(tau[:, 0]).max() > 5.0
 
@@ -142,6 +156,13 @@ def test_peak_demands_grid():
     assert min(p.t_peak_torque) >= 0 and max(p.t_peak_torque) <= 2.5
 
 
+def test_time_grid_ends_at_t_final():
+    np.testing.assert_allclose(T.time_grid(t_final=1.0, dt=0.25), [0.0, 0.25, 0.5, 0.75, 1.0])
+    grid = T.time_grid(t_final=1.0, dt=0.3)
+    np.testing.assert_allclose(grid, [0.0, 0.3, 0.6, 0.9, 1.0])
+    assert T.time_grid().size == 10_001
+
+
 @pytest.mark.parametrize(
     "call",
     [
@@ -150,14 +171,18 @@ def test_peak_demands_grid():
         lambda: T.reference("now"),
         lambda: T.reference(1.0, b=(1.0, 2.0, 3.0)),
         lambda: T.reference(1.0, omega=[[1, 2], [3, 4]]),
-        lambda: T.required_torque(1.0, face="pinocchio"),
+        lambda: T.required_torque(1.0, face="mujoco"),
+        lambda: T.required_torque(1.0, face=object()),
         lambda: T.peak_demands(t_final=0),
         lambda: T.peak_demands(dt=-1e-3),
         lambda: T.peak_demands(t_final=math.inf),
         lambda: T.peak_demands(t_final=1e6, dt=1e-6),
         lambda: T.peak_demands(limits=(150, 15)),
-        lambda: T.verify_section(None, samples=0),
-        lambda: T.plot_reference("figure.jpeg"),
+        lambda: T.time_grid(t_final="10"),
+        lambda: verify_section(None, samples=0),
+        lambda: verify_section(None, seed=-1),
+        lambda: plot_reference("figure.jpeg"),
+        lambda: plot_reference("figure.png", dpi=5),
     ],
 )
 def test_bad_input_raises_pelican_error(call):
@@ -169,7 +194,7 @@ def test_bad_input_raises_pelican_error(call):
 
 
 def test_verify_section(model):
-    checks, extra = T.verify_section(model, 500, 0)
+    checks, extra = verify_section(model, 500, 0)
     assert checks and all(c.ok for c in checks), [c for c in checks if not c.ok]
     traj = extra["trajectory"]
     assert traj["effort_limit"] == list(book.TAU_MAX)  # read from the URDF
@@ -185,10 +210,18 @@ def test_verify_section_fails_against_lower_urdf_limits(model):
 
     low = pin.Model(model)
     low.effortLimit = np.array([5.0, 15.0])
-    checks, extra = T.verify_section(low, 50, 0)
+    checks, extra = verify_section(low, 50, 0)
     bad = [c.name for c in checks if not c.ok]
     assert bad == ["peak |τ1| along (5.7) <= effort limit (shoulder)"]
     assert extra["trajectory"]["within_limits"] is False
+
+
+def test_verify_section_takes_params_by_position_or_name(model):
+    from pelican_pin import PELICAN
+
+    by_position, _ = verify_section(model, 20, 1, PELICAN)
+    by_name, _ = verify_section(model, 20, 1, params=None)
+    assert by_position == by_name
 
 
 # --- pelican-pin plot reference ---------------------------------------------------------------------
@@ -228,7 +261,7 @@ def test_plot_reference_without_matplotlib_names_the_extra(monkeypatch, tmp_path
     assert "pip install 'pelican-pin[plot]'" in err
     assert not out.exists()
     with pytest.raises(PelicanError, match=r"pelican-pin\[plot\]"):
-        T.plot_reference(out)
+        plot_reference(out)
 
 
 def test_plot_reference_checks_the_path_first_and_writes_atomically(monkeypatch, tmp_path):
@@ -238,9 +271,9 @@ def test_plot_reference_checks_the_path_first_and_writes_atomically(monkeypatch,
     with monkeypatch.context() as mp:
         mp.setattr(T, "reference", no_work)
         with pytest.raises(PelicanError, match="does not exist"):
-            T.plot_reference(tmp_path / "missing" / "fig.png")
+            plot_reference(tmp_path / "missing" / "fig.png")
         with pytest.raises(PelicanError, match="is a folder"):
-            T.plot_reference(tmp_path)
+            plot_reference(tmp_path)
     out = tmp_path / "fig.svg"
     out.write_text("old figure", encoding="utf-8")
 
@@ -250,8 +283,35 @@ def test_plot_reference_checks_the_path_first_and_writes_atomically(monkeypatch,
     with monkeypatch.context() as mp:
         mp.setattr(pelican_pin._io.os, "fsync", interrupted)
         with pytest.raises(KeyboardInterrupt):
-            T.plot_reference(out, t_final=1.0)
+            plot_reference(out, t_final=1.0)
     assert out.read_text(encoding="utf-8") == "old figure"
     assert [p.name for p in tmp_path.iterdir()] == ["fig.svg"]  # no temporary file left
-    assert T.plot_reference(out, t_final=1.0) == out
+    assert plot_reference(out, t_final=1.0) == out
     assert out.read_text(encoding="utf-8").lstrip().startswith("<?xml")
+
+
+# --- layers -----------------------------------------------------------------------------------------
+
+
+def test_the_library_module_imports_neither_argparse_nor_matplotlib_nor_report():
+    tree = ast.parse(Path(T.__file__).read_text(encoding="utf-8"))
+    imported = set()
+    for node in ast.walk(tree):
+        if isinstance(node, ast.Import):
+            imported |= {alias.name for alias in node.names}
+        elif isinstance(node, ast.ImportFrom):
+            imported |= {node.module or ""} | {alias.name for alias in node.names}
+    assert not {"argparse", "matplotlib", "report", ".report", "Check"} & imported, imported
+    assert not any(name.startswith("matplotlib") for name in imported)
+    assert set(T.__all__) == {
+        "AMPLITUDE", "OFFSET", "OMEGA", "Motion", "PeakDemands", "peak_demands", "reference",
+        "required_torque", "time_grid",
+    }  # fmt: skip
+
+
+def test_plot_help(capsys):
+    with pytest.raises(SystemExit) as stop:
+        main(["plot", "reference", "--help"])
+    assert stop.value.code == 0
+    out = capsys.readouterr().out
+    assert "--out" in out and "--t-final" in out

@@ -1,6 +1,9 @@
 """The URDF against Table 5.1, read with a plain XML parser (independent of the package)."""
 
 import math
+import os
+import subprocess
+import sys
 import xml.etree.ElementTree as ET
 from pathlib import Path
 
@@ -9,7 +12,15 @@ import pytest
 
 import book
 import pelican_pin
-from pelican_pin import PELICAN, PelicanError, PelicanParams, urdf_path, urdf_string
+from pelican_pin import (
+    PELICAN,
+    PELICAN_LIMITS,
+    JointLimits,
+    PelicanError,
+    PelicanParams,
+    urdf_path,
+    urdf_string,
+)
 from pelican_pin.urdf import GEOMETRY
 
 REPO_URDF = Path(__file__).resolve().parent.parent / "urdf" / "pelican.urdf"
@@ -37,6 +48,82 @@ def joint(root, name):
 def test_shipped_file_is_exactly_the_generator_output():
     assert REPO_URDF.read_text(encoding="utf-8") == urdf_string()
     assert urdf_path().read_text(encoding="utf-8") == urdf_string()
+    assert urdf_string(PELICAN, limits=PELICAN_LIMITS) == urdf_string(None) == urdf_string()
+
+
+def test_the_same_params_give_the_same_bytes():
+    variant = PelicanParams(m2=3.0, l1=0.3)
+    assert urdf_string(variant) == urdf_string(PelicanParams(m2=3.0, l1=0.3))
+    # A fresh interpreter, another hash seed: the same bytes.
+    code = (
+        "import sys; from pelican_pin import PelicanParams, urdf_string; "
+        "sys.stdout.buffer.write(urdf_string().encode() + urdf_string(PelicanParams(m2=3.0, l1=0.3)).encode())"
+    )
+    env = {**os.environ, "PYTHONHASHSEED": "12345"}
+    run = subprocess.run([sys.executable, "-c", code], capture_output=True, check=True, env=env)
+    assert run.stdout == (urdf_string() + urdf_string(variant)).encode()
+    assert run.stdout.startswith(REPO_URDF.read_bytes())
+
+
+def test_header_comment_cites_the_book_and_the_units():
+    text = REPO_URDF.read_text(encoding="utf-8")
+    assert text.startswith('<?xml version="1.0"?>\n<!-- The CICESE Pelican arm: Kelly, Santibanez')
+    header = text[: text.index("-->")]
+    for words in ("chapter 5, Table 5.1", "Units: m, kg, kg m^2, rad", "do not", "Only izz"):
+        assert words in header
+    assert text.isascii()
+
+
+def test_numbers_read_back_bit_exact():
+    # Awkward doubles: each must come back as the same double, not a rounded neighbour.
+    p = PelicanParams(
+        l1=0.1 + 0.2, l2=2 / 3, lc1=1 / 7, lc2=math.pi / 100, m1=math.e, m2=1 / 3,
+        I1=math.sqrt(2) / 10, I2=1e-3 / 3,
+    )  # fmt: skip
+    lim = JointLimits(effort=(100 / 3, 10 / 3), velocity=(math.tau, 1 / 0.3))
+    root = ET.fromstring(urdf_string(p, limits=lim))
+    for name, mass, lc, izz in (("link1", p.m1, p.lc1, p.I1), ("link2", p.m2, p.lc2, p.I2)):
+        inertial = link(root, name).find("inertial")
+        assert float(inertial.find("mass").get("value")) == mass
+        assert floats(inertial.find("origin").get("xyz")) == [0.0, -lc, 0.0]
+        assert float(inertial.find("inertia").get("izz")) == izz
+        assert float(inertial.find("inertia").get("iyy")) == izz / 10
+    assert floats(joint(root, "elbow").find("origin").get("xyz")) == [0.0, -p.l1, 0.0]
+    assert floats(joint(root, "tip_joint").find("origin").get("xyz")) == [0.0, -p.l2, 0.0]
+    for i, name in enumerate(("shoulder", "elbow")):
+        limit = joint(root, name).find("limit")
+        assert float(limit.get("effort")) == lim.effort[i]
+        assert float(limit.get("velocity")) == lim.velocity[i]
+    bar = link(root, "link2").findall("visual")[1]
+    assert floats(bar.find("geometry/box").get("size"))[1] == p.l2
+    assert floats(bar.find("origin").get("xyz")) == [0.0, -p.l2 / 2, 0.0]
+
+
+def test_pinocchio_reads_table_5_1_bit_exact():
+    import pinocchio as pin
+
+    model = pin.buildModelFromUrdf(str(urdf_path()))
+    for i, (mass, lc, izz) in enumerate(((book.M1, book.LC1, book.I1), (book.M2, book.LC2, book.I2))):  # fmt: skip
+        inertia = model.inertias[i + 1]
+        assert inertia.mass == mass
+        assert list(inertia.lever) == [0.0, -lc, 0.0]
+        assert inertia.inertia[2, 2] == izz
+    assert list(model.jointPlacements[2].translation) == [0.0, -book.L1, 0.0]
+
+
+def test_yourdfpy_reads_back_the_links_it_wrote():
+    import yourdfpy
+
+    from pelican_pin import urdf
+
+    built = urdf._robot(PELICAN, PELICAN_LIMITS)
+    read = yourdfpy.URDF.load(str(urdf_path()), build_scene_graph=False, load_meshes=False).robot
+    assert [lk.name for lk in read.links] == [lk.name for lk in built.links]
+    assert all(a == b for a, b in zip(read.links, built.links))
+    assert all(a == b for a, b in zip(read.materials, built.materials))
+    assert [(j.name, j.type, j.parent, j.child) for j in read.joints] == [
+        (j.name, j.type, j.parent, j.child) for j in built.joints
+    ]
 
 
 def test_structure(root):
@@ -157,6 +244,14 @@ def test_variant_lengths_move_joint_bar_and_tip():
 def test_write_urdf(tmp_path):
     out = pelican_pin.write_urdf(tmp_path / "v.urdf", PelicanParams(m1=7.0))
     assert out.read_text(encoding="utf-8") == urdf_string(PelicanParams(m1=7.0))
+    lim = JointLimits(effort=(100.0, 10.0))
+    out = pelican_pin.write_urdf(tmp_path / "l.urdf", limits=lim)
+    assert out.read_text(encoding="utf-8") == urdf_string(limits=lim)
+    root = ET.fromstring(out.read_text(encoding="utf-8"))
+    assert [float(joint(root, n).find("limit").get("effort")) for n in ("shoulder", "elbow")] == [
+        100.0,
+        10.0,
+    ]
 
 
 def test_generator_rejects_wrong_types():
@@ -244,3 +339,13 @@ def test_visuals_lie_in_the_plane_of_the_model(root):
         assert floats(v.find("origin").get("xyz"))[2] == 0.0
     depths = sorted(floats(c.find("origin").get("xyz"))[2] for c in root.iter("collision"))
     assert depths == [-0.105, -0.085, -0.03, 0.0, 0.0]
+
+
+def test_layers_follow_the_geometry(monkeypatch):
+    # The z = 0 layer reaches back by the larger of half the bar thickness and the tip radius:
+    # with a tip ball thinner than the bars, the bars set it.
+    monkeypatch.setitem(GEOMETRY, "tip_radius", 0.004)
+    root = ET.fromstring(urdf_string())
+    depths = sorted(floats(c.find("origin").get("xyz"))[2] for c in root.iter("collision"))
+    # link 1 at -(0.01 + 0.005 + 0.01); the housings' front faces 0.015 behind it
+    assert depths == [-0.1, -0.08, -0.025, 0.0, 0.0]

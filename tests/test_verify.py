@@ -9,11 +9,16 @@ import pytest
 
 import book
 import pelican_pin._io
+import pelican_pin.cli.verify as verify_cli
 import states
 from pelican_pin import PELICAN, PelicanError, PelicanParams, urdf_string, verify
 from pelican_pin.cli import main
+from pelican_pin.quantities import FACE_QUANTITIES
 from pelican_pin.report import Check
 from pelican_pin.urdf import write_urdf
+from pelican_pin.verify.book import book_section
+from pelican_pin.verify.faces import faces_section
+from pelican_pin.verify.states import sampled_states
 
 SHARED = {
     "fk",
@@ -36,6 +41,11 @@ SHARED = {
     "total_energy",
     "lagrangian",
 }
+
+
+def test_the_shared_quantities_are_the_registrys():
+    # the faces section compares every quantity of the registry outside the derivatives
+    assert {n for n, q in FACE_QUANTITIES.items() if q.group != "derivatives"} == SHARED
 
 
 def write(tmp_path, name, text):
@@ -68,7 +78,7 @@ def test_run_on_the_shipped_urdf_agrees():
 
 
 def test_every_section_has_the_shared_signature(model):
-    assert verify.faces_section in verify.SECTIONS and verify.book_section in verify.SECTIONS
+    assert faces_section in verify.SECTIONS and book_section in verify.SECTIONS
     for section in verify.SECTIONS:
         checks, extras = section(model, 20, 1)
         assert checks and all(isinstance(c, Check) for c in checks)
@@ -297,7 +307,7 @@ def test_run_with_params_in_python(tmp_path):
     assert verify.run(urdf=path, samples=100, params=pairs).ok
     assert not verify.run(urdf=path, samples=100).ok  # not the book's arm
     # the IK targets follow the arm: inside its annulus |l1 - l2| < r < l1 + l2
-    p = verify._states(100, 0, variant)["p"]
+    p = sampled_states(100, 0, variant)["p"]
     r = np.hypot(p[:, 0], p[:, 1])
     assert (r > 0.08).all() and (r < 0.54).all()
     with pytest.raises(PelicanError, match="unknown parameter 'M2'"):
@@ -323,7 +333,7 @@ def test_params_from_a_file(tmp_path):
     ],
 )
 def test_bad_params_exit_2_listing_the_names(capsys, monkeypatch, params, message):
-    monkeypatch.setattr(verify, "run", no_work)
+    monkeypatch.setattr(verify_cli, "run", no_work)
     assert main(["verify", "--params", params]) == 2
     err = capsys.readouterr().err
     assert err.startswith("pelican-pin verify: error:") and message in err
@@ -346,7 +356,7 @@ def no_work(*args, **kwargs):
 
 
 def test_json_into_a_missing_folder_fails_before_the_work(tmp_path, capsys, monkeypatch):
-    monkeypatch.setattr(verify, "run", no_work)
+    monkeypatch.setattr(verify_cli, "run", no_work)
     assert main(["verify", "--json", str(tmp_path / "missing" / "r.json")]) == 2
     err = capsys.readouterr().err
     assert "cannot write the JSON report" in err and "does not exist" in err

@@ -49,6 +49,10 @@ def test_wheel_ships_the_urdf_as_package_data(wheel):
     assert shipped == (REPO / "urdf" / "pelican.urdf").read_text(encoding="utf-8")
     assert "pelican-pin = pelican_pin.cli:main" in entry_points
     assert not any(n.startswith(("tests/", "notebooks/", "benchmarks/")) for n in names)
+    assert "pelican_pin/py.typed" in names  # type checkers read the package's hints
+    # every sub-package of the layout ships
+    for package in ("cli", "verify", "properties"):
+        assert f"pelican_pin/{package}/__init__.py" in names
 
 
 def test_installed_wheel_loads_the_model_from_another_directory(wheel, tmp_path):

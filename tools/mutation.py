@@ -2,9 +2,10 @@
 
 Each mutant is the repository with one small change:
 
-- ``pelican_pin/formulas.py`` (the closed form, each formula once, and its sine and cosine) and
-  ``pelican_pin/analytic.py`` (the face: inverse kinematics, singularity test), by their syntax
-  trees: every arithmetic operator flipped
+- ``pelican_pin/formulas.py`` (the closed form, each formula once, and its sine and cosine),
+  the analytic face ``pelican_pin/analytic/`` (inverse kinematics, singularity test, the batched
+  functions and :class:`AnalyticFace`), ``pelican_pin/face.py`` (:func:`as_face`) and
+  ``pelican_pin/_validate.py`` (the input checks every module shares), by their syntax trees: every arithmetic operator flipped
   (``+ <-> -``, ``* <-> /``, ``** -> *``, ``% -> *``, ``// -> /``), every unary minus dropped,
   every numeric literal changed (``0 -> 1``, ``2.0 -> 3.0``, ``0.5 -> 1.0``: ``+1`` from 1 up,
   ``x2`` below), ``sin <-> cos``, and every index ``0 <-> 1`` in a subscript (``q[..., 0]``).
@@ -27,7 +28,8 @@ The tests of a mutant run the no-compile path (``PELICAN_PIN_NO_COMPILE=1``; the
 evaluate the same formula functions, and recompiling them for every mutant would take minutes),
 so tests that force ``backend="numba"`` are deselected.
 
-Usage: ``python tools/mutation.py [--jobs 2] [--only formulas,analytic,params,urdf] [--list]``
+Usage: ``python tools/mutation.py [--jobs 2] [--only formulas,analytic-kinematics,params,urdf]
+[--list]``
 (``make mutation``). Exit code 0 when every non-equivalent mutant is killed.
 """
 
@@ -412,7 +414,7 @@ EQUIVALENT: list[tuple[str, str, str]] = [
 #: test may still notice them (e.g. by memory use). Same format as :data:`EQUIVALENT`.
 EXCUSED: list[tuple[str, str, str]] = [
     (
-        "pelican_pin/analytic.py",
+        "pelican_pin/analytic/",
         r"^workers: int = 1,? \| `1`: 1 -> 2$",
         "the default thread count: no number depends on it (documented, and "
         "test_fast.py::test_workers_give_identical_numbers checks it); only speed and memory do",
@@ -425,7 +427,7 @@ def _match(m: Mutant, table: list[tuple[str, str, str]]) -> str | None:
     apart mutants of one line with the same change text, "... => the mutated line"."""
     key = f"{m.source_line} | {m.change}"
     for path, pattern, reason in table:
-        if m.path == path and (
+        if (m.path == path or (path.endswith("/") and m.path.startswith(path))) and (
             re.search(pattern, key) or re.search(pattern, f"{key} => {m.after}")
         ):
             return reason
@@ -448,7 +450,24 @@ _FACE_TESTS = _EXISTING(
 _NO_NUMBA = "not numba and not compiled and not precompile and not compiles"
 TARGETS = [
     Target("formulas", "pelican_pin/formulas.py", python_mutants, _FACE_TESTS, _NO_NUMBA),
-    Target("analytic", "pelican_pin/analytic.py", python_mutants, _FACE_TESTS, _NO_NUMBA),
+    *(
+        Target(
+            f"analytic-{part}",
+            f"pelican_pin/analytic/{part}.py",
+            python_mutants,
+            _FACE_TESTS,
+            _NO_NUMBA,
+        )
+        for part in ("kinematics", "dynamics", "derivatives", "analytic_face", "options")
+    ),
+    Target("face", "pelican_pin/face.py", python_mutants, _EXISTING("tests/test_face.py")),
+    Target(
+        "validate",
+        "pelican_pin/_validate.py",
+        python_mutants,
+        _EXISTING("tests/test_validate.py", "tests/test_analytic.py"),
+        _NO_NUMBA,
+    ),
     Target("params", "pelican_pin/params.py", params_mutants, _EXISTING("tests/test_analytic.py")),
     Target(
         "urdf",

@@ -27,7 +27,7 @@ SIZE = (560, 600)  # px: the arm and the path fill a slightly tall picture
 def render(out: Path) -> Path:
     """Draw the picture into ``out`` (PNG) and return it."""
     q = np.array([math.pi / 4, math.pi / 3])
-    qd = reference(np.linspace(0.0, 10.0, 1001))[0]
+    qd = reference(np.linspace(0.0, 10.0, 1001)).q
     with viz.Viewer() as viewer:
         viewer.draw_path(qd)
         viewer.display(q)

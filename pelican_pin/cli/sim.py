@@ -1,5 +1,166 @@
-"""Commands of :mod:`pelican_pin.sim` (moving here)."""
+"""``pelican-pin simulate``: one of the book's controllers on the Pelican, printed and plotted.
 
-from ..sim import register_cli
+Options have the names of :func:`pelican_pin.sim.simulate`'s arguments (``--t-final``,
+``--dt``, ``--method``, ``--face``, ``--control-period``, ``--saturate/--no-saturate``,
+``--params``) and of :func:`pelican_pin.control.make_controller`'s (``--controller``,
+``--kp``, ``--kv``, ``--ki``, ``--qd``).
+"""
+
+from __future__ import annotations
+
+import argparse
+import math
+from typing import Any
+
+from ..errors import PelicanError
 
 __all__ = ["register_cli"]
+
+_DEFAULT_SET_POINT = (math.pi / 10, math.pi / 30)
+
+
+def register_cli(subparsers: Any) -> None:
+    """Add ``pelican-pin simulate``."""
+    from ..control import CONTROLLERS
+    from ..sim import METHODS
+
+    p = subparsers.add_parser(
+        "simulate",
+        help="simulate a joint-space controller on the Pelican",
+        description=(
+            "Simulate the Pelican under one of the book's joint-space controllers. Known "
+            f"controllers: {', '.join(CONTROLLERS)}. Regulators default to the set point "
+            f"--qd {_DEFAULT_SET_POINT[0]:.6g} {_DEFAULT_SET_POINT[1]:.6g}; pd-plus and "
+            "computed-torque default to the reference trajectory (5.7)."
+        ),
+    )
+    p.add_argument("--controller", default="pd-gravity", metavar="NAME", help="controller name")
+    goal = p.add_mutually_exclusive_group()
+    goal.add_argument("--qd", nargs=2, type=float, metavar=("Q1", "Q2"), help="set point, rad")
+    goal.add_argument("--reference", action="store_true", help="track the trajectory (5.7)")
+    for gain, unit in (("kp", "N m/rad"), ("kv", "N m s/rad"), ("ki", "N m/(rad s)")):
+        p.add_argument(
+            f"--{gain}", nargs="+", type=float, metavar="K", help=f"gain, {unit}: 1 or 2 numbers"
+        )
+    p.add_argument("--q0", nargs=2, type=float, default=(0.0, 0.0), metavar=("Q1", "Q2"))
+    p.add_argument("--dq0", nargs=2, type=float, default=(0.0, 0.0), metavar=("V1", "V2"))
+    p.add_argument(
+        "--t-final", type=float, default=5.0, metavar="T", help="duration, s (default 5)"
+    )
+    p.add_argument("--dt", type=float, default=1e-3, metavar="DT", help="step, s (default 1e-3)")
+    p.add_argument("--method", default="rk4", help=f"one of {', '.join(METHODS)}")
+    p.add_argument(
+        "--face",
+        default="analytic",
+        help="the model integrated: analytic (the closed form) or pinocchio (aba on the URDF)",
+    )
+    p.add_argument(
+        "--saturate",
+        action=argparse.BooleanOptionalAction,
+        default=True,
+        help="clip the torques at the effort limits (default: yes)",
+    )
+    p.add_argument(
+        "--control-period",
+        type=float,
+        default=None,
+        metavar="T",
+        help="digital control: sample the controller every T s (a multiple of --dt) and hold "
+        "its torque in between (default: continuous, evaluated at every integrator stage)",
+    )
+    p.add_argument(
+        "--params",
+        nargs="+",
+        default=None,
+        metavar="NAME=VALUE|FILE",
+        help="simulate another arm: Table 5.1 with these changes (e.g. m2=3.0, or a .json/.toml "
+        "file of them)",
+    )
+    p.add_argument("--out", metavar="RUN.npz", help="write the run to this .npz file")
+    p.add_argument(
+        "--plot", metavar="FIG.png", help="plot positions, errors and torques (.png, .pdf, .svg)"
+    )
+    p.set_defaults(func=simulate_command)
+
+
+def _gain_arg(name: str, values: list[float] | None) -> float | list[float] | None:
+    if values is None:
+        return None
+    if len(values) not in (1, 2):
+        raise PelicanError(f"--{name} takes 1 or 2 numbers (diagonal gains), got {len(values)}")
+    return values[0] if len(values) == 1 else values
+
+
+def simulate_command(args: argparse.Namespace) -> int:
+    """Run ``pelican-pin simulate``; returns the exit code."""
+    import numpy as np
+
+    from .. import sim
+    from .._extras import require
+    from .._io import figure_path, output_path
+    from ..control import CONTROLLERS, make_controller
+    from ..params import PELICAN, parse_params
+
+    if args.controller not in CONTROLLERS:
+        raise PelicanError(
+            f"unknown controller {args.controller!r}; known controllers: {', '.join(CONTROLLERS)}"
+        )
+    # Everything that can fail without simulating is checked first: outputs, extras, params.
+    out = output_path(args.out, "simulation file (--out)") if args.out else None
+    fig = None
+    if args.plot:
+        fig = figure_path(args.plot, "figure (--plot)")
+        require("matplotlib", "simulate --plot")
+    params = parse_params(args.params)
+    _, needs_set_point = CONTROLLERS[args.controller]
+    if args.qd is not None:
+        qd = np.array(args.qd)
+    elif args.reference or not needs_set_point:
+        qd = None
+    else:
+        qd = np.array(_DEFAULT_SET_POINT)
+    ctrl = make_controller(
+        args.controller,
+        kp=_gain_arg("kp", args.kp),
+        kv=_gain_arg("kv", args.kv),
+        ki=_gain_arg("ki", args.ki),
+        qd=qd,
+    )
+    t_final, dt = args.t_final, args.dt
+    steps = math.ceil(t_final / dt) if t_final > 0 and dt > 0 else 0
+    res = sim.simulate(
+        ctrl,
+        args.q0,
+        args.dq0,
+        t_final,
+        dt=dt,
+        method=args.method,
+        face=args.face,
+        params=params,
+        saturate=args.saturate,
+        control_period=args.control_period,
+        progress=steps >= 2000,
+    )
+    print(f"controller: {res.controller}")
+    if args.control_period is None:
+        print("control: continuous (the controller is evaluated at every integrator stage)")
+    else:
+        hold = round(args.control_period / res.dt)
+        print(f"control: sample and hold every {args.control_period:g} s ({hold} steps)")
+    if params != PELICAN:
+        changed = {k: v for k, v in params.as_dict().items() if v != PELICAN.as_dict()[k]}
+        print("arm: Table 5.1 with " + ", ".join(f"{k} = {v:g}" for k, v in changed.items()))
+    print(f"{res.steps} steps of {res.dt:g} s ({res.method}, {res.face} face)")
+    print(f"q(T)   = [{res.q[-1, 0]:+.6f}, {res.q[-1, 1]:+.6f}] rad")
+    if res.error is not None:
+        e = res.error
+        print(f"q~(T)  = [{e[-1, 0]:+.3e}, {e[-1, 1]:+.3e}] rad; max |q~| = {np.abs(e).max():.3e}")
+    print(f"max |tau| = [{np.abs(res.tau[:, 0]).max():.3f}, {np.abs(res.tau[:, 1]).max():.3f}] N m")
+    print(f"saturation: {res.saturation}")
+    if out is not None:
+        print(f"wrote {res.save_npz(out)}")
+    if fig is not None:
+        from .sim_plots import plot_run
+
+        print(f"wrote {plot_run(res, fig)}")
+    return 0

@@ -1,0 +1,121 @@
+"""Face 1: the book's closed-form model of the Pelican (Kelly et al., chapter 5), batched.
+
+Every function takes numpy arrays (or anything array-like, or dask arrays) with a leading batch
+shape ``(..., 2)``; batch shapes of several arguments broadcast. Results are float64 with the
+same batch shape: ``(..., 2)`` vectors, ``(..., 2, 2)`` matrices, ``(...)`` energies (a numpy
+scalar for a single state). Integers and float32 are upcast to float64. Bad input (wrong last
+axis, unbroadcastable batches, NaN/inf, non-numeric) raises :class:`PelicanError` naming the
+argument. Positions, velocities and Jacobians are in the book frame (``x`` horizontal, ``y`` up).
+
+Each function evaluates one formula of :mod:`pelican_pin.formulas` (the book's equations,
+written once), listed in :mod:`pelican_pin.quantities`. After the state arguments everything is
+keyword-only: ``params=`` (a :class:`~pelican_pin.PelicanParams`; None, the default, is Table
+5.1) and, for all but :func:`ik`, :func:`is_singular` and :func:`base_parameters`:
+
+- ``out=``: a writeable, C-contiguous float64 array of the result's shape to write into (it is
+  returned); anything else raises :class:`PelicanError`. It may overlap an input.
+- ``workers=``: threads sharing a large batch (default 1); the numbers do not depend on it.
+- ``backend=``: ``"auto"`` (default): a quantity is compiled by numba (cached on disk) once its
+  calls have covered about a million states (one large call, or 5,000 single states; see
+  :mod:`pelican_pin._engine`), and from then on every call of it, single states included, runs
+  the compiled loop; before that, and with ``"numpy"``, the same formula runs on numpy arrays
+  without compiling. :func:`precompile` compiles ahead. ``"numba"`` compiles at once. All paths give the same bits:
+  the sines and cosines are :func:`pelican_pin.formulas.sincos` (within 5 ulps of the C library's for
+  ``|q| <= 1e6`` rad; beyond that numpy's own are used).
+
+The derivatives of the model (``torque_dq``, ``forward_dynamics_dq``, ``state_derivative_dx``,
+...), the regressor ``τ = Y θ`` and :func:`base_parameters` (the ``derivatives`` group of the
+registry) work the same way and have twins on the Pinocchio face. :class:`AnalyticFace` binds
+``params`` and has every function as a method (a :class:`pelican_pin.face.Face`).
+
+A dask array argument gives a lazy dask array (the optional ``dask`` extra), whose blocks are
+evaluated as above. Strided, Fortran-ordered, reversed and broadcast inputs give the same
+numbers as contiguous ones (they are copied to contiguous memory first).
+"""
+
+from __future__ import annotations
+
+from .._engine import compile_now as _compile_now
+from ..errors import PelicanError
+from ..quantities import QUANTITIES as _Q
+from .analytic_face import AnalyticFace
+from .derivatives import (
+    base_parameters,
+    coriolis_torque_dq,
+    coriolis_torque_dv,
+    energy_regressor,
+    forward_dynamics_dq,
+    forward_dynamics_dv,
+    gravity_dq,
+    inertia_inverse,
+    regressor,
+    state_derivative_dtau,
+    state_derivative_dx,
+    torque_dq,
+    torque_dv,
+)
+from .dynamics import (
+    coriolis,
+    coriolis_exercise,
+    forward_dynamics,
+    gravity,
+    inertia,
+    inertia_dot,
+    kinetic_energy,
+    lagrangian,
+    nonlinear_effects,
+    potential_energy,
+    state_derivative,
+    torque,
+    total_energy,
+)
+from .kinematics import det_jacobian, fk, ik, is_singular, jacobian, jacobian_dot
+from .options import Backend as Backend
+from .options import Options
+
+__all__ = [
+    "AnalyticFace",
+    "Options",
+    "base_parameters",
+    "coriolis",
+    "coriolis_exercise",
+    "coriolis_torque_dq",
+    "coriolis_torque_dv",
+    "det_jacobian",
+    "energy_regressor",
+    "fk",
+    "forward_dynamics",
+    "forward_dynamics_dq",
+    "forward_dynamics_dv",
+    "gravity",
+    "gravity_dq",
+    "ik",
+    "inertia",
+    "inertia_dot",
+    "inertia_inverse",
+    "is_singular",
+    "jacobian",
+    "jacobian_dot",
+    "kinetic_energy",
+    "lagrangian",
+    "nonlinear_effects",
+    "potential_energy",
+    "precompile",
+    "regressor",
+    "state_derivative",
+    "state_derivative_dtau",
+    "state_derivative_dx",
+    "torque",
+    "torque_dq",
+    "torque_dv",
+    "total_energy",
+]
+
+
+def precompile(*names: str) -> None:
+    """Compile (or load from numba's disk cache) the loops of ``names``, default all, now."""
+    unknown = [n for n in names if n not in _Q]
+    if unknown:
+        raise PelicanError(f"unknown quantities {unknown}; known: {', '.join(_Q)}")
+    for name in names or tuple(_Q):
+        _compile_now(_Q[name])

@@ -1,0 +1,155 @@
+"""``pelican-pin identify RUN.npz``: estimate the base parameters θ from a recorded run.
+
+The library (:mod:`pelican_pin.identification`) is imported when the command runs, not when
+the parser is built.
+"""
+
+from __future__ import annotations
+
+import argparse
+import math
+from collections.abc import Sequence
+from pathlib import Path
+from typing import Any
+
+from .._io import output_path
+from ..errors import PelicanError
+from ..params import STANDARD_GRAVITY, PelicanParams
+
+__all__ = ["identify_report"]
+
+
+def _period(period: float | str | None, recorded: Any) -> float | None:
+    """``period`` as seconds or None: ``"auto"`` is the record's own (``recorded``)."""
+    if not isinstance(period, str):
+        return None if period is None else float(period)
+    word = period.strip().lower()
+    if word == "auto":
+        return None if recorded is None else float(recorded)
+    if word == "none":
+        return None
+    try:
+        return float(word)
+    except ValueError:
+        raise PelicanError(
+            f"period must be a number of seconds, 'auto' or 'none', got {period!r}"
+        ) from None
+
+
+def identify_report(
+    path: str | Path,
+    *,
+    excite: bool = False,
+    periods: int = 8,
+    sigma: Sequence[float] = (0.5, 0.05),
+    quantum: float = 2 * math.pi / 2**14,
+    seed: int = 0,
+    form: str = "direct",
+    period: float | str | None = "auto",
+    harmonics: int = 20,
+    smoothing: float = 0.1,
+    use_dq: bool = False,
+) -> str:
+    """What ``pelican-pin identify RUN.npz`` prints.
+
+    With ``excite``, first simulate :data:`~pelican_pin.identification.EXCITATION`
+    (:func:`~pelican_pin.identification.simulate_excitation`) and write the record to ``path``.
+    ``period``: seconds, ``"auto"`` (the record's own period, from its ``meta``, if it has
+    one, else local differentiation) or ``"none"``/None (local). The arm in the record's
+    ``meta`` (``params``), if any, is the reference of the error column.
+    """
+    from .. import identification as ident
+
+    lines = []
+    if excite:
+        output_path(path, "identification record")  # before the simulation, not after
+        rec = ident.simulate_excitation(periods=periods, sigma=sigma, quantum=quantum, seed=seed)
+        lines.append(
+            f"simulated {periods} periods of the excitation ({ident.EXCITATION.period:g} s, "
+            f"condition number {ident.EXCITATION.condition():.3g}): torque noise sigma = "
+            f"{list(rec.meta['sigma'])} N m, q quantised to {quantum:.3g} rad; wrote "
+            f"{rec.save_npz(path)}"
+        )
+    else:
+        rec = ident.Record.load_npz(path)
+    if rec.q.ndim != 2:
+        raise PelicanError(
+            f"{path} holds a batch of runs (q has shape {rec.q.shape}); identify takes one run"
+        )
+    seconds = _period(period, rec.meta.get("period"))
+    reference = PelicanParams(**rec.meta["params"]) if "params" in rec.meta else None
+    g = reference.g if reference is not None else STANDARD_GRAVITY
+    if use_dq and rec.dq is None:
+        raise PelicanError(f"{path} has no dq array (use it without --use-dq)")
+    est = ident.identify(
+        rec.t,
+        rec.q,
+        rec.tau,
+        rec.dq if use_dq else None,
+        form=form,
+        period=seconds,
+        harmonics=harmonics,
+        smoothing=smoothing,
+        g=g,
+    )
+    lines.append(est.summary(reference))
+    return "\n".join(lines)
+
+
+def _identify_command(args: argparse.Namespace) -> int:
+    print(
+        identify_report(
+            args.run,
+            excite=args.excite,
+            periods=args.periods,
+            sigma=tuple(args.sigma),
+            quantum=args.quantum,
+            seed=args.seed,
+            form=args.form,
+            period=args.period,
+            harmonics=args.harmonics,
+            smoothing=args.smoothing,
+            use_dq=args.use_dq,
+        )
+    )
+    return 0
+
+
+def register_cli(subparsers: Any) -> None:
+    """Add ``pelican-pin identify RUN.npz [--excite] [--form direct|energy] ...``."""
+    p = subparsers.add_parser(
+        "identify",
+        help="estimate the base parameters θ from a recorded run (t, q, tau)",
+        description="Least-squares identification of θ = [a, b, d, m1 lc1 + m2 l1, m2 lc2] from "
+        "a run file (.npz with t, q, tau and optionally dq; `pelican-pin simulate --out` files "
+        "work). Prints the estimate, its standard errors, the regressor's condition number and "
+        "whether positive masses and inertias produce it; with --excite, first simulates the "
+        "excitation experiment with sensor noise and writes RUN.npz.",
+    )
+    p.add_argument("run", metavar="RUN.npz", help="run to identify (written first with --excite)")
+    p.add_argument("--excite", action="store_true", help="simulate the excitation experiment first")
+    p.add_argument("--periods", type=int, default=8, metavar="P", help="--excite: periods (8)")
+    p.add_argument(
+        "--sigma", nargs=2, type=float, default=(0.5, 0.05), metavar=("S1", "S2"),
+        help="--excite: torque noise, N m",
+    )  # fmt: skip
+    p.add_argument(
+        "--quantum", type=float, default=2 * math.pi / 2**14, metavar="RAD",
+        help="--excite: position resolution, rad",
+    )  # fmt: skip
+    p.add_argument("--seed", type=int, default=0, help="--excite: noise seed (0)")
+    p.add_argument(
+        "--form", choices=("direct", "energy"), default="direct",
+        help="τ = Y θ, or the energy form (no q̈)",
+    )  # fmt: skip
+    p.add_argument(
+        "--period", default="auto", metavar="T|auto|none",
+        help="period of a periodic record, s; auto: the file's own",
+    )  # fmt: skip
+    p.add_argument("--harmonics", type=int, default=20, help="Fourier harmonics kept (20)")
+    p.add_argument(
+        "--smoothing", type=float, default=0.1, metavar="S",
+        help="local differentiation window, s (0.1)",
+    )  # fmt: skip
+    p.add_argument("--use-dq", action="store_true", help="use the file's dq, not differentiated q")
+    p.set_defaults(func=_identify_command)

@@ -1,0 +1,398 @@
+"""The controllers: the protocol ``τ = u(t, q, q̇[, z])``, its composition, and the book's laws.
+
+Each class of chapters 6-11 evaluates its law of :mod:`pelican_pin.laws` on numpy batches, the
+model terms from its face (:func:`pelican_pin.face.as_face`: the analytic face of Table 5.1 by
+default); :func:`pelican_pin.sim.simulate` runs the same law inside its compiled RK4 passes.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+from typing import Any
+
+import numpy as np
+from numpy.typing import ArrayLike
+
+from .. import laws
+from .._validate import as_vectors, broadcast_vectors
+from ..errors import PelicanError
+from ..face import Face, FaceName, as_face
+from ..params import PelicanParams
+from .gains import Desired, bmv, check_time, desired_motion, full, gain_matrix, mv
+from .tuning import PIDTuning, TuningCheck, pd_desired_gravity_tuning, pd_tuning, pid_tuning
+
+__all__ = [
+    "PD",
+    "PID",
+    "ComputedTorque",
+    "Controller",
+    "FunctionController",
+    "GravityCompensation",
+    "PDDesiredGravity",
+    "PDGravity",
+    "PDPlus",
+    "Passive",
+    "Sum",
+    "as_controller",
+]
+
+#: What a controller's ``face=`` accepts (see :func:`pelican_pin.face.as_face`).
+FaceLike = Face | PelicanParams | FaceName | None
+#: What a desired motion ``qd`` may be (see :func:`pelican_pin.control.desired_motion`).
+Goal = ArrayLike | Desired | None
+
+
+class Controller:
+    """Base of the controllers: ``u(t, q, dq[, z]) -> τ`` of shape (..., 2).
+
+    Subclasses implement :meth:`evaluate` (no input checks; ``simulate`` calls it in its loop)
+    and, when ``state_dim > 0``, :meth:`state_derivative`. Calling the controller checks the
+    inputs first. ``a + b`` adds the torques of two controllers (their states concatenated).
+    """
+
+    state_dim: int = 0
+    name: str = "controller"
+
+    def __call__(
+        self, t: float, q: ArrayLike, dq: ArrayLike, z: ArrayLike | None = None
+    ) -> np.ndarray:
+        time = check_time(t)
+        qa, dqa = broadcast_vectors({"q": q, "dq": dq})
+        return self.evaluate(time, qa, dqa, self._check_state(z, qa.shape[:-1]))
+
+    def evaluate(
+        self, t: float, q: np.ndarray, dq: np.ndarray, z: np.ndarray | None = None
+    ) -> np.ndarray:
+        """The torque, for already checked float arrays (the fast path of ``simulate``)."""
+        raise PelicanError(f"{type(self).__name__} does not define a control law")
+
+    def state_derivative(
+        self, t: float, q: np.ndarray, dq: np.ndarray, z: np.ndarray | None
+    ) -> np.ndarray:
+        """``ż`` of the controller state, shape (..., state_dim) (empty when stateless)."""
+        return np.zeros((*np.shape(q)[:-1], 0))
+
+    def initial_state(self, batch_shape: tuple[int, ...]) -> np.ndarray:
+        """The controller state at ``t = 0``: zeros of shape ``batch_shape + (state_dim,)``."""
+        return np.zeros((*batch_shape, self.state_dim))
+
+    def desired(self, t: float) -> tuple[np.ndarray, np.ndarray, np.ndarray] | None:
+        """``(qd, q̇d, q̈d)`` at ``t`` when the controller has a desired motion, else None."""
+        return None
+
+    def _check_state(self, z: ArrayLike | None, batch: tuple[int, ...]) -> np.ndarray | None:
+        if self.state_dim == 0:
+            return None
+        if z is None:
+            return self.initial_state(batch)
+        za = as_vectors("z", z, size=self.state_dim)
+        return np.broadcast_to(za, (*np.broadcast_shapes(batch, za.shape[:-1]), self.state_dim))
+
+    def __add__(self, other: Controller | Callable[..., Any]) -> Sum:
+        return Sum(self, as_controller(other))
+
+    def __radd__(self, other: Controller | Callable[..., Any]) -> Sum:
+        return Sum(as_controller(other), self)
+
+
+class FunctionController(Controller):
+    """A plain function ``fn(t, q, dq) -> τ`` as a (stateless) :class:`Controller`."""
+
+    def __init__(self, fn: Callable[[float, np.ndarray, np.ndarray], Any], name: str = "") -> None:
+        if not callable(fn):
+            raise PelicanError(f"a controller must be callable as u(t, q, dq), got {fn!r}")
+        self.fn = fn
+        self.name = name or getattr(fn, "__name__", "function")
+
+    def evaluate(
+        self, t: float, q: np.ndarray, dq: np.ndarray, z: np.ndarray | None = None
+    ) -> np.ndarray:
+        return np.asarray(self.fn(t, q, dq), dtype=float)
+
+    def __repr__(self) -> str:
+        return f"FunctionController({self.name})"
+
+
+def as_controller(u: Controller | Callable[..., Any]) -> Controller:
+    """``u`` itself if it is a :class:`Controller`, a plain callable wrapped, else an error."""
+    if isinstance(u, Controller):
+        return u
+    if callable(u):
+        return FunctionController(u)
+    from .registry import CONTROLLERS
+
+    raise PelicanError(
+        f"a controller must be a Controller or a callable u(t, q, dq) -> tau, got "
+        f"{type(u).__name__}; known controllers: {sorted(CONTROLLERS)}"
+    )
+
+
+class Sum(Controller):
+    """The sum of two controllers' torques; the state is ``[z_a, z_b]``."""
+
+    def __init__(self, a: Controller, b: Controller) -> None:
+        self.a, self.b = a, b
+        self.state_dim = a.state_dim + b.state_dim
+        self.name = f"{a.name}+{b.name}"
+
+    def _split(self, z: np.ndarray | None) -> tuple[np.ndarray | None, np.ndarray | None]:
+        if z is None:
+            return None, None
+        na = self.a.state_dim
+        za = z[..., :na] if na else None
+        zb = z[..., na:] if self.b.state_dim else None
+        return za, zb
+
+    def evaluate(
+        self, t: float, q: np.ndarray, dq: np.ndarray, z: np.ndarray | None = None
+    ) -> np.ndarray:
+        za, zb = self._split(z)
+        return self.a.evaluate(t, q, dq, za) + self.b.evaluate(t, q, dq, zb)
+
+    def state_derivative(
+        self, t: float, q: np.ndarray, dq: np.ndarray, z: np.ndarray | None
+    ) -> np.ndarray:
+        za, zb = self._split(z)
+        parts = [
+            np.broadcast_to(c.state_derivative(t, q, dq, zc), (*q.shape[:-1], c.state_dim))
+            for c, zc in ((self.a, za), (self.b, zb))
+        ]
+        return np.concatenate(parts, axis=-1)
+
+    def initial_state(self, batch_shape: tuple[int, ...]) -> np.ndarray:
+        return np.concatenate(
+            [self.a.initial_state(batch_shape), self.b.initial_state(batch_shape)], axis=-1
+        )
+
+    def desired(self, t: float) -> tuple[np.ndarray, np.ndarray, np.ndarray] | None:
+        return self.a.desired(t) or self.b.desired(t)
+
+    def __repr__(self) -> str:
+        return f"({self.a!r} + {self.b!r})"
+
+
+class Passive(Controller):
+    """Zero torque: the arm swings freely (energy is conserved, Sect. 5.3)."""
+
+    name = "passive"
+
+    def evaluate(
+        self, t: float, q: np.ndarray, dq: np.ndarray, z: np.ndarray | None = None
+    ) -> np.ndarray:
+        return np.zeros(np.broadcast_shapes(q.shape, dq.shape))
+
+    def __repr__(self) -> str:
+        return "Passive()"
+
+
+class GravityCompensation(Controller):
+    """``τ = g(q)``, the gravity term of the model (Sect. 5.3), from a face."""
+
+    name = "gravity"
+
+    def __init__(self, face: FaceLike = None) -> None:
+        self.face = as_face(face)
+        self._gravity = self.face.gravity
+
+    def evaluate(
+        self, t: float, q: np.ndarray, dq: np.ndarray, z: np.ndarray | None = None
+    ) -> np.ndarray:
+        return self._gravity(q)
+
+    def __repr__(self) -> str:
+        return f"GravityCompensation(face={self.face!r})"
+
+
+# --- regulators ---------------------------------------------------------------------------------
+
+
+class _PDBase(Controller):
+    def __init__(self, kp: ArrayLike, kv: ArrayLike, qd: Goal, face: FaceLike = None) -> None:
+        self.kp = gain_matrix("kp", kp)
+        self.kv = gain_matrix("kv", kv)
+        self._desired, self.regulation = desired_motion(qd)
+        self.face = as_face(face)
+
+    def desired(self, t: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        return self._desired(t)
+
+    def _pd(
+        self, t: float, q: np.ndarray, dq: np.ndarray
+    ) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+        qd, dqd, ddqd = self._desired(t)
+        e, de = full(qd, q.shape) - q, full(dqd, dq.shape) - dq
+        return qd, dqd, ddqd, mv(self.kp, e) + mv(self.kv, de)
+
+    def __repr__(self) -> str:
+        ki = getattr(self, "ki", None)
+        gains = f"kp={self.kp.tolist()}, kv={self.kv.tolist()}"
+        gains += "" if ki is None else f", ki={ki.tolist()}"
+        goal = "regulation" if self.regulation else "tracking"
+        return f"{type(self).__name__}({gains}, {goal})"
+
+
+class PD(_PDBase):
+    """PD control (chapter 6): ``τ = Kp q̃ + Kv q̃̇``, no model terms.
+
+    Under gravity the arm does not reach ``qd``: it settles where ``Kp q̃ = g(q)``, a unique
+    equilibrium when ``λmin(Kp) > kg`` (:func:`pelican_pin.control.pd_tuning`).
+    """
+
+    name = "pd"
+    law = staticmethod(laws.pd)  # the same law, compiled in simulations
+
+    def __init__(self, kp: ArrayLike, kv: ArrayLike, qd: Goal, face: FaceLike = None) -> None:
+        super().__init__(kp, kv, qd, face)
+
+    def evaluate(
+        self, t: float, q: np.ndarray, dq: np.ndarray, z: np.ndarray | None = None
+    ) -> np.ndarray:
+        return self._pd(t, q, dq)[3]
+
+    def tuning(self, *, params: PelicanParams | None = None, tight: bool = False) -> TuningCheck:
+        """The chapter 6 condition ``λmin(Kp) > kg`` (unique equilibrium)."""
+        return pd_tuning(self.kp, params=params, tight=tight)
+
+
+class PDGravity(_PDBase):
+    """PD with gravity compensation (chapter 7): ``τ = Kp q̃ + Kv q̃̇ + g(q)``.
+
+    For a constant ``qd`` and symmetric positive definite ``Kp``, ``Kv`` the origin is
+    globally asymptotically stable: ``V = ½ q̇ᵀ M q̇ + ½ q̃ᵀ Kp q̃`` has ``V̇ = -q̇ᵀ Kv q̇``.
+    """
+
+    name = "pd-gravity"
+    law = staticmethod(laws.pd_gravity)  # the same law, compiled in simulations
+
+    def __init__(self, kp: ArrayLike, kv: ArrayLike, qd: Goal, face: FaceLike = None) -> None:
+        super().__init__(kp, kv, qd, face)
+        self._gravity = self.face.gravity
+
+    def evaluate(
+        self, t: float, q: np.ndarray, dq: np.ndarray, z: np.ndarray | None = None
+    ) -> np.ndarray:
+        return self._pd(t, q, dq)[3] + self._gravity(q)
+
+    def lyapunov(self, t: float, q: ArrayLike, dq: ArrayLike) -> np.ndarray:
+        """``V = ½ q̇ᵀ M(q) q̇ + ½ q̃ᵀ Kp q̃`` (chapter 7), shape (...)."""
+        qa, dqa = broadcast_vectors({"q": q, "dq": dq})
+        e = self._desired(check_time(t))[0] - qa
+        m = self.face.inertia(qa)
+        kinetic = 0.5 * np.einsum("...i,...ij,...j->...", dqa, m, dqa)
+        return kinetic + 0.5 * np.einsum("...i,ij,...j->...", e, self.kp, e)
+
+
+class PDDesiredGravity(_PDBase):
+    """PD with desired gravity compensation (chapter 8): ``τ = Kp q̃ + Kv q̃̇ + g(qd)``.
+
+    ``q = qd`` is an equilibrium; it is unique and globally asymptotically stable when
+    ``λmin(Kp) > kg`` (:func:`pelican_pin.control.pd_desired_gravity_tuning`). The feedforward
+    needs no measurement, so it can be computed off line.
+    """
+
+    name = "pd-desired-gravity"
+    law = staticmethod(laws.pd_desired_gravity)  # the same law, compiled in simulations
+
+    def __init__(self, kp: ArrayLike, kv: ArrayLike, qd: Goal, face: FaceLike = None) -> None:
+        super().__init__(kp, kv, qd, face)
+        self._gravity = self.face.gravity
+
+    def evaluate(
+        self, t: float, q: np.ndarray, dq: np.ndarray, z: np.ndarray | None = None
+    ) -> np.ndarray:
+        qd, _, _, u = self._pd(t, q, dq)
+        return u + self._gravity(qd)
+
+    def tuning(self, *, params: PelicanParams | None = None, tight: bool = False) -> TuningCheck:
+        """The chapter 8 condition ``λmin(Kp) > kg``."""
+        return pd_desired_gravity_tuning(self.kp, params=params, tight=tight)
+
+
+class PID(_PDBase):
+    """PID control (chapter 9): ``τ = Kp q̃ + Kv q̃̇ + Ki ∫₀ᵗ q̃(s) ds``.
+
+    The integral is the controller state ``z`` (``state_dim = 2``, ``ż = q̃``, ``z(0) = 0``),
+    integrated with the arm by :func:`pelican_pin.sim.simulate`. At the equilibrium ``q = qd``
+    the integral action supplies the gravity torque: ``Ki z = g(qd)``. Called without ``z``
+    the controller uses ``z = 0``.
+    """
+
+    name = "pid"
+    law = staticmethod(laws.pid)  # the same law, compiled in simulations
+    state_dim = 2
+
+    def __init__(
+        self, kp: ArrayLike, kv: ArrayLike, ki: ArrayLike, qd: Goal, face: FaceLike = None
+    ) -> None:
+        super().__init__(kp, kv, qd, face)
+        self.ki = gain_matrix("ki", ki)
+
+    def evaluate(
+        self, t: float, q: np.ndarray, dq: np.ndarray, z: np.ndarray | None = None
+    ) -> np.ndarray:
+        u = self._pd(t, q, dq)[3]
+        return u if z is None else u + mv(self.ki, z)
+
+    def state_derivative(
+        self, t: float, q: np.ndarray, dq: np.ndarray, z: np.ndarray | None
+    ) -> np.ndarray:
+        return self._desired(t)[0] - q
+
+    def tuning(self, *, params: PelicanParams | None = None, tight: bool = False) -> PIDTuning:
+        """The chapter 9 conditions (:func:`pelican_pin.control.pid_tuning`)."""
+        return pid_tuning(self.kp, self.kv, self.ki, params=params, tight=tight)
+
+
+# --- tracking -----------------------------------------------------------------------------------
+
+
+class PDPlus(_PDBase):
+    """PD+ control (chapter 11): ``τ = Kp q̃ + Kv q̃̇ + M(q) q̈d + C(q, q̇) q̇d + g(q)``.
+
+    With symmetric positive definite gains the tracking error goes to zero for any smooth
+    ``qd(t)`` (the Christoffel ``C`` makes ``Ṁ - 2C`` skew-symmetric, which the proof uses).
+    ``qd`` defaults to the reference trajectory (5.7).
+    """
+
+    name = "pd-plus"
+    law = staticmethod(laws.pd_plus)  # the same law, compiled in simulations
+
+    def __init__(
+        self, kp: ArrayLike, kv: ArrayLike, qd: Goal = None, face: FaceLike = None
+    ) -> None:
+        super().__init__(kp, kv, qd, face)
+        self._inertia, self._coriolis, self._gravity = (
+            self.face.inertia,
+            self.face.coriolis,
+            self.face.gravity,
+        )
+
+    def evaluate(
+        self, t: float, q: np.ndarray, dq: np.ndarray, z: np.ndarray | None = None
+    ) -> np.ndarray:
+        _, dqd, ddqd, u = self._pd(t, q, dq)
+        return u + bmv(self._inertia(q), ddqd) + bmv(self._coriolis(q, dq), dqd) + self._gravity(q)
+
+
+class ComputedTorque(_PDBase):
+    """Computed torque (chapter 10): ``τ = M(q)(q̈d + Kv q̃̇ + Kp q̃) + C(q, q̇) q̇ + g(q)``.
+
+    With an exact model the closed loop is linear and decoupled, ``q̃̈ + Kv q̃̇ + Kp q̃ = 0``,
+    exponentially stable for positive definite gains. ``qd`` defaults to (5.7).
+    """
+
+    name = "computed-torque"
+    law = staticmethod(laws.computed_torque)  # the same law, compiled in simulations
+
+    def __init__(
+        self, kp: ArrayLike, kv: ArrayLike, qd: Goal = None, face: FaceLike = None
+    ) -> None:
+        super().__init__(kp, kv, qd, face)
+        self._inertia, self._nle = self.face.inertia, self.face.nonlinear_effects
+
+    def evaluate(
+        self, t: float, q: np.ndarray, dq: np.ndarray, z: np.ndarray | None = None
+    ) -> np.ndarray:
+        qd, dqd, ddqd = self._desired(t)
+        v = ddqd + mv(self.kv, dqd - dq) + mv(self.kp, qd - q)
+        return bmv(self._inertia(q), v) + self._nle(q, dq)

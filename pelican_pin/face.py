@@ -1,0 +1,133 @@
+"""What a *face* is: the model's quantities behind one typed interface, and :func:`as_face`.
+
+A face evaluates every quantity of :data:`pelican_pin.quantities.FACE_QUANTITIES` for one arm:
+:class:`pelican_pin.AnalyticFace` with the book's closed form (eqs. 5.1-5.4),
+:class:`pelican_pin.PinocchioFace` with Pinocchio on a URDF. Both are :class:`Face`, so code
+written against a face (verify, properties, control, sim, identification) runs on either, and
+``verify`` compares them quantity by quantity. Every method takes batched arrays ``(..., n)``
+and returns batched results, like the module functions of :mod:`pelican_pin.analytic`.
+"""
+
+from __future__ import annotations
+
+from typing import TYPE_CHECKING, Any, Literal, NamedTuple, Protocol, runtime_checkable
+
+import numpy as np
+from numpy.typing import ArrayLike, NDArray
+
+from .errors import PelicanError
+from .params import PelicanParams
+
+if TYPE_CHECKING:
+    import pinocchio as pin
+
+__all__ = ["Array", "Face", "FaceLike", "IKSolutions", "as_face"]
+
+#: A float64 array: every quantity's result (a numpy scalar for one state's energy).
+Array = NDArray[np.float64]
+
+
+class IKSolutions(NamedTuple):
+    """Both joint solutions of the inverse kinematics (Sect. 5.2), each of shape (..., 2)."""
+
+    q_pos: Array  # q2 = +acos(c) >= 0: elbow bent counter-clockwise, det J >= 0
+    q_neg: Array  # q2 = -acos(c) <= 0
+
+
+@runtime_checkable
+class Face(Protocol):
+    """The quantities of the Pelican, by their names in the book (eqs. 5.1-5.4, Sect. 5.2)."""
+
+    name: str
+    params: PelicanParams
+
+    # kinematics (5.1), (5.2), Sect. 5.2
+    def fk(self, q: ArrayLike) -> Array: ...
+    def jacobian(self, q: ArrayLike) -> Array: ...
+    def jacobian_dot(self, q: ArrayLike, dq: ArrayLike) -> Array: ...
+    def det_jacobian(self, q: ArrayLike) -> Array: ...
+    def is_singular(self, q: ArrayLike, *, tol: float = 1e-9) -> NDArray[np.bool_]: ...
+    def ik(
+        self, p: ArrayLike, *, on_unreachable: Literal["raise", "nan"] = "raise", tol: float = 1e-9
+    ) -> IKSolutions: ...
+
+    # dynamics (5.3), (5.4)
+    def inertia(self, q: ArrayLike) -> Array: ...
+    def inertia_dot(self, q: ArrayLike, dq: ArrayLike) -> Array: ...
+    def coriolis(self, q: ArrayLike, dq: ArrayLike) -> Array: ...
+    def coriolis_exercise(self, q: ArrayLike, dq: ArrayLike) -> Array: ...
+    def gravity(self, q: ArrayLike) -> Array: ...
+    def nonlinear_effects(self, q: ArrayLike, dq: ArrayLike) -> Array: ...
+    def torque(self, q: ArrayLike, dq: ArrayLike, ddq: ArrayLike) -> Array: ...
+    def forward_dynamics(self, q: ArrayLike, dq: ArrayLike, tau: ArrayLike) -> Array: ...
+    def state_derivative(self, x: ArrayLike, tau: ArrayLike) -> Array: ...
+
+    # energies
+    def kinetic_energy(self, q: ArrayLike, dq: ArrayLike) -> Array: ...
+    def potential_energy(self, q: ArrayLike) -> Array: ...
+    def total_energy(self, q: ArrayLike, dq: ArrayLike) -> Array: ...
+    def lagrangian(self, q: ArrayLike, dq: ArrayLike) -> Array: ...
+
+    # derivatives, the regressor τ = Y θ and the base parameters θ
+    def torque_dq(self, q: ArrayLike, dq: ArrayLike, ddq: ArrayLike) -> Array: ...
+    def torque_dv(self, q: ArrayLike, dq: ArrayLike) -> Array: ...
+    def gravity_dq(self, q: ArrayLike) -> Array: ...
+    def coriolis_torque_dq(self, q: ArrayLike, dq: ArrayLike) -> Array: ...
+    def coriolis_torque_dv(self, q: ArrayLike, dq: ArrayLike) -> Array: ...
+    def inertia_inverse(self, q: ArrayLike) -> Array: ...
+    def forward_dynamics_dq(self, q: ArrayLike, dq: ArrayLike, tau: ArrayLike) -> Array: ...
+    def forward_dynamics_dv(self, q: ArrayLike, dq: ArrayLike) -> Array: ...
+    def state_derivative_dx(self, x: ArrayLike, tau: ArrayLike) -> Array: ...
+    def state_derivative_dtau(self, x: ArrayLike, tau: ArrayLike) -> Array: ...
+    def regressor(self, q: ArrayLike, dq: ArrayLike, ddq: ArrayLike) -> Array: ...
+    def energy_regressor(self, q: ArrayLike, dq: ArrayLike) -> Array: ...
+    def base_parameters(self) -> Array: ...
+
+
+#: The names ``as_face`` accepts for the two faces.
+FaceName = Literal["analytic", "pinocchio"]
+#: What every function taking ``face=`` accepts (see :func:`as_face`).
+FaceLike = Face | PelicanParams | FaceName | None
+
+
+def as_face(
+    face: FaceLike = None,
+    *,
+    params: PelicanParams | None = None,
+    model: pin.Model | None = None,
+) -> Face:
+    """The face to use, from what a caller gave.
+
+    - None or ``"analytic"``: the analytic face of ``params`` (None: Table 5.1);
+    - a :class:`PelicanParams`: the analytic face of those parameters;
+    - ``"pinocchio"``: the Pinocchio face of ``model`` (None: the default model of ``params``);
+    - a face object (anything with every method of :class:`Face`): itself.
+
+    Anything else raises :class:`PelicanError` saying what is accepted.
+    """
+    from .analytic import AnalyticFace
+
+    if isinstance(face, PelicanParams):
+        return AnalyticFace(face)
+    if face is None or isinstance(face, str):
+        if face in (None, "analytic"):
+            return AnalyticFace(params)
+        if face == "pinocchio":
+            from .pin_face import PinocchioFace
+
+            return PinocchioFace(model, params=params)
+        raise PelicanError(f"face must be 'analytic' or 'pinocchio' when a name, got {face!r}")
+    if isinstance(face, Face):
+        return face
+    missing = _missing_methods(face)
+    raise PelicanError(
+        "face must be None, 'analytic', 'pinocchio', a PelicanParams, or a face object "
+        f"(AnalyticFace, PinocchioFace); {type(face).__name__} lacks {', '.join(missing)}"
+    )
+
+
+def _missing_methods(obj: Any) -> list[str]:
+    """The members of :class:`Face` that ``obj`` does not have (for the error message)."""
+    members = [n for n in Face.__dict__ if not n.startswith("_")]
+    members += list(Face.__annotations__)
+    return [n for n in dict.fromkeys(members) if not hasattr(obj, n)]

@@ -1,0 +1,301 @@
+"""Least-squares estimation of θ from uniformly sampled ``t``, ``q``, ``τ`` (and optionally ``q̇``).
+
+- ``period`` given (a periodic excitation, whole periods recorded): the periods are averaged,
+  ``q`` is low-passed to ``harmonics`` multiples of ``1/period`` and differentiated exactly
+  in the Fourier domain (noise-free periodic data then give θ to rounding);
+- otherwise: local polynomial (Savitzky-Golay) smoothing and differentiation over
+  ``smoothing`` seconds; the edges are dropped.
+
+``form="direct"`` regresses ``τ = Y θ`` (needs ``q̈``); ``form="energy"`` regresses
+``φ(t₂) - φ(t₁) = ∫ q̇ᵀ τ dt`` over consecutive ``interval``-second windows (the energy
+theorem ``dE/dt = q̇ᵀ τ`` with ``E = φᵀ θ``, no ``q̈``). The direct form weights each joint's
+rows by the inverse of its residual RMS (two steps).
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+from typing import Any
+
+import numpy as np
+
+from .. import analytic
+from .._validate import as_float_array, count, positive_time
+from ..errors import PelicanError
+from ..params import STANDARD_GRAVITY, PelicanParams
+from .theta import THETA_NAMES, THETA_UNITS, Consistency, as_theta, consistency, gravity_arm
+
+__all__ = ["FORMS", "Identification", "identify"]
+
+#: The two forms of the regression: ``τ = Y θ`` and the energy form.
+FORMS = ("direct", "energy")
+
+
+@dataclass(frozen=True, eq=False)
+class Identification:
+    """An estimate of θ. ``standard_errors`` come from the residual (``covariance``);
+    ``condition`` is the condition number of the stacked regressor (SI units)."""
+
+    theta: np.ndarray
+    standard_errors: np.ndarray
+    covariance: np.ndarray
+    condition: float
+    residual_rms: np.ndarray
+    rows: int
+    form: str
+    method: str
+    consistency: Consistency
+
+    @property
+    def implied_l1(self) -> tuple[float, float]:
+        """``(b/θ5, its standard error)`` (first-order propagation), m."""
+        b, t5 = self.theta[1], self.theta[4]
+        grad = np.array([0.0, 1 / t5, 0.0, 0.0, -b / t5**2])
+        return float(b / t5), float(np.sqrt(grad @ self.covariance @ grad))
+
+    def relative_error(self, reference: PelicanParams | Any) -> np.ndarray:
+        """``|θ̂ - θ| / |θ|`` per component against an arm or a θ."""
+        if isinstance(reference, PelicanParams):
+            ref = analytic.base_parameters(params=reference)
+        else:
+            ref = as_theta(reference)
+        return np.abs(self.theta - ref) / np.abs(ref)
+
+    def summary(self, reference: PelicanParams | None = None) -> str:
+        """A plain-text table of the estimate (and of the error against ``reference``)."""
+        ref = None if reference is None else analytic.base_parameters(params=reference)
+        head = f"{'parameter':16s} {'estimate':>13s} {'std error':>10s}"
+        head += "" if ref is None else f" {'true':>13s} {'rel. error':>10s}"
+        lines = [f"base parameters, {self.form} form ({self.method}), {self.rows} rows", head]
+        for j, (name, unit) in enumerate(zip(THETA_NAMES, THETA_UNITS)):
+            row = f"{name:16s} {self.theta[j]:13.6e} {self.standard_errors[j]:10.2e}"
+            if ref is not None:
+                row += f" {ref[j]:13.6e} {abs(self.theta[j] - ref[j]) / abs(ref[j]):10.2e}"
+            lines.append(f"{row}  {unit}")
+        l1, l1_se = self.implied_l1
+        rms = ", ".join(f"{r:.3g}" for r in self.residual_rms)
+        lines += [
+            f"condition number of the regressor: {self.condition:.4g}",
+            f"residual RMS: {rms} ({'N m per joint' if self.form == 'direct' else 'J'})",
+            f"implied l1 = b/θ5 = {l1:.6g} ± {l1_se:.2g} m",
+            f"{self.consistency}",
+        ]
+        return "\n".join(lines)
+
+
+def _uniform_times(t: Any) -> tuple[np.ndarray, float]:
+    t = as_float_array("t", t)
+    if t.ndim != 1:
+        raise PelicanError(f"t must be a 1-D array of sample times (N,), got shape {t.shape}")
+    if t.size < 2:
+        raise PelicanError(f"t must hold at least 2 samples, got {t.size}")
+    steps = np.diff(t)
+    h = float(np.mean(steps))
+    if not h > 0 or np.abs(steps - h).max() > 1e-6 * h:
+        raise PelicanError(
+            "t must be uniformly spaced and increasing (identification differentiates the "
+            f"samples); its steps range from {steps.min():.6g} to {steps.max():.6g} s"
+        )
+    return t, h
+
+
+def _samples(name: str, value: Any, n: int) -> np.ndarray:
+    arr = as_float_array(name, value)
+    if arr.shape != (n, 2):
+        raise PelicanError(
+            f"{name} must have shape (N, 2) = ({n}, 2), one row per sample time, got {arr.shape}"
+        )
+    return arr
+
+
+def _fourier(x: np.ndarray, period: float, harmonics: int, order: int) -> list[np.ndarray]:
+    """``x`` (S, 2) over one period, low-passed to ``harmonics``; derivatives 0..order."""
+    n = len(x)
+    spec = np.fft.rfft(x, axis=0)
+    spec[harmonics + 1 :] = 0.0
+    w = 2 * math.pi / period * np.arange(spec.shape[0])[:, None]
+    return [np.fft.irfft(spec * (1j * w) ** k, n=n, axis=0) for k in range(order + 1)]
+
+
+def _savgol(x: np.ndarray, h: float, half: int, order: int) -> list[np.ndarray]:
+    """Local polynomial (degree 4) values and derivatives 0..order at the window centres."""
+    offsets = np.arange(-half, half + 1, dtype=float)
+    fit = np.linalg.pinv(np.vander(offsets, 5, increasing=True))  # coefficients of x^0..x^4
+    windows = np.lib.stride_tricks.sliding_window_view(x, 2 * half + 1, axis=0)  # (n', 2, W)
+    return [windows @ fit[k] * (math.factorial(k) / h**k) for k in range(order + 1)]
+
+
+def identify(
+    t: Any,
+    q: Any,
+    tau: Any,
+    dq: Any = None,
+    *,
+    form: str = "direct",
+    period: float | None = None,
+    harmonics: int = 20,
+    smoothing: float = 0.1,
+    interval: float = 0.1,
+    g: float = STANDARD_GRAVITY,
+    max_condition: float = 1e4,
+    l2: float | None = None,
+) -> Identification:
+    """Estimate θ from samples ``t`` (N,), ``q``, ``tau`` (N, 2) and optionally ``dq`` (N, 2).
+
+    Args:
+        form: ``"direct"`` (``τ = Y θ``) or ``"energy"`` (``Δφᵀ θ = ∫ q̇ᵀ τ dt``, no ``q̈``).
+        period: s; the record then covers whole periods of a periodic motion (Fourier
+            differentiation to ``harmonics`` multiples of ``1/period``). None: local
+            polynomial differentiation over ``smoothing`` s.
+        interval: s, the integration windows of the energy form.
+        g: gravity, m/s² (the only number ``Y`` reads). ``l2``: passed to
+            :func:`~pelican_pin.identification.consistency`.
+        max_condition: larger condition numbers raise (``math.inf`` to accept any).
+
+    The result reports the regressor's condition number, the estimate, its standard errors
+    from the residual, and its physical consistency.
+
+    Raises:
+        PelicanError: wrong shapes or lengths, NaN or inf, non-uniform or too few samples, a
+            record that is not whole periods, an unknown form, or an ill-conditioned regressor
+            (the data do not excite every parameter, e.g. a constant pose).
+    """
+    if form not in FORMS:
+        raise PelicanError(f"form must be one of {FORMS}, got {form!r}")
+    t, h = _uniform_times(t)
+    n = t.size
+    q, tau = _samples("q", q, n), _samples("tau", tau, n)
+    dq = None if dq is None else _samples("dq", dq, n)
+    source = q if dq is None else dq
+    order = (1 if form == "energy" else 2) - (dq is not None)
+    if period is not None:
+        period = positive_time("period", period)
+        per_float = period / h
+        if (
+            abs(per_float - round(per_float)) > 1e-6 * per_float
+            or n % round(per_float)
+            or n < round(per_float)
+        ):
+            raise PelicanError(
+                f"with period = {period:g} s the record must hold whole periods of "
+                f"{per_float:.6g} samples; it has {n} samples of {h:.6g} s"
+            )
+        per = round(per_float)
+        harmonics = count("harmonics", harmonics, 1)
+        if 2 * harmonics + 1 > per:
+            raise PelicanError(f"harmonics must be < {per // 2} for {per} samples per period")
+
+        def mean(a: np.ndarray) -> np.ndarray:
+            return a.reshape(-1, per, 2).mean(axis=0)
+
+        x = _fourier(mean(source), period, harmonics, order)
+        qs = x[0] if dq is None else _fourier(mean(q), period, harmonics, 0)[0]
+        taus = mean(tau)
+        method = f"{n // per} periods averaged, Fourier to {harmonics} harmonics"
+    else:
+        half = max(3, round(positive_time("smoothing", smoothing) / (2 * h)))
+        if n < 2 * half + 11:
+            raise PelicanError(
+                f"too few samples: {n}; local differentiation over {2 * half + 1} samples "
+                f"needs at least {2 * half + 11}"
+            )
+        x = _savgol(source, h, half, order)
+        qs = x[0] if dq is None else _savgol(q, h, half, 0)[0]
+        taus = tau[half : n - half]
+        method = f"local quartic fits over {2 * half + 1} samples"
+    rates = x[1:] if dq is None else x  # [q̇] or [q̇, q̈]
+    arm = gravity_arm(g)
+    if form == "direct":
+        a = analytic.regressor(qs, rates[0], rates[1], params=arm, backend="numpy")
+        y, groups = taus, True
+    else:
+        a, y = _energy_rows(qs, rates[0], taus, h, interval, arm, periodic=period is not None)
+        groups = False
+    return _solve(a, y, groups, form, method, max_condition, l2)
+
+
+def _energy_rows(
+    q: np.ndarray,
+    dq: np.ndarray,
+    tau: np.ndarray,
+    h: float,
+    interval: Any,
+    arm: PelicanParams,
+    periodic: bool,
+) -> tuple[np.ndarray, np.ndarray]:
+    """Rows ``φ(end) - φ(start)`` and ``∫ q̇ᵀ τ dt`` (Simpson) over windows of ``interval``."""
+    m = 2 * max(1, round(positive_time("interval", interval) / (2 * h)))  # even: Simpson
+    if periodic:  # the averaged period wraps around: append its first samples
+        q, dq, tau = (np.concatenate([v, v[:m]]) for v in (q, dq, tau))
+    windows = (len(q) - 1) // m
+    if windows < 10:
+        raise PelicanError(
+            f"too few samples for the energy form: {windows} windows of {m} samples; it needs "
+            "at least 10 (a longer record or a shorter interval)"
+        )
+    phi = analytic.energy_regressor(q, dq, params=arm, backend="numpy")
+    power = np.einsum("ij,ij->i", dq, tau)
+    weights = np.ones(m + 1)
+    weights[1:-1:2], weights[2:-1:2] = 4.0, 2.0
+    starts = np.arange(windows) * m
+    work = np.stack([power[s : s + m + 1] @ weights for s in starts]) * (h / 3)
+    return phi[starts + m] - phi[starts], work
+
+
+def _solve(
+    a: np.ndarray,
+    y: np.ndarray,
+    groups: bool,
+    form: str,
+    method: str,
+    max_condition: float,
+    l2: float | None,
+) -> Identification:
+    rows = a.reshape(-1, 5)
+    rhs = np.asarray(y).reshape(-1)
+    if len(rhs) < 10:
+        raise PelicanError(f"too few samples: {len(rhs)} equations for 5 parameters; need >= 10")
+    sv = np.linalg.svd(rows, compute_uv=False)
+    cond = float(sv[0] / sv[-1]) if sv[-1] > 0 else math.inf
+    if not cond <= max_condition:
+        _, _, vt = np.linalg.svd(rows, full_matrices=False)
+        weak = ", ".join(f"{v:+.2f} {nm}" for v, nm in zip(vt[-1], THETA_NAMES) if abs(v) > 0.05)
+        raise PelicanError(
+            f"the data do not excite every base parameter: the regressor's condition number is "
+            f"{cond:.3g} > max_condition = {max_condition:g}; the least excited direction of θ is "
+            f"{weak}. Record a richer motion (e.g. identification.EXCITATION; a constant pose "
+            "excites only the gravity terms), or pass max_condition=math.inf to accept it"
+        )
+    theta = np.linalg.lstsq(rows, rhs, rcond=None)[0]
+    res = (rhs - rows @ theta).reshape(np.shape(y))
+    dof = len(rhs) - 5
+    if groups:  # weight each joint by the inverse of its residual RMS
+        rms = np.sqrt((res**2).sum(axis=0) / (dof / 2))
+        if (rms > 0).all():
+            w = np.broadcast_to(1 / rms, np.shape(y)).reshape(-1)
+            theta = np.linalg.lstsq(rows * w[:, None], rhs * w, rcond=None)[0]
+            res = (rhs - rows @ theta).reshape(np.shape(y))
+        else:
+            w = np.ones_like(rhs)
+        rms = np.sqrt((res**2).sum(axis=0) / (dof / 2))
+    else:
+        w = np.ones_like(rhs)
+        rms = np.array([math.sqrt(float(res @ res) / dof)])
+    weighted = rows * w[:, None]
+    s2 = float(((res.reshape(-1) * w) ** 2).sum()) / dof
+    if cond < 1e12:
+        cov = s2 * np.linalg.inv(weighted.T @ weighted)
+    else:  # accepted with max_condition = inf: some direction of θ is not determined at all
+        cov = np.full((5, 5), math.inf)
+    return Identification(
+        theta=theta,
+        standard_errors=np.sqrt(np.diag(cov)),
+        covariance=cov,
+        condition=cond,
+        residual_rms=np.atleast_1d(rms),
+        rows=len(rhs),
+        form=form,
+        method=method,
+        consistency=consistency(theta, l2=l2),
+    )

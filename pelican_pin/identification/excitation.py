@@ -1,0 +1,184 @@
+"""Excitation trajectories: finite Fourier series that make the regressor well conditioned.
+
+:data:`EXCITATION`, a five-harmonic series of period 4 s, is :func:`design_excitation` with its
+defaults: the coefficients minimise the condition number of ``Y`` stacked over a period, within
+``|q| <= 2.6`` rad, ``|q̇| <= 0.8 · 2π`` rad/s and 80 % of the 150/15 N m torque limits.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Sequence
+from dataclasses import dataclass
+from typing import Any, NamedTuple
+
+import numpy as np
+
+from .. import analytic
+from .._validate import as_float_array, count, params_or_book, positive_time
+from ..errors import PelicanError
+from ..params import STANDARD_GRAVITY, PelicanParams
+from ..trajectory import Motion
+from .theta import gravity_arm
+
+__all__ = ["EXCITATION", "Excitation", "ExcitationPeaks", "design_excitation"]
+
+
+class ExcitationPeaks(NamedTuple):
+    """Largest ``|q|`` (rad), ``|q̇|`` (rad/s) and ``|τ|`` (N m) per joint, each of shape (2,)."""
+
+    q: np.ndarray
+    dq: np.ndarray
+    tau: np.ndarray
+
+
+Amplitudes = tuple[tuple[float, ...], tuple[float, ...]]
+
+
+@dataclass(frozen=True)
+class Excitation:
+    """A finite Fourier series ``q(t) = offset + Σ_l [cos_l cos(l ω t) + sin_l sin(l ω t)]``,
+    ``ω = 2π/period``, ``l = 1..L``; ``cos``/``sin`` are ``(2, L)`` amplitudes in rad.
+
+    Calling it, ``exc(t)``, gives the :class:`~pelican_pin.trajectory.Motion` ``(q, q̇, q̈)``,
+    each of shape ``t.shape + (2,)``, so it serves as the desired motion of a controller of
+    :mod:`pelican_pin.control`.
+    """
+
+    period: float
+    offset: tuple[float, float]
+    cos: Amplitudes
+    sin: Amplitudes
+
+    def __post_init__(self) -> None:
+        positive_time("period", self.period)
+        shapes = [np.shape(as_float_array(n, getattr(self, n))) for n in ("cos", "sin")]
+        offset = np.shape(as_float_array("offset", self.offset))
+        if offset != (2,) or shapes[0] != shapes[1] or len(shapes[0]) != 2 or shapes[0][0] != 2:
+            raise PelicanError(
+                f"Excitation needs an offset of 2 angles and cos, sin amplitudes of one shape "
+                f"(2, L); got offset {offset}, cos {shapes[0]}, sin {shapes[1]}"
+            )
+
+    def __call__(self, t: Any) -> Motion:
+        t = as_float_array("t", t)
+        w = 2 * math.pi / self.period * np.arange(1, len(self.cos[0]) + 1)
+        phase = t[..., None] * w
+        c, s = np.cos(phase), np.sin(phase)
+        A, B = np.asarray(self.cos), np.asarray(self.sin)
+        q = np.asarray(self.offset) + c @ A.T + s @ B.T
+        dq = (s * -w) @ A.T + (c * w) @ B.T
+        ddq = (c * -(w * w)) @ A.T + (s * -(w * w)) @ B.T
+        return Motion(q, dq, ddq)
+
+    def samples(self, *, per_period: int = 200) -> np.ndarray:
+        """``per_period`` uniform sample times over one period, s."""
+        return np.arange(per_period) * (self.period / per_period)
+
+    def condition(self, *, per_period: int = 200, g: float = STANDARD_GRAVITY) -> float:
+        """Condition number of ``Y`` stacked over one period of the motion (SI units)."""
+        q, dq, ddq = self(self.samples(per_period=per_period))
+        y = analytic.regressor(q, dq, ddq, params=gravity_arm(g), backend="numpy")
+        return float(np.linalg.cond(y.reshape(-1, 5)))
+
+    def peaks(
+        self, *, params: PelicanParams | None = None, per_period: int = 2000
+    ) -> ExcitationPeaks:
+        """Largest ``|q|``, ``|q̇|``, ``|τ|`` per joint over a period (inverse dynamics of
+        ``params``, None: Table 5.1)."""
+        arm = params_or_book(params)
+        q, dq, ddq = self(self.samples(per_period=per_period))
+        tau = analytic.torque(q, dq, ddq, params=arm, backend="numpy")
+        return ExcitationPeaks(*(np.abs(v).max(axis=0) for v in (q, dq, tau)))
+
+
+def _as_excitation(x: np.ndarray, period: float, harmonics: int) -> Excitation:
+    c = x[2 : 2 + 2 * harmonics].reshape(2, harmonics)
+    s = x[2 + 2 * harmonics :].reshape(2, harmonics)
+    return Excitation(
+        period,
+        (float(x[0]), float(x[1])),
+        (tuple(c[0].tolist()), tuple(c[1].tolist())),
+        (tuple(s[0].tolist()), tuple(s[1].tolist())),
+    )
+
+
+#: The shipped excitation: :func:`design_excitation` with its defaults (seed 3 of 6),
+#: rounded to 1e-6 rad. Condition number of ``Y`` about 1.1; peaks about 2.5 / 1.8 rad,
+#: 3.4 / 2.9 rad/s, 15 / 0.63 N m (shoulder / elbow) for Table 5.1.
+EXCITATION = Excitation(
+    period=4.0,
+    offset=(-1.575106, 0.003059),
+    cos=(
+        (0.217963, -0.008118, 0.347476, 0.007531, -0.078188),
+        (-0.40198, 0.000067, -0.033614, -0.000803, 0.006435),
+    ),
+    sin=(
+        (0.591133, -0.017936, 0.027427, -0.005131, -0.12138),
+        (1.755534, 0.006636, -0.017765, 0.000928, 0.015674),
+    ),
+)
+
+
+def design_excitation(
+    *,
+    period: float = 4.0,
+    harmonics: int = 5,
+    params: PelicanParams | None = None,
+    q_max: float = 2.6,
+    dq_max: float = 0.8 * 2 * math.pi,
+    tau_max: Sequence[float] = (120.0, 12.0),
+    seeds: Sequence[int] = range(6),
+    per_period: int = 200,
+) -> Excitation:
+    """Minimise ``log cond(Y)`` over the Fourier coefficients (SLSQP, scipy), from random
+    starts ``seeds``, subject to ``|q| <= q_max``, ``|q̇| <= dq_max``, ``|τ| <= tau_max``
+    (inverse dynamics of ``params``, None: Table 5.1) at ``per_period`` samples; the best
+    feasible result.
+    """
+    from .._extras import require
+
+    optimize = require("scipy.optimize", "design_excitation")
+    arm = params_or_book(params)
+    period, harmonics = positive_time("period", period), count("harmonics", harmonics, 1)
+    n = 2 + 4 * harmonics
+    t = np.arange(per_period) * (period / per_period)
+    tau_lim = np.asarray(tau_max, dtype=float)
+    regressor_arm = gravity_arm(arm.g)
+
+    def motion(x: np.ndarray) -> Motion:
+        return _as_excitation(x, period, harmonics)(t)
+
+    def objective(x: np.ndarray) -> float:
+        q, dq, ddq = motion(x)
+        y = analytic.regressor(q, dq, ddq, params=regressor_arm, backend="numpy")
+        return float(np.log(np.linalg.cond(y.reshape(-1, 5))))
+
+    def constraints(x: np.ndarray) -> np.ndarray:
+        q, dq, ddq = motion(x)
+        tau = analytic.torque(q, dq, ddq, params=arm, backend="numpy")
+        return np.concatenate(
+            [
+                (q_max - np.abs(q)).ravel(),
+                (dq_max - np.abs(dq)).ravel(),
+                (1 - np.abs(tau) / tau_lim).ravel(),
+            ]
+        )
+
+    best: tuple[float, np.ndarray] | None = None
+    scale = np.tile(np.arange(1, harmonics + 1), 4)
+    for seed in seeds:
+        rng = np.random.default_rng(seed)
+        x0 = np.concatenate([rng.uniform(-0.5, 0.5, 2), rng.normal(0, 0.3, n - 2) / scale])
+        res = optimize.minimize(
+            objective,
+            x0,
+            method="SLSQP",
+            constraints=[{"type": "ineq", "fun": constraints}],
+            options={"maxiter": 300},
+        )
+        if constraints(res.x).min() >= 0 and (best is None or res.fun < best[0]):
+            best = (float(res.fun), res.x)
+    if best is None:
+        raise PelicanError("no feasible excitation found; loosen the limits or add seeds")
+    return _as_excitation(best[1], period, harmonics)

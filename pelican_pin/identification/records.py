@@ -1,0 +1,167 @@
+"""Records of sampled motion for identification, and the simulated excitation experiment.
+
+A :class:`Record` holds ``t``, ``q``, ``tau`` (and optionally ``dq``) as sensors give them;
+:func:`simulate_excitation` runs the arm (RK4, 1 ms) along an excitation under a PD controller
+with a feed-forward from a deliberately wrong model, and records ``τ`` with Gaussian noise and
+``q`` quantised.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import io
+import json
+import math
+from collections.abc import Sequence
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from .. import analytic
+from .._io import output_path, read_npz, write_bytes
+from .._validate import as_float_array, count, params_or_book
+from ..errors import PelicanError
+from ..params import PELICAN, PelicanParams
+from .excitation import EXCITATION, Excitation
+
+__all__ = ["Record", "simulate_excitation"]
+
+#: The sensors of the simulated experiment: torque noise (N m per joint) and the position
+#: resolution (rad; 2π/2¹⁴, a 4096-line encoder in quadrature).
+SIGMA = (0.5, 0.05)
+QUANTUM = 2 * math.pi / 2**14
+
+
+def _noise(sigma: Any, quantum: Any) -> tuple[np.ndarray, float]:
+    sig = as_float_array("sigma", sigma)
+    if sig.shape != (2,) or (sig < 0).any():
+        raise PelicanError(f"sigma must be two standard deviations >= 0 (N m), got {sigma!r}")
+    if isinstance(quantum, bool) or not (
+        isinstance(quantum, (int, float)) and math.isfinite(quantum) and quantum >= 0
+    ):
+        raise PelicanError(f"quantum must be a resolution >= 0 (rad), got {quantum!r}")
+    return sig, float(quantum)
+
+
+@dataclass(frozen=True, eq=False)
+class Record:
+    """Sampled motion for identification: ``t`` (N,), ``q`` and ``tau`` (N, 2), ``dq`` or None.
+
+    ``meta`` says how it was made (``params`` of the arm, ``period``, the noise); written to
+    and read from ``.npz`` files (:meth:`save_npz`, :meth:`load_npz`, which also reads the
+    runs of ``pelican-pin simulate --out``).
+    """
+
+    t: np.ndarray
+    q: np.ndarray
+    tau: np.ndarray
+    dq: np.ndarray | None = None
+    meta: dict[str, Any] = field(default_factory=dict)
+
+    def save_npz(self, path: str | Path) -> Path:
+        """Write the arrays and ``meta`` (JSON) to ``path``."""
+        path = output_path(path, "identification record")
+        arrays: dict[str, Any] = {"t": self.t, "q": self.q, "tau": self.tau}
+        if self.dq is not None:
+            arrays["dq"] = self.dq
+        buffer = io.BytesIO()
+        np.savez(buffer, meta=np.array(json.dumps(self.meta)), **arrays)
+        try:
+            return write_bytes(path, buffer.getvalue(), "identification record")
+        except OSError as exc:
+            raise PelicanError(f"cannot write {str(path)!r}: {exc}") from exc
+
+    def with_noise(
+        self, *, sigma: Sequence[float] = SIGMA, quantum: float = QUANTUM, seed: int = 0
+    ) -> Record:
+        """A copy as sensors would give it: ``τ`` plus Gaussian noise of standard deviation
+        ``sigma`` (N m per joint, seeded by ``seed``), ``q`` rounded to multiples of
+        ``quantum`` (rad; 0 keeps it exact)."""
+        sig, quantum = _noise(sigma, quantum)
+        rng = np.random.default_rng(count("seed", seed, 0))
+        q = quantum * np.round(self.q / quantum) if quantum > 0 else self.q.copy()
+        tau = self.tau + rng.normal(0.0, 1.0, self.tau.shape) * sig
+        meta = {**self.meta, "sigma": sig.tolist(), "quantum": quantum, "seed": seed}
+        return Record(self.t.copy(), q, tau, None if self.dq is None else self.dq.copy(), meta)
+
+    @classmethod
+    def load_npz(cls, path: str | Path) -> Record:
+        """Read ``t``, ``q``, ``tau`` (and ``dq``, ``meta`` if present) from an ``.npz`` file."""
+        arrays = read_npz(path, "identification record")
+        missing = [k for k in ("t", "q", "tau") if k not in arrays]
+        if missing:
+            raise PelicanError(
+                f"{path} lacks the arrays {missing}; an identification record holds t (N,), "
+                "q (N, 2) and tau (N, 2), and optionally dq (N, 2)"
+            )
+        try:
+            meta = json.loads(str(arrays["meta"])) if "meta" in arrays else {}
+        except ValueError as exc:
+            raise PelicanError(f"{path}: its meta entry is not JSON: {exc}") from exc
+        return cls(arrays["t"], arrays["q"], arrays["tau"], arrays.get("dq"), meta)
+
+
+def simulate_excitation(
+    excitation: Excitation = EXCITATION,
+    *,
+    periods: int = 8,
+    settle: int = 1,
+    dt: float = 1e-3,
+    sigma: Sequence[float] = SIGMA,
+    quantum: float = QUANTUM,
+    seed: int = 0,
+    params: PelicanParams | None = None,
+    nominal: PelicanParams | None = None,
+    kp: Sequence[float] = (400.0, 20.0),
+    kv: Sequence[float] = (30.0, 1.0),
+) -> Record:
+    """Run the arm ``params`` (None: Table 5.1) along ``excitation`` and record it as a sensor
+    would.
+
+    Controller (continuous time): ``τ = τ_ff(t) + Kp q̃ + Kv q̃̇`` with the feed-forward
+    ``τ_ff`` the inverse dynamics of the desired motion on the ``nominal`` arm (default: Table
+    5.1 with both masses 10 % too large, a model before identification). The run starts on the
+    desired motion; the first ``settle`` periods are dropped, ``periods`` whole periods kept.
+    Recorded: ``q`` rounded to multiples of ``quantum`` (rad; default 2π/2¹⁴, a 4096-line
+    encoder in quadrature) and the applied ``τ`` plus Gaussian noise of standard deviation
+    ``sigma`` (N m, per joint), seeded by ``seed``; no velocity.
+    """
+    from .. import sim
+    from ..control import FunctionController
+
+    arm = params_or_book(params)
+    periods, settle = count("periods", periods, 1), count("settle", settle, 0)
+    steps = excitation.period / dt
+    if not (dt > 0 and abs(steps - round(steps)) < 1e-9 * steps):
+        raise PelicanError(f"dt must divide the period {excitation.period} s, got {dt!r}")
+    per = round(steps)
+    _noise(sigma, quantum)  # checked before the run
+    if nominal is None:
+        nominal = dataclasses.replace(PELICAN, m1=1.1 * PELICAN.m1, m2=1.1 * PELICAN.m2)
+    t_final = (settle + periods) * excitation.period
+    # The desired motion and its feed-forward at every RK4 stage (steps of dt/2), in one batch.
+    stages = np.arange(2 * (settle + periods) * per + 1) * (dt / 2)
+    qd, dqd, ddqd = excitation(stages)
+    tau_ff = analytic.torque(qd, dqd, ddqd, params=nominal)
+    kp_, kv_ = np.asarray(kp, float), np.asarray(kv, float)
+
+    def law(t: float, q: np.ndarray, dq: np.ndarray) -> np.ndarray:
+        i = round(t / (dt / 2))
+        return tau_ff[i] + kp_ * (qd[i] - q) + kv_ * (dqd[i] - dq)
+
+    ctrl = FunctionController(law, "pd+feedforward")
+    run = sim.simulate(ctrl, qd[0], dqd[0], t_final, dt=dt, params=arm)
+    keep = slice(settle * per, (settle + periods) * per)
+    meta = {
+        "params": arm.as_dict(),
+        "period": excitation.period,
+        "controller": f"PD (kp {kp_.tolist()}, kv {kv_.tolist()}) + feed-forward of nominal",
+        "nominal": nominal.as_dict(),
+        "saturated": bool(run.saturation.bit),
+    }
+    clean = Record(
+        np.array(run.t[keep]), np.array(run.q[keep]), np.array(run.tau[keep]), None, meta
+    )
+    return clean.with_noise(sigma=sigma, quantum=quantum, seed=seed)

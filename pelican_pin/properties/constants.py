@@ -1,0 +1,368 @@
+"""Table 5.2: the book's bound constants, the tight ones, and a numerical search for them.
+
+* :func:`bounds`: the constants of the book's Table 4.1 formulas, for any parameters;
+* :func:`tight_bounds`: the smallest constants that satisfy the same inequalities, closed form;
+* :func:`attaining_pairs`: arguments where each tight constant is reached (it cannot be lowered);
+* :func:`search_bounds`: the tight constants found numerically on any face (scipy).
+
+The inequalities they bound are listed in :mod:`pelican_pin.properties`.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Callable
+from dataclasses import asdict, dataclass, fields
+from typing import NamedTuple
+
+import numpy as np
+from numpy.typing import ArrayLike
+
+from .._validate import count, params_or_book
+from ..errors import PelicanError
+from ..face import Array, Face, FaceName, as_face
+from ..params import PelicanParams
+
+__all__ = [
+    "BOOK_TABLE_5_2",
+    "NAMES",
+    "Bounds",
+    "Printed",
+    "TightBounds",
+    "attaining_pairs",
+    "bounds",
+    "search_bounds",
+    "tight_bounds",
+]
+
+
+class Printed(NamedTuple):
+    """One constant of Table 5.2 as the book prints it."""
+
+    value: float
+    unit: str
+    decimals: int  # number of printed decimals
+
+
+#: Table 5.2 exactly as the book prints it.
+BOOK_TABLE_5_2: dict[str, Printed] = {
+    "lambda_max": Printed(0.7193, "kg m²", 4),
+    "kM": Printed(0.0974, "kg m²", 4),
+    "kC1": Printed(0.0487, "kg m²", 4),
+    "kC2": Printed(0.0974, "kg m²", 4),
+    "kg": Printed(23.94, "kg m²/s²", 2),
+}
+
+
+@dataclass(frozen=True)
+class Bounds:
+    """The bound constants of Table 5.2 (SI units: kg m², kg m², kg m², kg m², kg m²/s²)."""
+
+    lambda_max: float
+    kM: float
+    kC1: float
+    kC2: float
+    kg: float
+
+    def as_dict(self) -> dict[str, float]:
+        return asdict(self)
+
+
+@dataclass(frozen=True)
+class TightBounds:
+    """The smallest constants for the Chapter 4 inequalities (:mod:`pelican_pin.properties`).
+
+    Same units as :class:`Bounds`; ``lambda_max = max_q λmax(M(q))`` and
+    ``lambda_min = min_q λmin(M(q))``.
+    """
+
+    lambda_max: float
+    lambda_min: float
+    kM: float
+    kC1: float
+    kC2: float
+    kg: float
+
+    def as_dict(self) -> dict[str, float]:
+        return asdict(self)
+
+
+#: Every constant's name, in the order of :class:`TightBounds` (:class:`Bounds` has no lambda_min).
+NAMES: tuple[str, ...] = tuple(f.name for f in fields(TightBounds))
+
+
+def bounds(*, params: PelicanParams | None = None, n: int = 2) -> Bounds:
+    """Table 5.2: the constants of the book's Table 4.1 formulas, evaluated as in Sect. 5.3.
+
+    * ``λMax{M} = n · max_ij,q |Mij(q)| = n [m1 lc1² + m2 (l1² + lc2² + 2 l1 lc2) + I1 + I2]``
+    * ``kM = n² · max_ijk,q |∂Mij/∂qk| = n² · 2 m2 l1 lc2``
+    * ``kC1 = n² · max_ijk,q |C_kij(q)| = n² m2 l1 lc2`` (the matrices of (5.6))
+    * ``kC2 = n³ · max_ijkl,q |∂C_kij/∂ql| = n³ m2 l1 lc2``
+    * ``kg = n · max_ij,q |∂gi/∂qj| = n (m1 lc1 + m2 l1 + m2 lc2) g``
+
+    For Table 5.1 (``params`` None) and ``n = 2``: 0.71931, 0.097446, 0.048723, 0.097446, 23.935.
+    """
+    p = params_or_book(params)
+    n = count("n (number of joints in the Table 4.1 formulas)", n, 1)
+    b = p.m2 * p.l1 * p.lc2
+    return Bounds(
+        lambda_max=n
+        * (p.m1 * p.lc1**2 + p.m2 * (p.l1**2 + p.lc2**2 + 2 * p.l1 * p.lc2) + p.I1 + p.I2),
+        kM=n**2 * 2 * b,
+        kC1=n**2 * b,
+        kC2=n**3 * b,
+        kg=n * (p.m1 * p.lc1 + p.m2 * p.l1 + p.m2 * p.lc2) * p.g,
+    )
+
+
+# --- closed-form helpers ---------------------------------------------------------------------------
+
+
+class _Eigenvalues(NamedTuple):
+    """The two eigenvalues of symmetric 2×2 matrices, each of the batch shape."""
+
+    low: Array
+    high: Array
+
+
+class _CoriolisShape(NamedTuple):
+    """``σ* = max_{‖z‖=‖w‖=1} ‖A(z) w‖`` and a unit ``z`` attaining it."""
+
+    sigma: float
+    z: Array
+
+
+def _sym_eig2(m: Array) -> _Eigenvalues:
+    """(smaller, larger) eigenvalue of symmetric 2×2 matrices (..., 2, 2), closed form."""
+    mean = 0.5 * (m[..., 0, 0] + m[..., 1, 1])
+    rad = np.hypot(0.5 * (m[..., 0, 0] - m[..., 1, 1]), 0.5 * (m[..., 0, 1] + m[..., 1, 0]))
+    return _Eigenvalues(mean - rad, mean + rad)
+
+
+def _sigma_max2(m: Array) -> Array:
+    """Largest singular value of 2×2 matrices (..., 2, 2), closed form."""
+    f2 = np.sum(m * m, axis=(-1, -2))
+    det = m[..., 0, 0] * m[..., 1, 1] - m[..., 0, 1] * m[..., 1, 0]
+    return np.sqrt(0.5 * (f2 + np.sqrt(np.maximum(f2 * f2 - 4.0 * det * det, 0.0))))
+
+
+def _coriolis_shape_max() -> _CoriolisShape:
+    """``σ* = max_{‖z‖=‖w‖=1} ‖A(z) w‖`` with ``C(q, z) = m2 l1 lc2 sin q2 · A(z)``, and its ``z``.
+
+    ``A(z) = [[-z2, -z1 - z2], [z1, 0]]``. ``(z, w) ↦ A(z) w`` is symmetric bilinear
+    (``A(z) w = A(w) z``), so its norm is that of the quadratic map ``z ↦ A(z) z =
+    (-2 z1 z2 - z2², z1²)`` (Banach's theorem for symmetric bilinear forms). With
+    ``z = (cos θ, sin θ)`` the stationary points of ``‖A(z) z‖²`` are ``t = tan θ = 0`` and the
+    real roots of ``t³ + t² - 3t - 1``, plus ``θ = π/2``: the maximum over them is exact.
+    """
+    roots = np.roots([1.0, 1.0, -3.0, -1.0])
+    theta = np.concatenate([np.arctan(roots[np.abs(roots.imag) < 1e-9].real), [0.0, math.pi / 2]])
+    z = np.stack([np.cos(theta), np.sin(theta)], -1)
+    az = np.stack([-2 * z[:, 0] * z[:, 1] - z[:, 1] ** 2, z[:, 0] ** 2], -1)
+    norms = np.linalg.norm(az, axis=-1)
+    k = int(np.argmax(norms))
+    return _CoriolisShape(float(norms[k]), z[k])
+
+
+def _gravity_jacobian(q: Array, p: PelicanParams) -> Array:
+    """``∂g/∂q`` (Sect. 5.3, derivation of kg), shape (..., 2, 2)."""
+    alpha = (p.m1 * p.lc1 + p.m2 * p.l1) * p.g
+    beta = p.m2 * p.lc2 * p.g
+    c1, c12 = np.cos(q[..., 0]), np.cos(q[..., 0] + q[..., 1])
+    g22 = beta * c12
+    return np.stack([np.stack([alpha * c1 + g22, g22], -1), np.stack([g22, g22], -1)], -2)
+
+
+# --- the tight constants ---------------------------------------------------------------------------
+
+
+def tight_bounds(*, params: PelicanParams | None = None) -> TightBounds:
+    """The smallest valid constants, in closed form (exact up to float64 rounding, ~1e-15).
+
+    With ``c = cos q2``, ``b = m2 l1 lc2`` and ``M(q) = M0 + c·b [[2, 1], [1, 0]]`` affine in
+    ``c`` (only ``q2`` enters ``M`` and ``C``):
+
+    * ``lambda_max``, ``lambda_min``: ``λmax`` of an affine matrix family is convex in ``c`` and
+      ``λmin`` concave, so the extremes over ``c ∈ [-1, 1]`` sit at ``c = ±1`` (``q2 = 0`` or
+      ``π``); both are the closed-form eigenvalues there. For Table 5.1: 0.3614, 0.0109 at q2 = 0.
+    * ``kM = (1 + √2) b``: ``M(x) - M(y) = (cos x2 - cos y2) b [[2, 1], [1, 0]]``, the 2-norm of
+      that matrix is ``1 + √2`` and ``|cos x2 - cos y2| <= |x2 - y2| <= ‖x - y‖`` with the ratio
+      approaching 1 for ``x → y`` at ``q2 = ±π/2``.
+    * ``kC1 = σ* b`` with ``σ* = 1.64449...`` (:func:`_coriolis_shape_max`, a cubic's root):
+      ``C(q, z) w = b sin q2 A(z) w``, largest at ``sin q2 = ±1``.
+    * ``kC2 = σ* b``: ``C(x,z)w - C(y,v)w = b (sin x2 - sin y2) A(z) w + b sin y2 A(z - v) w``;
+      the second term is covered by ``kC1``, the first needs ``kC2 >= b σ*`` (take ``v = z``,
+      ``x → y`` at ``q2 = 0``) and this suffices. The book's ``kC2 = 2 kC1``; here they are equal.
+    * ``kg = max_q ‖∂g/∂q‖₂ = (α + 2β + √(α² + 4β²)) / 2`` with ``α = (m1 lc1 + m2 l1) g`` and
+      ``β = m2 lc2 g``: ``∂g/∂q = α cos q1 E11 + β cos(q1 + q2) [[1, 1], [1, 1]]`` is affine in the
+      independent ``(cos q1, cos(q1+q2)) ∈ [-1, 1]²`` and its norm convex, so the maximum is at a
+      corner: ``q = 0`` (hanging down). The Lipschitz constant of ``g`` is that maximum.
+
+    :func:`search_bounds` recomputes all six numerically, without these derivations.
+    """
+    p = params_or_book(params)
+    b = p.m2 * p.l1 * p.lc2
+    ends = as_face(p).inertia(np.array([[0.0, 0.0], [0.0, math.pi]]))
+    lo, hi = _sym_eig2(ends)
+    sigma = _coriolis_shape_max().sigma
+    corners = np.array([[0.0, 0.0], [0.0, math.pi], [math.pi, 0.0], [math.pi, math.pi]])
+    glo, ghi = _sym_eig2(_gravity_jacobian(corners, p))
+    return TightBounds(
+        lambda_max=float(hi.max()),
+        lambda_min=float(lo.min()),
+        kM=(1.0 + math.sqrt(2.0)) * b,
+        kC1=sigma * b,
+        kC2=sigma * b,
+        kg=float(np.maximum(np.abs(glo), np.abs(ghi)).max()),
+    )
+
+
+def attaining_pairs(
+    *, params: PelicanParams | None = None, delta: float = 1e-4
+) -> dict[str, dict[str, Array]]:
+    """For each tight constant, arguments ``x, y, z, v, w`` where its ratio is ``>= 1 - δ²/6``.
+
+    These show that :func:`tight_bounds` cannot be lowered: the ratio is 1 up to rounding for
+    ``lambda_max``, ``lambda_min`` and ``kC1`` (maxima attained), and ``sin δ / δ`` or
+    ``1 - O(δ²)`` for ``kM``, ``kC2``, ``kg`` (suprema approached as ``y → x``, with
+    ``‖x - y‖ = 2δ``).
+    """
+    p = params_or_book(params)
+    if not (isinstance(delta, (int, float)) and not isinstance(delta, bool) and 0 < delta <= 0.1):
+        raise PelicanError(f"delta must be a number in (0, 0.1], got {delta!r}")
+    b1 = np.array([[0.0, 0.0], [0.0, math.pi]])
+    m = as_face(p).inertia(b1)
+    lo, hi = _sym_eig2(m)
+    i_hi, i_lo = int(np.argmax(hi)), int(np.argmin(lo))
+    _, vecs_hi = np.linalg.eigh(m[i_hi])
+    _, vecs_lo = np.linalg.eigh(m[i_lo])
+    zc = _coriolis_shape_max().z
+    zm = np.array([1.0 + math.sqrt(2.0), 1.0]) / math.sqrt(4.0 + 2.0 * math.sqrt(2.0))
+    _, vg = np.linalg.eigh(_gravity_jacobian(np.zeros(2), p))
+    eg = vg[:, 1]
+    e2 = np.array([0.0, 1.0])
+    zero = np.zeros(2)
+
+    def pair(x: Array, y: Array, z: Array, v: Array, w: Array) -> dict[str, Array]:
+        return {k: np.asarray(a, dtype=float) for k, a in zip("xyzvw", (x, y, z, v, w))}
+
+    qp = np.array([0.0, math.pi / 2])
+    return {
+        "lambda_max": pair(b1[i_hi], b1[i_hi], vecs_hi[:, 1], zero, zero),
+        "lambda_min": pair(b1[i_lo], b1[i_lo], vecs_lo[:, 0], zero, zero),
+        "kM": pair(qp + delta * e2, qp - delta * e2, zm, zero, zero),
+        "kC1": pair(qp, qp, zc, zero, zc),
+        "kC2": pair(delta * e2, -delta * e2, zc, zc, zc),
+        "kg": pair(-delta * eg, delta * eg, zero, zero, zero),
+    }
+
+
+# --- the numerical search --------------------------------------------------------------------------
+
+#: A norm to maximise, evaluated on a batch of points.
+_Objective = Callable[[Array], Array]
+
+
+def search_bounds(
+    *,
+    params: PelicanParams | None = None,
+    face: Face | PelicanParams | FaceName | None = None,
+    grid: int = 257,
+) -> TightBounds:
+    """The tight constants found numerically on a face, by dense search plus local refinement.
+
+    ``face`` defaults to the analytic face of ``params`` (None: Table 5.1). Uses only the face's
+    ``inertia``, ``coriolis`` and ``gravity`` (no derivation): each constant is the maximum of a
+    norm over a dense grid, refined from the best grid point with ``scipy.optimize`` (bounded
+    Brent in 1-D, Nelder–Mead in 2-D). Derivatives are central differences with step 1e-5 rad.
+    Searched, per constant (``q1`` is left out of ``M`` and ``C``, which the symmetry about the
+    shoulder axis makes independent of it):
+
+    * ``λmax``/``λmin`` of ``M(0, q2)`` over ``q2`` (``8 · grid`` points);
+    * ``kM``: ``‖∂M/∂q2‖₂`` over ``q2``;
+    * ``kC1``: ``‖C((0, q2), z)‖₂`` over ``q2`` and unit ``z = (cos θ, sin θ)`` (``grid²``);
+    * ``kC2``: ``‖∂C((0, q2), z)/∂q2‖₂`` over the same grid;
+    * ``kg``: ``‖∂g/∂q‖₂`` over ``(q1, q2)`` (``grid²``).
+
+    Accuracy: about 1e-9 relative (the finite differences); ``lambda_*`` and ``kC1`` to ~1e-12.
+    With the analytic face this takes ~0.1 s plus the scipy import.
+    """
+    from scipy.optimize import minimize, minimize_scalar
+
+    f = as_face(face, params=params_or_book(params))
+    grid = count("grid (points per searched axis)", grid, 16)
+    h = 1e-5
+
+    def state(q2: ArrayLike) -> Array:  # (0, q2): M and C do not depend on q1
+        q2 = np.asarray(q2, dtype=float)
+        return np.stack([np.zeros_like(q2), q2], -1)
+
+    def unit(theta: Array) -> Array:
+        return np.stack([np.cos(theta), np.sin(theta)], -1)
+
+    def lam_max(q2: Array) -> Array:
+        return _sym_eig2(f.inertia(state(q2))).high
+
+    def lam_min_neg(q2: Array) -> Array:
+        return -_sym_eig2(f.inertia(state(q2))).low
+
+    def dm(q2: Array) -> Array:
+        m = f.inertia(state(q2 + h)) - f.inertia(state(q2 - h))
+        return _sigma_max2(m / (2 * h))
+
+    def c1(x: Array) -> Array:
+        q2, th = x[..., 0], x[..., 1]
+        return _sigma_max2(f.coriolis(state(q2), unit(th)))
+
+    def c2(x: Array) -> Array:
+        q2, th = x[..., 0], x[..., 1]
+        z = unit(th)
+        diff = f.coriolis(state(q2 + h), z) - f.coriolis(state(q2 - h), z)
+        return _sigma_max2(diff / (2 * h))
+
+    def dg(x: Array) -> Array:
+        q = np.asarray(x, dtype=float)
+        cols = []
+        for k in range(2):
+            e = np.zeros(2)
+            e[k] = h
+            cols.append((f.gravity(q + e) - f.gravity(q - e)) / (2 * h))
+        return _sigma_max2(np.stack(cols, -1))
+
+    def max_1d(fn: _Objective) -> float:
+        xs = np.linspace(-math.pi, math.pi, 8 * grid + 1)
+        vals = fn(xs)
+        i = int(np.argmax(vals))
+        step = xs[1] - xs[0]
+        res = minimize_scalar(
+            lambda x: -float(fn(np.array([x]))[0]),
+            bounds=(xs[i] - step, xs[i] + step),
+            method="bounded",
+            options={"xatol": 1e-12},
+        )
+        return max(float(vals[i]), -float(res.fun))
+
+    def max_2d(fn: _Objective, span0: tuple[float, float], span1: tuple[float, float]) -> float:
+        a = np.linspace(*span0, grid + 1)
+        c = np.linspace(*span1, grid + 1)
+        pts = np.stack(np.meshgrid(a, c, indexing="ij"), -1)
+        vals = fn(pts)
+        i = np.unravel_index(int(np.argmax(vals)), vals.shape)
+        res = minimize(
+            lambda x: -float(fn(np.asarray(x)[None, :])[0]),
+            pts[i],
+            method="Nelder-Mead",
+            options={"xatol": 1e-11, "fatol": 1e-15, "maxiter": 4000},
+        )
+        return max(float(vals[i]), -float(res.fun))
+
+    pi = (-math.pi, math.pi)
+    half = (0.0, math.pi)  # A(-z) = -A(z): half a turn of directions suffices
+    return TightBounds(
+        lambda_max=max_1d(lam_max),
+        lambda_min=-max_1d(lam_min_neg),
+        kM=max_1d(dm),
+        kC1=max_2d(c1, pi, half),
+        kC2=max_2d(c2, pi, half),
+        kg=max_2d(dg, pi, pi),
+    )

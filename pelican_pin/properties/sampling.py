@@ -1,0 +1,259 @@
+"""The Chapter 4 inequalities evaluated on seeded random and adversarial pairs of states.
+
+* :func:`inequality_ratios`: ``LHS / RHS`` of each inequality at given arguments;
+* :func:`check_bounds`: the worst ratio of each over many seeded pairs (:class:`BoundsCheck`);
+  :func:`check_bounds_many` for several constant sets on the same pairs.
+
+A ratio ``<= 1`` (within :data:`RATIO_TOLERANCE`) means the inequality holds there. The
+inequalities are listed in :mod:`pelican_pin.properties`.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Sequence
+from dataclasses import dataclass
+
+import numpy as np
+from numpy.typing import ArrayLike
+
+from .._validate import broadcast_vectors, count, params_or_book
+from ..errors import PelicanError
+from ..face import Array, Face, FaceName, as_face
+from ..params import PelicanParams
+from .constants import NAMES, Bounds, TightBounds, attaining_pairs, bounds, tight_bounds
+
+__all__ = [
+    "RATIO_TOLERANCE",
+    "BoundsCheck",
+    "check_bounds",
+    "check_bounds_many",
+    "inequality_ratios",
+]
+
+# Tolerance for "LHS/RHS <= 1": the ratios are formed from float64 model evaluations whose
+# relative rounding error is ~1e-15; differences taken at separations >= 1e-4 amplify it to
+# below 1e-10, which is also far below the gap of any sample that is not an exact maximiser.
+RATIO_TOLERANCE = 1e-9
+
+_ARGS = "xyzvw"
+
+
+def _constants(constants: object, params: PelicanParams) -> Bounds | TightBounds:
+    if constants is None:
+        return bounds(params=params)
+    if isinstance(constants, str):
+        if constants == "book":
+            return bounds(params=params)
+        if constants == "tight":
+            return tight_bounds(params=params)
+    if isinstance(constants, (Bounds, TightBounds)):
+        return constants
+    raise PelicanError(
+        f"constants must be None or 'book' (Table 4.1 formulas), 'tight', a Bounds or a "
+        f"TightBounds; got {constants!r}"
+    )
+
+
+def _safe_ratio(num: Array, den: Array) -> Array:
+    out = np.where(num > 0, np.inf, 0.0)
+    np.divide(num, den, out=out, where=den > 0)
+    return out
+
+
+def _norm(a: Array) -> Array:
+    """Euclidean norm of 2-vectors without squaring (no underflow for tiny differences)."""
+    return np.hypot(a[..., 0], a[..., 1])
+
+
+def _lhs_terms(face: Face, x: Array, y: Array, z: Array, v: Array, w: Array) -> dict[str, Array]:
+    """The norms the inequalities compare, evaluated on the face (vectorised)."""
+    mx, my = face.inertia(x), face.inertia(y)
+    mz = np.einsum("...ij,...j->...i", mx, z)
+    cxz = np.einsum("...ij,...j->...i", face.coriolis(x, z), w)
+    cyv = np.einsum("...ij,...j->...i", face.coriolis(y, v), w)
+    return {
+        "quad": np.einsum("...i,...i->...", z, mz),
+        "zz": np.einsum("...i,...i->...", z, z),
+        "dmz": _norm(mz - np.einsum("...ij,...j->...i", my, z)),
+        "dxy": _norm(x - y),
+        "nz": _norm(z),
+        "nw": _norm(w),
+        "czw": _norm(cxz),
+        "dc": _norm(cxz - cyv),
+        "dzv": _norm(z - v),
+        "dg": _norm(face.gravity(x) - face.gravity(y)),
+    }
+
+
+def _ratios(terms: dict[str, Array], k: Bounds | TightBounds) -> dict[str, Array]:
+    t = terms
+    out = {"lambda_max": _safe_ratio(t["quad"], k.lambda_max * t["zz"])}
+    if isinstance(k, TightBounds):
+        out["lambda_min"] = _safe_ratio(k.lambda_min * t["zz"], t["quad"])
+    out["kM"] = _safe_ratio(t["dmz"], k.kM * t["dxy"] * t["nz"])
+    out["kC1"] = _safe_ratio(t["czw"], k.kC1 * t["nz"] * t["nw"])
+    out["kC2"] = _safe_ratio(
+        t["dc"], k.kC1 * t["dzv"] * t["nw"] + k.kC2 * t["dxy"] * t["nw"] * t["nz"]
+    )
+    out["kg"] = _safe_ratio(t["dg"], k.kg * t["dxy"])
+    return out
+
+
+def inequality_ratios(
+    constants: Bounds | TightBounds,
+    x: ArrayLike,
+    y: ArrayLike,
+    z: ArrayLike,
+    v: ArrayLike,
+    w: ArrayLike,
+    *,
+    face: Face | PelicanParams | FaceName | None = None,
+) -> dict[str, Array]:
+    """``LHS / RHS`` of each inequality at states ``x, y``, vectors ``z, v, w``.
+
+    Keys ``lambda_max``, ``kM``, ``kC1``, ``kC2``, ``kg`` and, for :class:`TightBounds`,
+    ``lambda_min`` (its ratio is ``λMin ‖z‖² / zᵀM(x)z``). A ratio ``<= 1`` means the inequality
+    holds there. Arrays of the broadcast batch shape. ``face``: None for Table 5.1's analytic face.
+    """
+    if not isinstance(constants, (Bounds, TightBounds)):
+        raise PelicanError(
+            f"constants must be a Bounds or a TightBounds, got {type(constants).__name__}"
+        )
+    f = as_face(face)
+    arrays = broadcast_vectors({"x": x, "y": y, "z": z, "v": v, "w": w})
+    return _ratios(_lhs_terms(f, *arrays), constants)
+
+
+@dataclass(frozen=True)
+class BoundsCheck:
+    """Worst ``LHS / RHS`` of each inequality over the sampled pairs (``<= 1``: it holds).
+
+    ``lambda_min`` is None for constants without one (the book's). ``worst_pairs`` holds, per
+    inequality, the arguments ``x, y, z, v, w`` of the worst sample.
+    """
+
+    lambda_max: float
+    lambda_min: float | None
+    kM: float
+    kC1: float
+    kC2: float
+    kg: float
+    samples: int
+    seed: int
+    constants: Bounds | TightBounds
+    worst_pairs: dict[str, dict[str, Array]]
+
+    def ratios(self) -> dict[str, float | None]:
+        return {k: getattr(self, k) for k in NAMES}
+
+    @property
+    def worst(self) -> float:
+        return max(v for v in self.ratios().values() if v is not None)
+
+    @property
+    def ok(self) -> bool:
+        return self.worst <= 1.0 + RATIO_TOLERANCE
+
+
+def _sample_pairs(samples: int, seed: int, params: PelicanParams) -> list[Array]:
+    """``x, y, z, v, w`` (each (samples, 2)): half uniform, a quarter close pairs, a quarter
+    perturbed maximisers (:func:`attaining_pairs`), so that tight ratios come close to 1."""
+    rng = np.random.default_rng(seed)
+    n_uni = samples // 2
+    n_loc = samples // 4
+    n_adv = samples - n_uni - n_loc
+    x = rng.uniform(-math.pi, math.pi, (samples, 2))
+    y = rng.uniform(-math.pi, math.pi, (samples, 2))
+    z, v, w = (rng.standard_normal((samples, 2)) for _ in range(3))
+    # close pairs: separations log-uniform in [1e-4, 1e-1] (rounding stays below 1e-10)
+    sl = slice(n_uni, n_uni + n_loc)
+    eps = 10.0 ** rng.uniform(-4, -1, (n_loc, 1))
+    y[sl] = x[sl] + eps * rng.standard_normal((n_loc, 2))
+    v[sl] = z[sl] + 10.0 ** rng.uniform(-4, -1, (n_loc, 1)) * rng.standard_normal((n_loc, 2))
+    if n_adv:
+        wit = list(attaining_pairs(params=params).values())
+        idx = rng.integers(0, len(wit), n_adv)
+        scale = 10.0 ** rng.uniform(-7, -3, (n_adv, 1))
+        sa = slice(n_uni + n_loc, samples)
+        noise = {key: scale * rng.standard_normal((n_adv, 2)) for key in "xyzw"}
+        noise["v"] = noise["z"]  # keep z - v as at the maximiser (v = z for kC2)
+        for key, arr in zip(_ARGS, (x, y, z, v, w)):
+            arr[sa] = np.stack([p[key] for p in wit])[idx] + noise[key]
+    return [x, y, z, v, w]
+
+
+def check_bounds(
+    *,
+    samples: int = 100_000,
+    seed: int = 0,
+    constants: Bounds | TightBounds | str | None = None,
+    params: PelicanParams | None = None,
+    face: Face | PelicanParams | FaceName | None = None,
+) -> BoundsCheck:
+    """Each Chapter 4 inequality on ``samples`` seeded pairs: the worst ``LHS / RHS``.
+
+    ``constants``: None or ``"book"`` (:func:`bounds`), ``"tight"`` (:func:`tight_bounds`), or a
+    :class:`Bounds` / :class:`TightBounds`. The model is ``face`` (default: the analytic face of
+    ``params``; None: Table 5.1). Pairs: half uniform in ``[-π, π]²`` with Gaussian vectors, a
+    quarter with ``y`` and ``v`` close to ``x`` and ``z``, a quarter near the maximisers of
+    :func:`attaining_pairs`. Every ratio is ``<= 1`` (within ``RATIO_TOLERANCE``) for valid
+    constants; for the tight ones the worst ratio is within ~1e-6 of 1. (For ``kC2`` a ratio
+    near 1 is also reached at ``x = y``, where the inequality reduces to the ``kC1`` one; that
+    ``kC2`` itself cannot be lowered is shown by its pair in :func:`attaining_pairs`, ``v = z``.)
+    """
+    (res,) = check_bounds_many([constants], samples=samples, seed=seed, params=params, face=face)
+    return res
+
+
+def check_bounds_many(
+    constants: Sequence[Bounds | TightBounds | str | None],
+    *,
+    samples: int = 100_000,
+    seed: int = 0,
+    params: PelicanParams | None = None,
+    face: Face | PelicanParams | FaceName | None = None,
+) -> list[BoundsCheck]:
+    """:func:`check_bounds` for several constant sets on the same pairs (the model evaluated
+    once): ``check_bounds_many(["book", "tight"])`` compares the book with the tight constants.
+    """
+    p = params_or_book(params)
+    samples = count("samples", samples, 1)
+    seed = count("seed", seed, 0)
+    if constants is None or isinstance(constants, (str, Bounds, TightBounds)):
+        raise PelicanError(
+            f"constants must be a sequence of constant sets (e.g. ['book', 'tight']), "
+            f"got {constants!r}"
+        )
+    sets = [_constants(k, p) for k in constants]
+    f = as_face(face, params=p)
+    arrays = _sample_pairs(samples, seed, p)
+    terms = _lhs_terms(f, *arrays)
+    return [_worst(_ratios(terms, k), arrays, k, samples, seed) for k in sets]
+
+
+def _worst(
+    ratios: dict[str, Array],
+    arrays: list[Array],
+    k: Bounds | TightBounds,
+    samples: int,
+    seed: int,
+) -> BoundsCheck:
+    worst: dict[str, float] = {}
+    where: dict[str, dict[str, Array]] = {}
+    for name, r in ratios.items():
+        i = int(np.argmax(r))
+        worst[name] = float(r[i])
+        where[name] = {key: arr[i].copy() for key, arr in zip(_ARGS, arrays)}
+    return BoundsCheck(
+        lambda_max=worst["lambda_max"],
+        lambda_min=worst.get("lambda_min"),
+        kM=worst["kM"],
+        kC1=worst["kC1"],
+        kC2=worst["kC2"],
+        kg=worst["kg"],
+        samples=samples,
+        seed=seed,
+        constants=k,
+        worst_pairs=where,
+    )

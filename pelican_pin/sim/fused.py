@@ -1,0 +1,178 @@
+"""RK4 steps whose stages are one compiled pass each over the batch (:mod:`pelican_pin._rk4`).
+
+Large runs on the analytic face (at least :data:`pelican_pin.sim.FUSE_AT` state-steps) take
+this path. With a controller of :mod:`pelican_pin.control` whose law is in
+:mod:`pelican_pin.laws` (and whose desired motion is one state or one per run), the law runs
+inside the passes too; any other controller runs in Python at each stage and the pass takes
+its torque. The arithmetic is that of the numpy step of :mod:`pelican_pin.sim.integrators`, in
+the same order, so the numbers are the same.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Callable
+from typing import Any
+
+import numpy as np
+
+from ..control import Controller
+from ..face import Face
+from .rhs import Held, NonFiniteError, RightHandSide
+
+__all__ = ["CompiledLaw", "FusedRK4", "arm_vector", "compiled_law"]
+
+#: ``(law of pelican_pin.laws, the controller's parameter vector, its 12 gains)``.
+CompiledLaw = tuple[Callable[..., Any], np.ndarray, np.ndarray]
+
+
+def compiled_law(ctrl: Controller, batch: tuple[int, ...]) -> CompiledLaw | None:
+    """``(law, controller's parameter vector, gains)`` when ``ctrl`` can run inside the
+    compiled RK4 passes: a controller of :mod:`pelican_pin.control` with a law of
+    :mod:`pelican_pin.laws`, on the analytic face, whose desired motion is one state or one per
+    run of the batch; else None (it then runs in Python at each stage)."""
+    from .._engine import constants
+    from ..analytic import AnalyticFace
+
+    law = getattr(type(ctrl), "law", None)
+    face = getattr(ctrl, "face", None)
+    if law is None or not isinstance(face, AnalyticFace):
+        return None
+    ref = ctrl.desired(0.0)
+    if ref is None or any(np.shape(x) not in ((2,), (*batch, 2)) for x in ref):
+        return None
+    gains = np.zeros(12)
+    for j, name in enumerate(("kp", "kv", "ki")):
+        if hasattr(ctrl, name):
+            gains[4 * j : 4 * j + 4] = np.asarray(getattr(ctrl, name), dtype=float).reshape(4)
+    gains.flags.writeable = False
+    return law, constants(face.params)[1], gains
+
+
+def arm_vector(face: Face) -> np.ndarray:
+    """The parameter combinations of the arm of ``face`` that the compiled passes read."""
+    from .._engine import constants
+
+    return constants(face.params)[1]
+
+
+class FusedRK4:
+    """RK4 steps of the closed loop ``rhs``, each stage one compiled pass.
+
+    ``vec``: the arm's parameter combinations; ``effort``: the limits to clip to (inf: none);
+    ``law``: from :func:`compiled_law`, or None to run the controller in Python.
+    """
+
+    def __init__(
+        self,
+        vec: np.ndarray,
+        effort: np.ndarray,
+        shape: tuple[int, ...],
+        rhs: RightHandSide,
+        law: CompiledLaw | None,
+    ) -> None:
+        from .. import laws
+        from .._rk4 import stage
+
+        self.vec, self.lim = vec, effort
+        self.shape, self.sample, self.nz, self.ctrl = shape, rhs.sample, rhs.nz, rhs.controller
+        self.law = law
+        self.rs = 0
+        if law:
+            ref = self.ctrl.desired(0.0)
+            self.rs = 0 if ref is None or np.size(ref[0]) == 2 else 2
+        self.kernels = stage(law[0] if law else laws.given, self.rs)
+        n = math.prod(shape)
+        self.acc = [np.empty(n // 2) for _ in range(7)]  # the RK4 sums
+        self.a = [np.empty(n) for _ in range(3)]  # stage states (two sets, alternating)
+        self.b = [np.empty(n) for _ in range(3)]
+        self.next = [np.empty(n), np.empty(n), np.empty(n // 2), np.empty(n)]  # the next step
+        self.zero = np.zeros(n)
+        self.nogains = np.zeros(12)
+        self.u1 = np.empty(n)
+
+    def _u(self, u: Any) -> np.ndarray:
+        if type(u) is np.ndarray and u.shape == self.shape and u.dtype == np.float64:
+            return u.reshape(-1)  # a view when contiguous (the usual controller output)
+        return np.ascontiguousarray(np.broadcast_to(u, self.shape), dtype=float).reshape(-1)
+
+    def _ref(self, t: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        desired = self.ctrl.desired(t)
+        assert desired is not None  # a compiled law has a desired motion (compiled_law)
+        flat = [np.ascontiguousarray(x, dtype=float).reshape(-1) for x in desired]
+        return flat[0], flat[1], flat[2]
+
+    def step(
+        self,
+        t: float,
+        h: float,
+        q: np.ndarray,
+        dq: np.ndarray,
+        z: np.ndarray | None,
+        w: np.ndarray,
+        u1: np.ndarray | None = None,
+        dz1: np.ndarray | None = None,
+        held: Held | None = None,
+    ) -> tuple[np.ndarray, np.ndarray, np.ndarray | None, np.ndarray, np.ndarray]:
+        """One step from ``(q, q̇, z, W)``; returns the next state and the torque commanded at
+        ``t`` (from the law, or ``u1`` given)."""
+        (first, middle, last), lim, nz, shape = self.kernels, self.lim, self.nz, self.shape
+        law, acc, sample = self.law, self.acc, self.sample
+        kp = self.vec
+        kc, gains = (law[1], law[2]) if law else (kp, self.nogains)
+        (qa, dqa, za), (qb, dqb, zb) = self.a, self.b
+        q0, dq0, w0 = q.reshape(-1), dq.reshape(-1), w.reshape(-1)
+        z0 = z.reshape(-1) if nz and z is not None else self.zero
+        qn, dqn, wn, zn = self.next
+        hh, h6 = 0.5 * h, h / 6.0
+        ref = self._ref(t) if law else (self.zero, self.zero, self.zero)
+        mid = self._ref(t + hh) if law else ref
+        end = self._ref(t + h) if law else ref
+
+        def run(
+            kern: Any,
+            qs: np.ndarray,
+            dqs: np.ndarray,
+            zs: np.ndarray,
+            u: np.ndarray,
+            r: tuple[np.ndarray, np.ndarray, np.ndarray],
+            c: float,
+            wgt: float,
+            outs: tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray],
+        ) -> int:
+            return kern(kp, kc, gains, qs, dqs, zs, u, *r, lim, c, wgt, q0, dq0, w0, z0, *acc,
+                        *outs, self.u1)  # fmt: skip
+
+        def torque(
+            ts: float,
+            qs: np.ndarray,
+            dqs: np.ndarray,
+            zs: np.ndarray,
+            dz_prev: np.ndarray | None,
+            c: float,
+        ) -> tuple[np.ndarray, np.ndarray | None]:
+            if law:
+                return self.zero, None
+            zz = (z + c * dz_prev) if nz and z is not None and dz_prev is not None else None
+            u, dz = sample(ts, qs.reshape(shape), dqs.reshape(shape), zz) if held is None else held
+            return self._u(u), dz
+
+        u, dz = (self.zero, None) if law else (self._u(u1), dz1)
+        bad = run(first, q0, dq0, z0, u, ref, hh, 1.0, (qa, dqa, wn, za))
+        u, dz2 = torque(t + hh, qa, dqa, za, dz, hh)
+        bad |= run(middle, qa, dqa, za, u, mid, hh, 2.0, (qb, dqb, wn, zb))
+        u, dz3 = torque(t + hh, qb, dqb, zb, dz2, hh)
+        bad |= run(middle, qb, dqb, zb, u, mid, h, 2.0, (qa, dqa, wn, za))
+        u, dz4 = torque(t + h, qa, dqa, za, dz3, h)
+        bad |= run(last, qa, dqa, za, u, end, h6, 1.0, (qn, dqn, wn, zn))
+        if nz and not law and z is not None:
+            assert dz1 is not None and dz2 is not None and dz3 is not None and dz4 is not None
+            z = z + h6 * (dz1 + 2.0 * dz2 + 2.0 * dz3 + dz4)
+        elif nz and z is not None:
+            z = zn.reshape(z.shape).copy()
+        if bad:
+            raise NonFiniteError
+        self.next = [q0, dq0, w0, zn if z0 is self.zero else z0]
+        u_cmd = self.u1.reshape(shape).copy() if law else u1
+        assert u_cmd is not None
+        return qn.reshape(shape), dqn.reshape(shape), z, wn.reshape(w.shape), u_cmd

@@ -1,0 +1,270 @@
+"""What a run returns: :class:`SimResult` (with its ``.npz`` file), :class:`Saturation`, energy.
+
+:func:`energy` gives ``E = K + U`` along a run; :func:`power_residual` the balance
+``E(t) - E(0) - ∫₀ᵗ q̇ᵀ τ ds`` (zero for the exact solution, since ``dE/dt = q̇ᵀ τ``).
+"""
+
+from __future__ import annotations
+
+import io
+import json
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from .._io import output_path, read_npz, write_bytes
+from ..errors import PelicanError
+from ..params import PELICAN, PELICAN_LIMITS, JointLimits, PelicanParams
+
+__all__ = [
+    "Saturation",
+    "SaturationMonitor",
+    "SimResult",
+    "energy",
+    "frozen",
+    "power",
+    "power_residual",
+]
+
+
+def frozen(a: np.ndarray) -> np.ndarray:
+    """``a`` as a contiguous read-only array."""
+    a = np.ascontiguousarray(a)
+    a.setflags(write=False)
+    return a
+
+
+def _frozen_or_none(a: np.ndarray | None) -> np.ndarray | None:
+    return None if a is None else frozen(a)
+
+
+@dataclass(frozen=True, eq=False)
+class Saturation:
+    """Where the commanded torque exceeded the effort limits, counted on the time grid.
+
+    ``count[j]``: grid instants ``t_k = k dt`` (every step, recorded or not) times runs at
+    which ``|τ_cmd,j| > limit_j``; ``first_time[j]``: the earliest such ``t_k`` (NaN if never);
+    ``runs``: per run (batch shape), whether it ever exceeded. ``applied`` says whether the
+    torque was clipped (``saturate=True``) or only monitored.
+    """
+
+    limits: tuple[float, float]
+    applied: bool
+    count: tuple[int, int]
+    first_time: tuple[float, float]
+    runs: np.ndarray
+
+    @property
+    def bit(self) -> bool:
+        """True when the limits were exceeded at least once."""
+        return bool(sum(self.count) > 0)
+
+    def __str__(self) -> str:
+        if not self.bit:
+            return f"torque limits {self.limits} N m never reached"
+        verb = "clipped" if self.applied else "exceeded (not clipped)"
+        parts = [
+            f"{name}: {n} samples from t = {t:.4g} s"
+            for name, n, t in zip(("shoulder", "elbow"), self.count, self.first_time)
+            if n
+        ]
+        return (
+            f"torque {verb} at limits {self.limits} N m in {int(np.count_nonzero(self.runs))}"
+            f" of {self.runs.size} runs; " + "; ".join(parts)
+        )
+
+
+class SaturationMonitor:
+    """Counts limit exceedances of the commanded torque at the grid instants."""
+
+    def __init__(self, limits: JointLimits, batch: tuple[int, ...]) -> None:
+        self.lim = np.array(limits.effort)
+        self.count = np.zeros(2, dtype=np.int64)
+        self.first = np.full(2, np.nan)
+        self.runs = np.zeros(batch, dtype=bool)
+        self.batch = batch
+        # the limits repeated over the batch: numpy compares two (N, 2) arrays ~4x faster than
+        # an (N, 2) array with a (2,) one, and this runs at every step
+        self.full = np.ascontiguousarray(np.broadcast_to(self.lim, (*batch, 2)))
+
+    def see(self, t: float, tau_cmd: np.ndarray) -> None:
+        """Count the exceedances of the torque commanded at the grid instant ``t``."""
+        lim = self.full if np.shape(tau_cmd) == self.full.shape else self.lim
+        over = np.abs(tau_cmd) > lim
+        if over.any():
+            over = np.broadcast_to(over, (*self.batch, 2))
+            per_joint = over.reshape(-1, 2).sum(axis=0)
+            self.count += per_joint
+            self.first = np.where(np.isnan(self.first) & (per_joint > 0), t, self.first)
+            self.runs |= over.any(axis=-1)
+
+    def result(self, limits: JointLimits, applied: bool) -> Saturation:
+        return Saturation(
+            limits=limits.effort,
+            applied=applied,
+            count=(int(self.count[0]), int(self.count[1])),
+            first_time=(float(self.first[0]), float(self.first[1])),
+            runs=frozen(self.runs),
+        )
+
+
+@dataclass(frozen=True, eq=False)
+class SimResult:
+    """One (batched) run. Arrays have time first: ``q[k]`` is the state at ``t[k]``.
+
+    ``q``, ``dq``, ``tau_cmd`` (controller output), ``tau`` (applied, after saturation) have
+    shape ``(T, *batch, 2)``; ``z`` (controller state) ``(T, *batch, state_dim)`` or None;
+    ``qd`` the desired position at ``t`` (broadcastable to ``q``) or None; ``work``
+    ``W(t) = ∫₀ᵗ q̇ᵀτ ds`` of the applied torque, integrated with the state, ``(T, *batch)``.
+    ``face`` names the model that was integrated (``"analytic"``, ``"pinocchio"``, or
+    ``"mujoco"`` for :func:`pelican_pin.mujoco_sim.mujoco_simulate`). ``meta`` holds
+    ``record_every``, ``control_period`` (None: continuous control; else the sample-and-hold
+    period, s) and, for ``"dop853"``, ``rtol`` and ``atol``.
+    """
+
+    t: np.ndarray
+    q: np.ndarray
+    dq: np.ndarray
+    tau_cmd: np.ndarray
+    tau: np.ndarray
+    z: np.ndarray | None
+    qd: np.ndarray | None
+    work: np.ndarray
+    saturation: Saturation
+    method: str
+    face: str
+    dt: float
+    steps: int
+    params: PelicanParams = PELICAN
+    limits: JointLimits = PELICAN_LIMITS
+    controller: str = ""
+    meta: dict[str, Any] = field(default_factory=dict)
+
+    @property
+    def batch_shape(self) -> tuple[int, ...]:
+        return self.q.shape[1:-1]
+
+    @property
+    def error(self) -> np.ndarray | None:
+        """``q̃ = qd - q`` at the recorded times, or None without a desired motion."""
+        return None if self.qd is None else self.qd - self.q
+
+    def save_npz(self, path: str | Path) -> Path:
+        """Write the arrays and the run's settings (JSON in ``meta``) to ``path`` (.npz).
+
+        The folder must exist; the file is written atomically (no half-written file).
+        """
+        path = output_path(path, "simulation file")
+        arrays: dict[str, Any] = {  # Any: numpy's stub types savez's **arrays as its flags
+            "t": self.t,
+            "q": self.q,
+            "dq": self.dq,
+            "tau_cmd": self.tau_cmd,
+            "tau": self.tau,
+            "work": self.work,
+            "saturation_runs": self.saturation.runs,
+            "energy": energy(self),
+        }
+        if self.z is not None:
+            arrays["z"] = self.z
+        if self.qd is not None:
+            arrays["qd"] = self.qd
+        meta = {
+            "method": self.method,
+            "face": self.face,
+            "dt": self.dt,
+            "steps": self.steps,
+            "params": self.params.as_dict(),
+            "limits": {
+                "effort": self.limits.effort,
+                "velocity": self.limits.velocity,
+                "lower": self.limits.lower,
+                "upper": self.limits.upper,
+            },
+            "controller": self.controller,
+            "saturation": {
+                "limits": self.saturation.limits,
+                "applied": self.saturation.applied,
+                "count": self.saturation.count,
+                "first_time": self.saturation.first_time,
+            },
+            **self.meta,
+        }
+        buffer = io.BytesIO()
+        np.savez(buffer, meta=np.array(json.dumps(meta)), **arrays)
+        try:
+            return write_bytes(path, buffer.getvalue(), "simulation file")
+        except OSError as exc:
+            raise PelicanError(f"cannot write simulation file {str(path)!r}: {exc}") from exc
+
+    @classmethod
+    def load_npz(cls, path: str | Path) -> SimResult:
+        """Read a run written by :meth:`save_npz` (files that say ``backend`` for ``face`` too)."""
+        arrays = read_npz(path, "simulation file")
+        if "meta" not in arrays:
+            raise PelicanError(f"{path} is not a pelican-pin simulation file (no meta entry)")
+        meta = json.loads(str(arrays["meta"]))
+        sat = meta["saturation"]
+        known = {
+            *("method", "face", "backend", "dt", "steps"),
+            *("params", "limits", "controller", "saturation"),
+        }
+        return cls(
+            t=frozen(arrays["t"]),
+            q=frozen(arrays["q"]),
+            dq=frozen(arrays["dq"]),
+            tau_cmd=frozen(arrays["tau_cmd"]),
+            tau=frozen(arrays["tau"]),
+            z=_frozen_or_none(arrays.get("z")),
+            qd=_frozen_or_none(arrays.get("qd")),
+            work=frozen(arrays["work"]),
+            saturation=Saturation(
+                (float(sat["limits"][0]), float(sat["limits"][1])),
+                bool(sat["applied"]),
+                (int(sat["count"][0]), int(sat["count"][1])),
+                (float(sat["first_time"][0]), float(sat["first_time"][1])),
+                frozen(arrays["saturation_runs"]),
+            ),
+            method=meta["method"],
+            face=meta.get("face", meta.get("backend", "")),
+            dt=float(meta["dt"]),
+            steps=int(meta["steps"]),
+            params=PelicanParams(**meta["params"]),
+            limits=JointLimits(**{k: tuple(v) for k, v in meta["limits"].items()}),
+            controller=meta["controller"],
+            meta={k: v for k, v in meta.items() if k not in known},
+        )
+
+
+def energy(result: SimResult) -> np.ndarray:
+    """Total energy ``E = ½ q̇ᵀ M q̇ + U`` (Sect. 5.3) at the recorded times, shape (T, *batch)."""
+    from .. import analytic
+
+    _check_result(result)
+    return analytic.total_energy(result.q, result.dq, params=result.params)
+
+
+def power(result: SimResult) -> np.ndarray:
+    """Power delivered by the applied torque, ``q̇ᵀ τ``, shape (T, *batch)."""
+    _check_result(result)
+    return np.einsum("...i,...i->...", result.dq, result.tau)
+
+
+def power_residual(result: SimResult) -> np.ndarray:
+    """Energy balance ``E(t) - E(0) - ∫₀ᵗ q̇ᵀ τ ds``, J, shape (T, *batch).
+
+    Zero for the exact solution: ``dE/dt = q̇ᵀ τ`` (the Christoffel ``C`` makes ``Ṁ - 2C``
+    skew-symmetric, so ``C`` does no work). The work integral is ``result.work``, integrated
+    with the state by the run's own method, so the residual is the integrator's energy error
+    (``O(dt⁴)`` for RK4), not a quadrature error of the recorded samples.
+    """
+    _check_result(result)
+    e = energy(result)
+    return e - e[0] - result.work
+
+
+def _check_result(result: Any) -> None:
+    if not isinstance(result, SimResult):
+        raise PelicanError(f"expected a SimResult from simulate(), got {type(result).__name__}")

@@ -1,0 +1,125 @@
+"""The closed loop's one right-hand side, which every integrator of :mod:`pelican_pin.sim` calls.
+
+The state is augmented: ``(q, q̇, z, W)`` with ``z`` the controller's state (PID's integral)
+and ``W`` the work of the applied torque, so that ``E - E(0) - W`` measures the integrator's
+energy error alone. Its derivative is the state-space form of Sect. 5.3 with the controller
+closed around it::
+
+    τ = sat(u(t, q, q̇, z))      q̈ = M(q)⁻¹ (τ - C(q, q̇) q̇ - g(q))      ż = u.state_derivative
+    d/dt (q, q̇, z, W) = (q̇, q̈, ż, q̇ᵀ τ)
+
+Under sample and hold (digital control) the controller's torque and ``ż`` are given, held from
+the last sample, instead of evaluated. A state that is not finite ends the run: the integrators
+turn :class:`NonFiniteError` into the :class:`PelicanError` of :func:`diverged`.
+"""
+
+from __future__ import annotations
+
+from typing import NamedTuple
+
+import numpy as np
+
+from ..control import Controller
+from ..errors import PelicanError
+from ..face import Face
+
+__all__ = ["Held", "NonFiniteError", "RightHandSide", "Stage", "diverged", "finite"]
+
+#: A held sample: the controller's torque and state derivative (None when stateless).
+Held = tuple[np.ndarray, np.ndarray | None]
+
+
+class Stage(NamedTuple):
+    """The right-hand side at one state: ``q̈``, ``ż`` (None when stateless), the commanded
+    torque (before saturation) and the power ``q̇ᵀτ`` of the applied one."""
+
+    ddq: np.ndarray
+    dz: np.ndarray | None
+    tau_cmd: np.ndarray
+    power: np.ndarray
+
+
+class NonFiniteError(Exception):
+    """The right-hand side met a NaN or inf state; ``args[0]``, when given, is its time."""
+
+
+def finite(*arrays: np.ndarray | None) -> bool:
+    """True when every entry of every array (None skipped) is finite."""
+    return all(a is None or bool(np.isfinite(a).all()) for a in arrays)
+
+
+class RightHandSide:
+    """``d/dt (q, q̇, z, W)`` of the closed loop of ``controller`` on ``face``.
+
+    ``effort``: the torque limits (clipped), or None to apply the commanded torque as it is.
+    """
+
+    def __init__(self, controller: Controller, face: Face, effort: np.ndarray | None) -> None:
+        self.controller = controller
+        self.nz = controller.state_dim
+        self.effort = effort
+        self._evaluate = controller.evaluate
+        self._state_derivative = controller.state_derivative
+        self._forward_dynamics = face.forward_dynamics
+
+    def sample(self, t: float, q: np.ndarray, dq: np.ndarray, z: np.ndarray | None) -> Held:
+        """The controller's torque and ``ż`` at ``(t, q, q̇, z)``: what sample and hold holds."""
+        u = self._evaluate(t, q, dq, z)
+        return u, (self._state_derivative(t, q, dq, z) if self.nz else None)
+
+    def clip(self, tau_cmd: np.ndarray) -> np.ndarray:
+        """The applied torque: ``tau_cmd`` clipped to the effort limits (if they apply)."""
+        lim = self.effort
+        return tau_cmd if lim is None else np.clip(tau_cmd, -lim, lim)
+
+    def __call__(
+        self,
+        t: float,
+        q: np.ndarray,
+        dq: np.ndarray,
+        z: np.ndarray | None,
+        held: Held | None = None,
+    ) -> Stage:
+        """The derivative at ``(t, q, q̇, z)``; ``held``: the sampled torque and ``ż`` to use.
+
+        Raises :class:`NonFiniteError` (with ``t``) when the controller or the dynamics fail
+        on a state that is not finite: that is divergence, whoever noticed it.
+        """
+        try:
+            tau_cmd, dz = self.sample(t, q, dq, z) if held is None else held
+            tau = self.clip(tau_cmd)
+            ddq = self._forward_dynamics(q, dq, tau)
+        except Exception:
+            if finite(q, dq, z):
+                raise
+            raise NonFiniteError(t) from None
+        pw = dq[..., 0] * tau[..., 0] + dq[..., 1] * tau[..., 1]  # q̇ᵀτ, cheaper than a reduce
+        return Stage(ddq, dz, tau_cmd, pw)
+
+
+def diverged(t: float, method: str, dt: float, period: float | None = None) -> PelicanError:
+    """The error for a run whose state became NaN or inf near ``t``."""
+    if period is not None:
+        advice = (
+            f"the control period {period:g} s (sample and hold) or the step dt = {dt:g} s is "
+            "too long for this controller: a sampled loop goes unstable when the period is "
+            "long against the closed loop's fastest mode; use a shorter control_period "
+            "(--control-period), a smaller dt (--dt), or lower the controller's gains"
+        )
+    elif method == "dop853":
+        advice = (
+            f"DOP853 adapts its own step (dt = {dt:g} s is only the output grid), so the closed "
+            "loop itself blows up: check the controller's gains and the torque limits, or "
+            "compare with method 'rk4' at a small dt"
+        )
+    else:
+        advice = (
+            f"the step dt = {dt:g} s is too large for this arm and controller: use a smaller "
+            f"dt (e.g. {dt / 10:g} s; --dt on the command line)"
+            + (", or method 'rk4'" if method == "euler" else "")
+            + ", or lower the controller's gains"
+        )
+    return PelicanError(
+        f"the simulation diverged at t = {t:.6g} s (the state became NaN or inf; method "
+        f"{method!r}): {advice}"
+    )

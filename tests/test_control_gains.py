@@ -1,0 +1,72 @@
+"""Gains of the controllers (pelican_pin.control.gains): forms, symmetry, positive definiteness."""
+
+import math
+
+import numpy as np
+import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
+
+from pelican_pin import PelicanError, control
+from pelican_pin.control import PD, PID, ComputedTorque, PDDesiredGravity, PDGravity, PDPlus
+
+KP = np.array([[40.0, 5.0], [5.0, 30.0]])  # symmetric positive definite, not diagonal
+KV = np.array([[7.0, 1.0], [1.0, 3.0]])
+KI = np.array([[70.0, 0.0], [0.0, 100.0]])
+QD = np.array([math.pi / 10, math.pi / 30])
+
+
+def test_gain_forms():
+    assert np.array_equal(control.gain_matrix("kp", 3.0), 3.0 * np.eye(2))
+    assert np.array_equal(control.gain_matrix("kp", [3.0, 4.0]), np.diag([3.0, 4.0]))
+    assert np.array_equal(control.gain_matrix("kp", KP), KP)
+    assert not control.gain_matrix("kp", KP).flags.writeable
+
+
+@pytest.mark.parametrize("bad", [[1.0, 2.0, 3.0], np.ones((2, 3)), np.ones((2, 2, 2))])
+def test_gain_wrong_shape(bad):
+    with pytest.raises(PelicanError, match="kv must be a scalar, two numbers"):
+        PD(30.0, bad, QD)
+
+
+@pytest.mark.parametrize(
+    "bad, why",
+    [
+        ([[30.0, 1.0], [0.0, 30.0]], "symmetric"),
+        ([30.0, 0.0], "positive definite"),
+        ([30.0, -1.0], "positive definite"),
+        ([[1.0, 2.0], [2.0, 1.0]], "positive definite"),  # eigenvalues 3 and -1
+        (-5.0, "positive definite"),
+    ],
+)
+def test_gain_must_be_spd(bad, why):
+    for cls in (PD, PDGravity, PDDesiredGravity, PDPlus, ComputedTorque):
+        with pytest.raises(PelicanError, match=f"kp must be {why}"):
+            cls(bad, KV, QD)
+    with pytest.raises(PelicanError, match=f"ki must be {why}"):
+        PID(KP, KV, bad, QD)
+
+
+entries = st.floats(-50.0, 50.0, allow_nan=False)
+
+
+@settings(max_examples=200, deadline=None)
+@given(st.tuples(entries, entries, entries, entries), st.floats(1e-3, 10.0))
+def test_gain_spd_check_matches_the_eigenvalues(a, shift):
+    """Any A Aᵀ + s I is accepted unchanged; its negative (or a skewed copy) is refused."""
+    a = np.array(a).reshape(2, 2)
+    spd = a @ a.T + shift * np.eye(2)
+    assert np.allclose(control.gain_matrix("kp", spd), spd, rtol=1e-15, atol=0)
+    with pytest.raises(PelicanError, match="positive definite"):
+        control.gain_matrix("kp", -spd)
+    skewed = spd + np.array([[0.0, 1.0], [-1.0, 0.0]])
+    with pytest.raises(PelicanError, match="symmetric"):
+        control.gain_matrix("kp", skewed)
+    assert np.array_equal(control.gain_matrix("kp", skewed, spd=False), skewed)
+
+
+def test_gain_rejects_nan_and_strings():
+    with pytest.raises(PelicanError, match="kp contains NaN"):
+        PD([30.0, math.nan], KV, QD)
+    with pytest.raises(PelicanError, match="kp must hold real numbers"):
+        PD("thirty", KV, QD)

@@ -1,0 +1,26 @@
+"""The controllers by name (pelican_pin.control.registry), as the command line builds them."""
+
+import math
+
+import numpy as np
+import pytest
+
+from pelican_pin import PelicanError, control
+from pelican_pin.control import PID
+
+QD = np.array([math.pi / 10, math.pi / 30])
+
+
+def test_make_controller():
+    assert set(control.CONTROLLERS) == {
+        "passive", "pd", "pd-gravity", "pd-desired-gravity", "pid", "pd-plus", "computed-torque",
+    }  # fmt: skip
+    for name in control.CONTROLLERS:
+        ctrl = control.make_controller(name, qd=QD)
+        assert ctrl.name == name
+    assert np.array_equal(control.make_controller("pd", kp=50.0, qd=QD).kp, 50.0 * np.eye(2))
+    assert isinstance(control.make_controller("pid", qd=QD), PID)
+    with pytest.raises(PelicanError, match="unknown controller 'lqr'; known controllers: passive"):
+        control.make_controller("lqr")
+    with pytest.raises(PelicanError, match="takes no ki gain"):
+        control.make_controller("pd", ki=1.0, qd=QD)

@@ -1,0 +1,77 @@
+"""The Face protocol and as_face: what every function taking ``face=`` accepts.
+
+Numbers here come from the book (tests/book.py), not from the package: the analytic face of
+Table 5.1 must give ``M22 = m2 lc2² + I2`` and the face of another arm its own value.
+"""
+
+import numpy as np
+import pytest
+
+import book
+from pelican_pin import PELICAN, AnalyticFace, PelicanError, PelicanParams, PinocchioFace
+from pelican_pin.face import Face, IKSolutions, as_face
+from pelican_pin.quantities import FACE_QUANTITIES
+
+M22 = book.M2 * book.LC2**2 + book.I2  # kg m², eq. (5.3)
+HEAVY = PelicanParams(m2=3.0)
+
+
+def test_none_and_analytic_give_the_books_arm():
+    for face in (as_face(), as_face(None), as_face("analytic")):
+        assert isinstance(face, AnalyticFace) and face.params == PELICAN
+        assert face.inertia([0.3, 0.4])[1, 1] == pytest.approx(M22, rel=1e-15)
+
+
+def test_params_give_the_analytic_face_of_that_arm():
+    face = as_face(HEAVY)
+    assert isinstance(face, AnalyticFace) and face.params is HEAVY
+    assert face.inertia([0.3, 0.4])[1, 1] == pytest.approx(3.0 * book.LC2**2 + book.I2, rel=1e-15)
+    assert as_face("analytic", params=HEAVY).params is HEAVY
+
+
+def test_pinocchio_by_name_with_a_model_or_params():
+    face = as_face("pinocchio")
+    assert isinstance(face, PinocchioFace) and face.name == "pinocchio"
+    assert face.inertia([0.3, 0.4])[1, 1] == pytest.approx(M22, abs=1e-14)
+    heavy = as_face("pinocchio", params=HEAVY)
+    assert heavy.inertia([0.3, 0.4])[1, 1] == pytest.approx(3.0 * book.LC2**2 + book.I2, abs=1e-14)
+    model = heavy.model
+    assert as_face("pinocchio", model=model).model is model
+
+
+def test_a_face_object_is_returned_as_it_is():
+    face = AnalyticFace(HEAVY)
+    assert as_face(face) is face
+    pin = PinocchioFace()
+    assert as_face(pin) is pin
+
+
+@pytest.mark.parametrize("bad", ["mujoco", "", 3.0, {"m2": 3.0}, object()])
+def test_anything_else_is_a_pelican_error_saying_what_is_accepted(bad):
+    with pytest.raises(PelicanError, match="face must be"):
+        as_face(bad)
+
+
+def test_a_partial_face_is_rejected_naming_what_it_lacks():
+    class Partial:
+        name, params = "partial", PELICAN
+
+        def inertia(self, q):
+            return np.eye(2)
+
+    with pytest.raises(PelicanError, match=r"Partial lacks .*coriolis"):
+        as_face(Partial())
+
+
+def test_both_faces_have_one_method_per_registry_entry():
+    members = {n for n in vars(Face) if not n.startswith("_")}
+    assert members == set(FACE_QUANTITIES)
+    for cls in (AnalyticFace, PinocchioFace):
+        assert set(FACE_QUANTITIES) <= set(vars(cls)), cls  # real methods, not __getattr__
+
+
+def test_ik_returns_both_solutions_by_name():
+    sol = AnalyticFace().ik([0.2, -0.3])
+    assert isinstance(sol, IKSolutions)
+    assert sol.q_pos[1] >= 0 >= sol.q_neg[1]
+    np.testing.assert_allclose(AnalyticFace().fk(sol.q_neg), [0.2, -0.3], atol=1e-15)

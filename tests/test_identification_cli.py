@@ -1,0 +1,104 @@
+"""`pelican-pin identify` (pelican_pin.cli.identify): the report it prints and its parser."""
+
+import argparse
+import math
+
+import numpy as np
+import pytest
+
+from pelican_pin import PelicanError, sim
+from pelican_pin import identification as I
+from pelican_pin.cli.identify import identify_report, register_cli
+from pelican_pin.control import make_controller
+
+SIGMA = (0.5, 0.05)
+QUANTUM = 2 * math.pi / 2**14
+
+
+@pytest.fixture(scope="module")
+def record(tmp_path_factory):
+    """4 periods of the simulated experiment with the sensors' noise, as a file."""
+    rec = I.simulate_excitation(periods=4, sigma=SIGMA, quantum=QUANTUM, seed=1)
+    return rec.save_npz(tmp_path_factory.mktemp("identify") / "run.npz")
+
+
+def parser():
+    p = argparse.ArgumentParser(prog="pelican-pin")
+    register_cli(p.add_subparsers(dest="command"))
+    return p
+
+
+def test_the_report_of_a_record(record):
+    text = identify_report(record)
+    assert "condition number of the regressor" in text and "physically consistent" in text
+    assert "4 periods averaged" in text and "rel. error" in text
+    assert "energy form" in identify_report(record, form="energy")
+    assert "local quartic fits" in identify_report(record, period=None)
+    assert "local quartic fits" in identify_report(record, period=" None ")
+    assert "4 periods averaged" in identify_report(record, period="4")
+    assert "4 periods averaged" in identify_report(record, period=4.0)
+    with pytest.raises(PelicanError, match="has no dq array"):
+        identify_report(record, use_dq=True)
+    with pytest.raises(PelicanError, match="period must be a number of seconds, 'auto' or 'none'"):
+        identify_report(record, period="Four")
+
+
+def test_the_report_simulates_the_excitation(tmp_path):
+    text = identify_report(tmp_path / "excite.npz", excite=True, periods=2, seed=4)
+    assert (tmp_path / "excite.npz").is_file()
+    assert text.startswith("simulated 2 periods of the excitation")
+    assert "2 periods averaged" in text
+
+
+def test_the_output_folder_is_checked_before_the_simulation(tmp_path, monkeypatch):
+    def must_not_run(*args, **kwargs):
+        raise AssertionError("simulated before checking the output folder")
+
+    monkeypatch.setattr(I, "simulate_excitation", must_not_run)
+    with pytest.raises(PelicanError, match="does not exist"):
+        identify_report(tmp_path / "missing" / "r.npz", excite=True)
+
+
+def test_the_report_reads_a_simulation_run(tmp_path):
+    """``pelican-pin simulate --out`` files hold t, q, tau and dq: computed torque along the
+    reference trajectory (5.7), identified from q (local differentiation) or from q and q̇."""
+    ctrl = make_controller("computed-torque")
+    run = sim.simulate(ctrl, [0.0, 0.0], [0.0, 0.0], 3.0)
+    path = run.save_npz(tmp_path / "track.npz")
+    for kw in ({}, {"use_dq": True, "form": "energy"}):
+        text = identify_report(path, **kw)
+        assert "condition number of the regressor" in text and "rel. error" in text
+    bad = tmp_path / "bad.npz"
+    np.savez(bad, t=np.arange(3.0))
+    with pytest.raises(PelicanError, match=r"lacks the arrays \['q', 'tau'\]"):
+        identify_report(bad)
+    with pytest.raises(PelicanError, match="cannot read"):
+        identify_report(tmp_path / "missing.npz")
+
+
+def test_the_parser_and_its_defaults():
+    args = parser().parse_args(["identify", "run.npz"])
+    assert args.run == "run.npz" and args.func.__module__ == "pelican_pin.cli.identify"
+    assert (args.excite, args.periods, tuple(args.sigma), args.quantum, args.seed) == (
+        False, 8, SIGMA, QUANTUM, 0,
+    )  # fmt: skip
+    assert (args.form, args.period, args.harmonics, args.smoothing, args.use_dq) == (
+        "direct", "auto", 20, 0.1, False,
+    )  # fmt: skip
+    args = parser().parse_args(
+        ["identify", "r.npz", "--excite", "--periods", "3", "--sigma", "1", "0.1", "--form",
+         "energy", "--period", "none", "--use-dq", "--smoothing", "0.2", "--harmonics", "7"]
+    )  # fmt: skip
+    assert (args.excite, args.periods, args.sigma, args.form, args.period) == (
+        True, 3, [1.0, 0.1], "energy", "none",
+    )  # fmt: skip
+    assert (args.use_dq, args.smoothing, args.harmonics) == (True, 0.2, 7)
+    with pytest.raises(SystemExit):
+        parser().parse_args(["identify", "r.npz", "--form", "power"])
+
+
+def test_the_command_prints_the_report_and_returns_0(record, capsys):
+    args = parser().parse_args(["identify", str(record), "--form", "energy"])
+    assert args.func(args) == 0
+    out = capsys.readouterr().out
+    assert "energy form" in out and out.rstrip("\n") == identify_report(record, form="energy")

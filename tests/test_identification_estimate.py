@@ -1,0 +1,186 @@
+"""Estimates of the base parameters from sampled motion (identification.estimate).
+
+Noise-free data must give θ to 1e-9 (direct form, periodic record: the Fourier derivatives of
+a finite Fourier series are exact, measured 2e-14); the energy form integrates the power by
+Simpson's rule over 0.1 s windows of 1 ms samples, whose error ``(h ω)⁴/180`` with ``ω`` up to
+8 rad/s is about 1e-10 of the work (bound 1e-8; measured 1e-9). Local polynomial
+differentiation (no period given) is limited by the quartic fit's truncation over its 0.1 s
+window: bound 1e-4 for the direct form (measured 4e-5), 1e-3 for the energy form (measured
+2e-4; differences of energies over 0.1 s amplify the error of q̇).
+
+Noisy data are a simulated run (the book's arm under PD plus a feed-forward from a model with
+10 % heavier links, RK4 at 1 ms) recorded with torque noise ``σ = (0.5, 0.05)`` N m and ``q``
+quantised to ``2π/2¹⁴`` rad, seeded. Stated bound: with 16 periods (64 s, 64 000 samples)
+every component of θ within 1 % (the largest relative standard error there is 0.3 %, of
+``b``; measured: at most 0.5 % over five seeds), and each component within 5 of its own
+standard errors. The error shrinks like ``1/√(periods)`` (the periods are averaged): from 1 to
+16 periods the standard errors fall by 4 (± 20 %) and the RMS error over five seeds by more
+than 2.5; four times the noise gives three to five times the error.
+"""
+
+import math
+
+import numpy as np
+import pytest
+
+import book
+import states
+from pelican_pin import PELICAN, PelicanError, PelicanParams
+from pelican_pin import analytic as A
+from pelican_pin import identification as I
+
+THETA = A.base_parameters()
+VARIANT = PelicanParams(**states.VARIANT)
+EXC = I.EXCITATION
+H = 1e-3
+SIGMA = (0.5, 0.05)
+QUANTUM = 2 * math.pi / 2**14
+PER = round(EXC.period / H)  # samples per period
+
+
+def exact(periods=2, params=PELICAN):
+    """Noise-free samples of the excitation and the torques it takes (inverse dynamics)."""
+    t = np.arange(periods * PER) * H
+    q, dq, ddq = EXC(t)
+    return t, q, dq, A.torque(q, dq, ddq, params=params)
+
+
+@pytest.fixture(scope="module")
+def clean():
+    """16 periods of the simulated experiment, before the sensors (σ = 0, exact q)."""
+    return I.simulate_excitation(periods=16, sigma=(0.0, 0.0), quantum=0.0)
+
+
+# --- noise-free estimates ----------------------------------------------------------------------
+
+
+@pytest.mark.parametrize(
+    ("kw", "bound"),
+    [
+        pytest.param({"period": EXC.period}, 1e-9, id="direct-fourier"),
+        pytest.param({"period": EXC.period, "form": "energy"}, 1e-8, id="energy-fourier"),
+        pytest.param({}, 1e-4, id="direct-local"),
+        pytest.param({"form": "energy"}, 1e-3, id="energy-local"),
+    ],
+)
+@pytest.mark.parametrize("with_dq", [False, True], ids=["q", "q-and-dq"])
+def test_noise_free_data_recover_theta(kw, bound, with_dq):
+    for params in (PELICAN, VARIANT):
+        t, q, dq, tau = exact(params=params)
+        est = I.identify(t, q, tau, dq if with_dq else None, g=params.g, **kw)
+        theta = A.base_parameters(params=params)
+        assert est.relative_error(theta).max() < bound
+        assert est.consistency.ok
+        assert est.condition < 3.0
+
+
+def test_noise_free_simulation_recovers_theta(clean):
+    """The simulated arm's record (its motion is not exactly the excitation: the controller's
+    model is wrong) gives θ to the integrator's accuracy."""
+    est = I.identify(clean.t, clean.q, clean.tau, period=EXC.period)
+    assert est.relative_error(THETA).max() < 1e-6
+    est = I.identify(clean.t, clean.q, clean.tau, period=EXC.period, form="energy")
+    assert est.relative_error(THETA).max() < 1e-5
+    assert clean.meta["saturated"] is False
+
+
+# --- noisy estimates -----------------------------------------------------------------------------
+
+
+def noisy(clean, periods, seed, sigma=SIGMA):
+    rec = clean.with_noise(sigma=sigma, quantum=QUANTUM, seed=seed)
+    n = periods * PER
+    return I.identify(rec.t[:n], rec.q[:n], rec.tau[:n], period=EXC.period)
+
+
+def test_noisy_data_recover_theta_within_the_stated_bound(clean):
+    for seed in range(3):
+        est = noisy(clean, 16, seed)
+        err = np.abs(est.theta - THETA)
+        assert (err / np.abs(THETA)).max() < 0.01, (seed, err / np.abs(THETA))
+        assert (err / est.standard_errors).max() < 5.0, (seed, err / est.standard_errors)
+        assert est.consistency.ok
+        assert est.implied_l1[0] == pytest.approx(book.L1, abs=5 * est.implied_l1[1])
+        # the residual is the torque noise, averaged over the periods
+        np.testing.assert_allclose(est.residual_rms, np.array(SIGMA) / 4, rtol=0.1)
+
+
+def test_the_error_shrinks_as_the_data_grow(clean):
+    def spread(periods, sigma=SIGMA):
+        """RMS over five seeds and the five components of the relative error, and the
+        median relative standard errors."""
+        fits = [noisy(clean, periods, s, sigma) for s in range(5)]
+        errs = np.array([f.relative_error(THETA) for f in fits])
+        ses = np.median([f.standard_errors / THETA for f in fits], axis=0)
+        return float(np.sqrt((errs**2).mean())), ses
+
+    short, se_short = spread(1)
+    long, se_long = spread(16)
+    # the periods are averaged: standard errors fall like 1/√16, and so do the errors
+    np.testing.assert_allclose(se_short / se_long, 4.0, rtol=0.2)
+    assert long < short / 2.5, (short, long)
+    # and they grow linearly with the noise
+    louder, _ = spread(16, (2.0, 0.2))
+    assert 3.0 < louder / long < 5.0, (long, louder)
+
+
+# --- ill-conditioned data ------------------------------------------------------------------------
+
+
+def test_a_constant_pose_is_reported_not_returned():
+    t = np.arange(2000) * H
+    q = np.tile([0.7, -0.4], (2000, 1))
+    tau = np.tile(A.gravity([0.7, -0.4]), (2000, 1))
+    for kw in ({}, {"form": "energy"}, {"period": 1.0}):
+        with pytest.raises(PelicanError, match="do not excite every base parameter"):
+            I.identify(t, q, tau, **kw)
+    est = I.identify(t, q, tau, max_condition=math.inf)
+    assert not est.condition < 1e12
+    assert not np.isfinite(est.standard_errors).all() or est.standard_errors.max() > 1e3
+
+
+def test_one_joint_moving_is_ill_conditioned():
+    t = np.arange(4000) * H
+    q = np.stack([np.full_like(t, 0.3), 0.5 * np.sin(2 * math.pi * t)], -1)
+    dq = np.stack([0 * t, math.pi * np.cos(2 * math.pi * t)], -1)
+    ddq = np.stack([0 * t, -2 * math.pi**2 * np.sin(2 * math.pi * t)], -1)
+    tau = A.torque(q, dq, ddq)
+    with pytest.raises(PelicanError, match=r"condition number is .* least excited direction"):
+        I.identify(t, q, tau, period=1.0)
+
+
+def test_options_are_keyword_only():
+    t, q, dq, tau = exact(1)
+    with pytest.raises(TypeError):
+        I.identify(t, q, tau, dq, "energy")
+
+
+# --- bad input -----------------------------------------------------------------------------------
+
+
+def test_bad_input_raises_pelican_error():
+    t, q, dq, tau = exact(1)
+    cases = [
+        ((t[:, None], q, tau), {}, "t must be a 1-D array"),
+        ((t[:1], q[:1], tau[:1]), {}, "at least 2 samples"),
+        ((t, q[:, :1], tau), {}, r"q must have shape \(N, 2\)"),
+        ((t, q, tau[:-1]), {}, r"tau must have shape \(N, 2\) = \(4000, 2\)"),
+        ((t, q, tau, dq[:10]), {}, r"dq must have shape"),
+        ((t, q, np.where(tau == tau[5, 1], np.nan, tau)), {}, "tau contains NaN or inf"),
+        ((t, q.tolist(), [["a", "b"]] * len(t)), {}, "tau must hold real numbers"),
+        ((np.r_[t[:-1], t[-1] + 1.0], q, tau), {}, "uniformly spaced"),
+        ((t[::-1], q, tau), {}, "uniformly spaced and increasing"),
+        ((t[:30], q[:30], tau[:30]), {}, "too few samples"),
+        ((t[:30], q[:30], tau[:30]), {"form": "energy", "smoothing": 0.005}, "too few samples"),
+        ((t, q, tau), {"form": "power"}, "form must be one of"),
+        ((t, q, tau), {"period": 3.0}, "whole periods"),
+        ((t, q, tau), {"period": -1.0}, "period must be a number > 0"),
+        ((t, q, tau), {"period": 4.0, "harmonics": 5000}, "harmonics must be <"),
+        ((t, q, tau), {"period": 4.0, "harmonics": 0}, "harmonics must be an integer >= 1"),
+        ((t, q, tau), {"smoothing": 0.0}, "smoothing must be a number > 0"),
+        ((t, q, tau), {"form": "energy", "interval": -0.1}, "interval must be a number > 0"),
+        ((t, q, tau), {"form": "energy", "interval": "long"}, "interval must hold real numbers"),
+    ]
+    for args, kw, match in cases:
+        with pytest.raises(PelicanError, match=match):
+            I.identify(*args, **kw)

@@ -1,0 +1,82 @@
+"""Records of sampled motion and the simulated excitation experiment (identification.records)."""
+
+import json
+import math
+
+import numpy as np
+import pytest
+
+from pelican_pin import PELICAN, PelicanError
+from pelican_pin import identification as I
+
+SIGMA = (0.5, 0.05)
+QUANTUM = 2 * math.pi / 2**14
+
+
+@pytest.fixture(scope="module")
+def clean():
+    """2 periods of the simulated experiment, before the sensors (σ = 0, exact q)."""
+    return I.simulate_excitation(periods=2, sigma=(0.0, 0.0), quantum=0.0)
+
+
+def test_the_simulated_record(clean):
+    per = round(I.EXCITATION.period / 1e-3)
+    assert clean.t.shape == (2 * per,) and clean.q.shape == clean.tau.shape == (2 * per, 2)
+    assert clean.dq is None
+    np.testing.assert_allclose(np.diff(clean.t), 1e-3, rtol=1e-9)
+    assert clean.meta["params"] == PELICAN.as_dict()
+    assert clean.meta["period"] == I.EXCITATION.period
+    assert clean.meta["saturated"] is False
+    assert clean.meta["sigma"] == [0.0, 0.0] and clean.meta["quantum"] == 0.0
+
+
+def test_noise_is_seeded_and_quantises_q(clean):
+    a = clean.with_noise(sigma=SIGMA, quantum=QUANTUM, seed=1)
+    b = clean.with_noise(sigma=SIGMA, quantum=QUANTUM, seed=1)
+    np.testing.assert_array_equal(a.tau, b.tau)
+    assert not np.array_equal(a.tau, clean.with_noise(seed=2).tau)
+    np.testing.assert_allclose(a.q / QUANTUM, np.round(a.q / QUANTUM), atol=1e-9)
+    assert np.abs(a.q - clean.q).max() <= QUANTUM / 2 + 1e-15
+    np.testing.assert_allclose((a.tau - clean.tau).std(axis=0), SIGMA, rtol=0.1)
+    exact = clean.with_noise(sigma=(0.0, 0.0), quantum=0.0)
+    np.testing.assert_array_equal(exact.q, clean.q)
+    np.testing.assert_array_equal(exact.tau, clean.tau)
+
+
+def test_records_round_trip(tmp_path, clean):
+    rec = clean.with_noise(sigma=SIGMA, quantum=QUANTUM, seed=1)
+    path = rec.save_npz(tmp_path / "run.npz")
+    back = I.Record.load_npz(path)
+    for name in ("t", "q", "tau"):
+        np.testing.assert_array_equal(getattr(back, name), getattr(rec, name))
+    assert back.dq is None
+    assert back.meta == json.loads(json.dumps(rec.meta))
+    with_dq = I.Record(rec.t, rec.q, rec.tau, rec.q * 0.0).save_npz(tmp_path / "dq.npz")
+    assert I.Record.load_npz(with_dq).dq.shape == rec.q.shape
+
+
+def test_bad_records(tmp_path):
+    bad = tmp_path / "bad.npz"
+    np.savez(bad, t=np.arange(3.0))
+    with pytest.raises(PelicanError, match=r"lacks the arrays \['q', 'tau'\]"):
+        I.Record.load_npz(bad)
+    with pytest.raises(PelicanError, match="cannot read"):
+        I.Record.load_npz(tmp_path / "missing.npz")
+    rec = I.Record(np.arange(3.0), np.zeros((3, 2)), np.zeros((3, 2)))
+    with pytest.raises(PelicanError, match="does not exist"):
+        rec.save_npz(tmp_path / "missing" / "r.npz")
+
+
+def test_bad_noise_and_runs(clean):
+    with pytest.raises(PelicanError, match="sigma must be two standard deviations"):
+        clean.with_noise(sigma=(1.0,), quantum=QUANTUM)
+    with pytest.raises(PelicanError, match="quantum must be a resolution"):
+        clean.with_noise(sigma=SIGMA, quantum=-1.0)
+    with pytest.raises(PelicanError, match="seed must be an integer"):
+        clean.with_noise(sigma=SIGMA, quantum=QUANTUM, seed=-2)
+    with pytest.raises(PelicanError, match="periods must be an integer >= 1"):
+        I.simulate_excitation(periods=0)
+    with pytest.raises(PelicanError, match="dt must divide the period"):
+        I.simulate_excitation(periods=1, dt=0.0007)
+    with pytest.raises(PelicanError, match="params must be a PelicanParams"):
+        I.simulate_excitation(periods=1, params="table 5.1")

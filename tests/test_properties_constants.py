@@ -1,0 +1,223 @@
+"""Table 5.2, the tight bounds and their numerical search (pelican_pin.properties.constants)."""
+
+import math
+
+import numpy as np
+import pytest
+
+import book
+from pelican_pin import PELICAN, AnalyticFace, PelicanError, PelicanParams
+from pelican_pin import properties as P
+from pelican_pin.properties import constants as PC
+
+# m2 l1 lc2, the factor of every Coriolis term, from the book's Table 5.1 (hand-computed here).
+B = book.M2 * book.L1 * book.LC2
+NAMES = ("lambda_max", "lambda_min", "kM", "kC1", "kC2", "kg")
+
+
+@pytest.fixture(scope="module")
+def pin_face(model):
+    from pelican_pin.pin_face import PinocchioFace
+
+    return PinocchioFace(model)
+
+
+# --- Table 5.2 ------------------------------------------------------------------------------------
+
+
+def test_table_5_2_to_the_printed_digits():
+    k = P.bounds()
+    # The book prints four decimals for the inertia-like constants: they round exactly.
+    assert round(k.lambda_max, 4) == book.LAMBDA_MAX_M == 0.7193
+    assert round(k.kM, 4) == book.K_M == 0.0974
+    assert round(k.kC1, 4) == book.K_C1 == 0.0487
+    assert round(k.kC2, 4) == book.K_C2 == 0.0974
+    # kg: the formula gives 23.9348, which rounds to 23.93; the book prints 23.94 (it rounded
+    # 23.935). Within one unit of the printed last digit, not within half of one.
+    assert k.kg == pytest.approx(23.9348023434, rel=1e-10)
+    assert round(k.kg, 2) == 23.93
+    assert abs(k.kg - book.K_G) < 0.01
+
+
+def test_book_table_as_printed():
+    printed = {
+        "lambda_max": (book.LAMBDA_MAX_M, "kg m²", 4),
+        "kM": (book.K_M, "kg m²", 4),
+        "kC1": (book.K_C1, "kg m²", 4),
+        "kC2": (book.K_C2, "kg m²", 4),
+        "kg": (book.K_G, "kg m²/s²", 2),
+    }
+    assert {k: tuple(v) for k, v in P.BOOK_TABLE_5_2.items()} == printed
+    assert P.BOOK_TABLE_5_2["kg"].decimals == 2
+
+
+def test_table_5_2_written_out_and_from_the_formulas():
+    k = P.bounds()
+    written = {
+        "lambda_max": 0.71931,
+        "kM": 0.097446,
+        "kC1": 0.048723,
+        "kC2": 0.097446,
+        "kg": 23.935,
+    }
+    for name, value in written.items():
+        assert getattr(k, name) == pytest.approx(value, rel=2e-5), name  # 5 significant figures
+    n = 2
+    lam = n * (
+        book.M1 * book.LC1**2
+        + book.M2 * (book.L1**2 + book.LC2**2 + 2 * book.L1 * book.LC2)
+        + book.I1
+        + book.I2
+    )
+    kg = n * (book.M1 * book.LC1 + book.M2 * book.L1 + book.M2 * book.LC2) * book.G
+    assert k.lambda_max == pytest.approx(lam, rel=1e-14)
+    assert k.kM == pytest.approx(n**2 * 2 * B, rel=1e-14)
+    assert k.kC1 == pytest.approx(n**2 * B, rel=1e-14)
+    assert k.kC2 == pytest.approx(n**3 * B, rel=1e-14)
+    assert k.kg == pytest.approx(kg, rel=1e-14)
+
+
+def test_bounds_other_parameter_sets_by_hand():
+    # Uniform unit rods: l = 1, lc = 0.5, m = 1, I = 1/12, g = 10; m2 l1 lc2 = 0.5.
+    rods = PelicanParams(l1=1, l2=1, lc1=0.5, lc2=0.5, m1=1, m2=1, I1=1 / 12, I2=1 / 12, g=10)
+    # max M11 = 0.25 + (1 + 0.25 + 1) + 1/6 = 8/3
+    k = P.bounds(params=rods)
+    assert k.lambda_max == pytest.approx(16 / 3, rel=1e-14)
+    assert (k.kM, k.kC1, k.kC2) == pytest.approx((4.0, 2.0, 4.0), rel=1e-14)
+    assert k.kg == pytest.approx(40.0, rel=1e-14)  # 2 (0.5 + 1 + 0.5) 10
+    k3 = P.bounds(params=rods, n=3)
+    assert k3.lambda_max == pytest.approx(8.0, rel=1e-14)
+    assert (k3.kM, k3.kC1, k3.kC2, k3.kg) == pytest.approx((9.0, 4.5, 13.5, 60.0), rel=1e-14)
+    # Another arm: m2 l1 lc2 = 2 · 0.5 · 0.1 = 0.1; max M11 = 0.12 + 2 (0.25 + 0.01 + 0.1) + 0.07.
+    other = PelicanParams(l1=0.5, l2=0.4, lc1=0.2, lc2=0.1, m1=3, m2=2, I1=0.05, I2=0.02, g=9.81)
+    k = P.bounds(params=other)
+    assert k.lambda_max == pytest.approx(1.82, rel=1e-14)
+    assert (k.kM, k.kC1, k.kC2) == pytest.approx((0.8, 0.4, 0.8), rel=1e-14)
+    assert k.kg == pytest.approx(2 * (0.6 + 1.0 + 0.2) * 9.81, rel=1e-14)
+
+
+def test_none_means_the_book_arm():
+    assert P.bounds(params=None) == P.bounds(params=PELICAN)
+    assert P.tight_bounds(params=None) == P.tight_bounds(params=PELICAN)
+
+
+def test_results_are_frozen():
+    k = P.bounds()
+    with pytest.raises(AttributeError):
+        k.kM = 1.0
+    with pytest.raises(AttributeError):
+        P.tight_bounds().lambda_min = 1.0
+    assert set(P.tight_bounds().as_dict()) == set(NAMES)
+    assert PC.NAMES == NAMES
+
+
+def test_options_are_keyword_only():
+    with pytest.raises(TypeError):
+        P.bounds(PELICAN)
+    with pytest.raises(TypeError):
+        P.tight_bounds(PELICAN)
+    with pytest.raises(TypeError):
+        P.search_bounds(PELICAN)
+
+
+# --- tight constants --------------------------------------------------------------------------------
+
+
+def test_tight_inertia_eigenvalues_against_a_dense_eigvalsh_scan():
+    t = P.tight_bounds()
+    assert t.lambda_max == pytest.approx(0.3614, abs=5e-5)  # PELICAN.md
+    assert t.lambda_min == pytest.approx(0.0109, abs=5e-5)
+    q2 = np.linspace(-math.pi, math.pi, 200_001)
+    eig = np.linalg.eigvalsh(AnalyticFace().inertia(np.stack([np.zeros_like(q2), q2], -1)))
+    # The grid contains q2 = 0, the extremum: both must agree to rounding.
+    assert eig[:, 1].max() == pytest.approx(t.lambda_max, rel=1e-13)
+    assert eig[:, 0].min() == pytest.approx(t.lambda_min, rel=1e-11)
+    assert eig[:, 1].max() <= t.lambda_max * (1 + 1e-13)
+    assert eig[:, 0].min() >= t.lambda_min * (1 - 1e-11)
+
+
+def test_tight_closed_forms_written_out():
+    t = P.tight_bounds()
+    assert t.kM == pytest.approx((1 + math.sqrt(2)) * B, rel=1e-14)
+    # σ* = max over unit z of ‖(-2 z1 z2 - z2², z1²)‖, brute force on a fine circle.
+    th = np.linspace(0, math.pi, 2_000_001)
+    z1, z2 = np.cos(th), np.sin(th)
+    sigma = np.hypot(2 * z1 * z2 + z2**2, z1**2).max()
+    assert sigma == pytest.approx(1.6444905289849, rel=1e-12)
+    assert t.kC1 == pytest.approx(sigma * B, rel=1e-12)
+    assert t.kC2 == t.kC1
+    alpha = (book.M1 * book.LC1 + book.M2 * book.L1) * book.G
+    beta = book.M2 * book.LC2 * book.G
+    assert t.kg == pytest.approx((alpha + 2 * beta + math.hypot(alpha, 2 * beta)) / 2, rel=1e-14)
+    assert t.kg == pytest.approx(11.9857, abs=1e-4)
+
+
+@pytest.mark.parametrize(
+    "params",
+    [PELICAN, PelicanParams(l1=0.5, l2=0.4, lc1=0.2, lc2=0.1, m1=3, m2=2, I1=0.05, I2=0.02)],
+    ids=["table-5.1", "other-arm"],
+)
+def test_tight_closed_form_equals_the_numerical_search(params):
+    exact = P.tight_bounds(params=params)
+    found = P.search_bounds(params=params)
+    for name in NAMES:
+        # The search's finite differences are accurate to ~1e-10 relative (stated: 1e-9).
+        assert getattr(found, name) == pytest.approx(getattr(exact, name), rel=1e-9), name
+
+
+def test_tight_search_on_the_pinocchio_face(pin_face):
+    exact = P.tight_bounds()
+    found = P.search_bounds(face=pin_face, grid=33)  # a coarse grid: the refinement does the rest
+    for name in NAMES:
+        assert getattr(found, name) == pytest.approx(getattr(exact, name), rel=1e-8), name
+
+
+def test_tight_constants_are_attained():
+    t = P.tight_bounds()
+    delta = 1e-4
+    for name, args in P.attaining_pairs(delta=delta).items():
+        r = P.inequality_ratios(t, **args)[name]
+        # 1 - δ²/6 ≈ 1 - 1.7e-9 for the suprema approached as y → x, 1 for the maxima.
+        assert 1 - 2e-9 <= r <= 1 + 1e-12, (name, r)
+
+
+def test_lowering_any_tight_constant_breaks_its_inequality():
+    t = P.tight_bounds()
+    for name in ("lambda_max", "kM", "kC1", "kC2", "kg"):
+        lower = P.TightBounds(**{**t.as_dict(), name: getattr(t, name) * (1 - 1e-6)})
+        res = P.check_bounds(samples=20_000, seed=3, constants=lower)
+        assert getattr(res, name) > 1 + 5e-7, name
+    higher = P.TightBounds(**{**t.as_dict(), "lambda_min": t.lambda_min * (1 + 1e-6)})
+    assert P.check_bounds(samples=20_000, seed=3, constants=higher).lambda_min > 1 + 5e-7
+
+
+# --- bad input --------------------------------------------------------------------------------------
+
+
+@pytest.mark.parametrize(
+    "call",
+    [
+        lambda: P.bounds(n=0),
+        lambda: P.bounds(n=2.5),
+        lambda: P.bounds(n=True),
+        lambda: P.bounds(params={"l1": 1}),
+        lambda: P.tight_bounds(params="PELICAN"),
+        lambda: P.attaining_pairs(delta=0),
+        lambda: P.attaining_pairs(delta=0.2),
+        lambda: P.attaining_pairs(params=1.0),
+        lambda: P.search_bounds(grid=4),
+        lambda: P.search_bounds(face="urdf"),
+    ],
+)
+def test_bad_input_raises_pelican_error(call):
+    with pytest.raises(PelicanError):
+        call()
+
+
+def test_error_messages_name_the_argument():
+    with pytest.raises(PelicanError, match=r"n \(number of joints in the Table 4.1 formulas\)"):
+        P.bounds(n=0)
+    with pytest.raises(PelicanError, match=r"grid \(points per searched axis\) must be"):
+        P.search_bounds(grid=4)
+    with pytest.raises(PelicanError, match=r"delta must be a number in \(0, 0.1\]"):
+        P.attaining_pairs(delta=1.0)

@@ -1,0 +1,155 @@
+"""The Chapter 4 inequalities on seeded random pairs (pelican_pin.properties.sampling)."""
+
+import math
+
+import numpy as np
+import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
+
+from pelican_pin import PELICAN, PelicanError, PelicanParams
+from pelican_pin import properties as P
+
+NAMES = ("lambda_max", "lambda_min", "kM", "kC1", "kC2", "kg")
+
+
+@pytest.fixture(scope="module")
+def pin_face(model):
+    from pelican_pin.pin_face import PinocchioFace
+
+    return PinocchioFace(model)
+
+
+@pytest.mark.parametrize("which", ["book", "tight"])
+def test_check_bounds_100k_pairs(which):
+    res = P.check_bounds(samples=100_000, seed=11, constants=which)
+    assert res.samples == 100_000
+    ratios = {k: v for k, v in res.ratios().items() if v is not None}
+    assert all(r <= 1 + P.RATIO_TOLERANCE for r in ratios.values()), ratios
+    if which == "tight":
+        assert set(ratios) == set(NAMES)
+        assert min(ratios.values()) >= 1 - 1e-6, ratios  # the tight constants are approached
+    else:
+        assert res.lambda_min is None
+        # How conservative the book is (tight / book): λ 0.502, kM 0.302, kC1 0.411, kg 0.501.
+        assert max(ratios.values()) < 0.52, ratios
+        assert res.kM == pytest.approx(0.3018, abs=1e-3)
+    assert res.ok
+
+
+def test_inequalities_on_independent_uniform_pairs(rng):
+    # Pairs drawn here, not by check_bounds: 200k uniform states, Gaussian vectors at random
+    # scales, a third of them with y, v close to x, z. Every ratio stays <= 1 for both sets.
+    n = 200_000
+    x = rng.uniform(-2 * math.pi, 2 * math.pi, (n, 2))
+    y = rng.uniform(-2 * math.pi, 2 * math.pi, (n, 2))
+    near = slice(0, n // 3)
+    y[near] = x[near] + 1e-3 * rng.standard_normal((n // 3, 2))
+    z, v, w = (rng.standard_normal((n, 2)) * 10 ** rng.uniform(-2, 2, (n, 1)) for _ in range(3))
+    v[near] = z[near] * (1 + 1e-3 * rng.standard_normal((n // 3, 1)))
+    for k in (P.bounds(), P.tight_bounds()):
+        for name, r in P.inequality_ratios(k, x, y, z, v, w).items():
+            assert r.shape == (n,)
+            assert r.max() <= 1 + 1e-9, (type(k).__name__, name, r.max())
+
+
+def test_check_bounds_is_seeded_and_reports_the_worst_pair():
+    a = P.check_bounds(samples=5000, seed=5, constants="tight")
+    b = P.check_bounds(samples=5000, seed=5, constants="tight")
+    c = P.check_bounds(samples=5000, seed=6, constants="tight")
+    assert a.ratios() == b.ratios()
+    assert a.ratios() != c.ratios()
+    for name in NAMES:
+        pair = a.worst_pairs[name]
+        assert P.inequality_ratios(a.constants, **pair)[name] == pytest.approx(getattr(a, name))
+
+
+def test_check_bounds_many_is_check_bounds_on_the_same_pairs():
+    book_k, tight = P.check_bounds_many(["book", "tight"], samples=3000, seed=4)
+    assert book_k.ratios() == P.check_bounds(samples=3000, seed=4, constants="book").ratios()
+    assert tight.ratios() == P.check_bounds(samples=3000, seed=4, constants="tight").ratios()
+    assert book_k.constants == P.bounds() and tight.constants == P.tight_bounds()
+    assert P.check_bounds_many([], samples=10) == []
+
+
+def test_check_bounds_on_the_pinocchio_face(pin_face):
+    res = P.check_bounds(samples=3000, seed=2, constants="tight", face=pin_face)
+    assert res.ok
+    assert res.worst >= 1 - 1e-6
+
+
+def test_check_bounds_faces_by_name_and_by_params():
+    other = PELICAN.replace(m2=2 * PELICAN.m2)
+    by_params = P.check_bounds(samples=2000, seed=1, constants="tight", params=other)
+    by_face = P.check_bounds(
+        samples=2000, seed=1, constants=P.tight_bounds(params=other), params=other, face=other
+    )
+    assert by_params.ratios() == by_face.ratios()
+    named = P.check_bounds(samples=2000, seed=1, constants="tight", face="analytic")
+    assert named.ratios() == P.check_bounds(samples=2000, seed=1, constants="tight").ratios()
+
+
+settings_small = settings(max_examples=25, deadline=None)
+positive = st.floats(0.05, 5.0)
+
+
+@st.composite
+def arms(draw):
+    l1, l2 = draw(positive), draw(positive)
+    return PelicanParams(
+        l1=l1,
+        l2=l2,
+        lc1=l1 * draw(st.floats(0.05, 1.0)),
+        lc2=l2 * draw(st.floats(0.05, 1.0)),
+        m1=draw(positive),
+        m2=draw(positive),
+        I1=draw(st.floats(1e-3, 1.0)),
+        I2=draw(st.floats(1e-3, 1.0)),
+        # no gravity, or a physical one (subnormal g only tests float underflow)
+        g=draw(st.one_of(st.just(0.0), st.floats(0.1, 20.0))),
+    )
+
+
+@settings_small
+@given(arms())
+def test_tight_bounds_hold_and_the_book_dominates_for_any_arm(params):
+    book_k, tight = P.bounds(params=params), P.tight_bounds(params=params)
+    for name in ("lambda_max", "kM", "kC1", "kC2", "kg"):
+        assert getattr(tight, name) <= getattr(book_k, name) * (1 + 1e-12), name
+    assert 0 < tight.lambda_min <= tight.lambda_max
+    res = P.check_bounds(samples=4000, seed=1, constants=tight, params=params)
+    assert res.ok, res.ratios()
+    res = P.check_bounds(samples=4000, seed=1, constants=book_k, params=params)
+    assert res.ok, res.ratios()
+
+
+# --- bad input --------------------------------------------------------------------------------------
+
+
+@pytest.mark.parametrize(
+    "call",
+    [
+        lambda: P.check_bounds(samples=0),
+        lambda: P.check_bounds(samples=True),
+        lambda: P.check_bounds(seed=-1),
+        lambda: P.check_bounds(constants="loose"),
+        lambda: P.check_bounds(params="PELICAN"),
+        lambda: P.check_bounds(samples=10, face=object()),
+        lambda: P.check_bounds_many("book", samples=10),
+        lambda: P.check_bounds_many(None, samples=10),
+        lambda: P.inequality_ratios(
+            P.bounds(), np.zeros(2), np.zeros(2), np.zeros(2), np.zeros(2), np.zeros(3)
+        ),
+        lambda: P.inequality_ratios({"kM": 1}, *([np.zeros(2)] * 5)),
+    ],
+)
+def test_bad_input_raises_pelican_error(call):
+    with pytest.raises(PelicanError):
+        call()
+
+
+def test_options_are_keyword_only():
+    with pytest.raises(TypeError):
+        P.check_bounds(1000)
+    with pytest.raises(TypeError):
+        P.inequality_ratios(P.bounds(), *([np.zeros(2)] * 5), PELICAN)

@@ -1,0 +1,125 @@
+"""The command ``pelican-pin simulate`` (pelican_pin.cli.sim): output, files, checks first."""
+
+import sys
+
+import numpy as np
+import pytest
+
+from pelican_pin import sim
+from pelican_pin.cli import main
+
+
+def test_cli_unknown_controller(capsys):
+    assert main(["simulate", "--controller", "lqr"]) == 2
+    err = capsys.readouterr().err
+    assert "unknown controller 'lqr'" in err and "computed-torque" in err and "pd-gravity" in err
+
+
+def test_cli_bad_gain(capsys):
+    assert main(["simulate", "--controller", "pd", "--kp", "1", "2", "3"]) == 2
+    assert "--kp takes 1 or 2 numbers" in capsys.readouterr().err
+    assert main(["simulate", "--controller", "pd", "--kp", "-1"]) == 2
+    assert "kp must be positive definite" in capsys.readouterr().err
+    assert main(["simulate", "--dt", "0"]) == 2
+
+
+def test_cli_run_writes_npz_and_plot(tmp_path, capsys):
+    out, fig = tmp_path / "run.npz", tmp_path / "run.png"
+    code = main(
+        ["simulate", "--controller", "computed-torque", "--reference", "--t-final", "0.5",
+         "--q0", "0.1", "0", "--out", str(out), "--plot", str(fig)]
+    )  # fmt: skip
+    assert code == 0
+    text = capsys.readouterr().out
+    assert "ComputedTorque" in text and "never reached" in text
+    res = sim.SimResult.load_npz(out)
+    assert res.q.shape == (501, 2) and np.abs(res.error[-1]).max() < 1e-2
+    assert fig.stat().st_size > 10_000 and fig.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
+
+
+def test_cli_regulator_default_set_point_and_saturation(capsys):
+    code = main(
+        ["simulate", "--controller", "pd-gravity", "--qd", "1.5", "1.0", "--t-final", "0.2"]
+    )
+    assert code == 0
+    assert "clipped" in capsys.readouterr().out
+
+
+def test_cli_too_large_step_says_diverged(capsys):
+    assert main(["simulate", "--controller", "pd", "--dt", "0.2"]) == 2
+    err = capsys.readouterr().err
+    assert err.startswith("pelican-pin simulate: error: the simulation diverged at t = ")
+    assert "use a smaller dt" in err and "--dt" in err
+
+
+def test_cli_control_period(capsys, tmp_path):
+    out = tmp_path / "run.npz"
+    code = main(["simulate", "--t-final", "0.1", "--control-period", "0.005", "--out", str(out)])
+    assert code == 0
+    assert "control: sample and hold every 0.005 s (5 steps)" in capsys.readouterr().out
+    assert sim.SimResult.load_npz(out).meta["control_period"] == pytest.approx(5e-3)
+    assert main(["simulate", "--t-final", "0.1"]) == 0
+    assert "control: continuous" in capsys.readouterr().out
+    assert main(["simulate", "--t-final", "0.1", "--control-period", "0.0015"]) == 2
+    assert "whole number of steps" in capsys.readouterr().err
+
+
+# --- outputs and extras are checked before the simulation -------------------------------------------
+
+
+def no_simulation(*args, **kwargs):
+    raise AssertionError("the simulation ran before the outputs were checked")
+
+
+def test_cli_plot_without_matplotlib_fails_before_simulating(monkeypatch, tmp_path, capsys):
+    monkeypatch.setitem(sys.modules, "matplotlib", None)  # as if not installed
+    monkeypatch.setattr(sim, "simulate", no_simulation)
+    fig = tmp_path / "run.png"
+    assert main(["simulate", "--t-final", "20", "--plot", str(fig)]) == 2
+    err = capsys.readouterr().err
+    assert "needs matplotlib" in err and "pip install 'pelican-pin[plot]'" in err
+    assert not fig.exists()
+
+
+@pytest.mark.parametrize("option", ["--out", "--plot"])
+def test_cli_outputs_into_a_missing_folder_fail_before_simulating(
+    monkeypatch, tmp_path, capsys, option
+):
+    monkeypatch.setattr(sim, "simulate", no_simulation)
+    name = "run.npz" if option == "--out" else "run.png"
+    assert main(["simulate", option, str(tmp_path / "missing" / name)]) == 2
+    err = capsys.readouterr().err
+    assert "does not exist" in err and "missing" in err
+
+
+def test_cli_plot_suffix_is_checked_before_simulating(monkeypatch, tmp_path, capsys):
+    monkeypatch.setattr(sim, "simulate", no_simulation)
+    assert main(["simulate", "--plot", str(tmp_path / "run.bmp")]) == 2
+    assert "must end in one of .png, .pdf, .svg" in capsys.readouterr().err
+
+
+def test_cli_simulate_params(capsys):
+    assert main(["simulate", "--t-final", "0.05", "--params", "m2=3.0"]) == 0
+    assert "arm: Table 5.1 with m2 = 3" in capsys.readouterr().out
+    assert main(["simulate", "--t-final", "0.05", "--params", "mass=3.0"]) == 2
+    assert "unknown parameter 'mass'" in capsys.readouterr().err
+
+
+def test_cli_face_and_no_saturate(capsys):
+    argv = ["simulate", "--t-final", "0.05", "--qd", "1.5", "1.0", "--face", "pinocchio"]
+    assert main([*argv, "--no-saturate"]) == 0
+    out = capsys.readouterr().out
+    assert "(rk4, pinocchio face)" in out and "exceeded (not clipped)" in out
+    assert main([*argv, "--saturate"]) == 0
+    assert "torque clipped" in capsys.readouterr().out
+    assert main(["simulate", "--t-final", "0.05", "--face", "mujoco"]) == 2
+    assert "face must be 'analytic' or 'pinocchio'" in capsys.readouterr().err
+
+
+def test_cli_help_names_the_options_like_simulate(capsys):
+    with pytest.raises(SystemExit):
+        main(["simulate", "--help"])
+    text = capsys.readouterr().out
+    for option in ("--t-final", "--dt", "--method", "--face", "--control-period", "--params"):
+        assert option in text
+    assert "--no-saturate" in text and "--backend" not in text

@@ -1,0 +1,95 @@
+"""The compiled passes of large analytic RK4 runs (pelican_pin.sim.fused, pelican_pin._rk4).
+
+``sim.FUSE_AT`` is the threshold in state-steps: 0 sends every RK4 run on the analytic face
+through the compiled passes, 10**12 none. Both paths must give the same numbers.
+"""
+
+import numpy as np
+import pytest
+
+from pelican_pin import PelicanError, sim
+from pelican_pin.control import PD, PID, ComputedTorque, PDDesiredGravity, PDGravity, PDPlus
+
+FUSED_CONTROLLERS = [
+    pytest.param(PD(30.0, [7.0, 3.0], [0.3, 0.1]), True, id="pd"),
+    pytest.param(PDGravity(30.0, [7.0, 3.0], [0.3, 0.1]), True, id="pd-gravity"),
+    pytest.param(PDDesiredGravity(30.0, [7.0, 3.0], [0.3, 0.1]), True, id="pd-desired-gravity"),
+    pytest.param(PID(30.0, [7.0, 3.0], 5.0, [0.3, 0.1]), True, id="pid"),
+    pytest.param(PDPlus(100.0, 20.0), False, id="pd-plus"),
+    pytest.param(ComputedTorque(100.0, 20.0), False, id="computed-torque"),
+    pytest.param(
+        PDGravity([[30.0, 2.0], [2.0, 30.0]], [7.0, 3.0], [0.3, 0.1]), False, id="coupled"
+    ),
+    pytest.param(lambda t, q, dq: -5.0 * dq, True, id="a-plain-callable"),
+    pytest.param(
+        PDGravity(30.0, [7.0, 3.0], np.array([[0.3, 0.1], [0.2, -0.1], [0.0, 0.5]])),
+        True,
+        id="one-set-point-per-run",
+    ),
+]
+
+
+@pytest.mark.parametrize(("ctrl", "bitwise"), FUSED_CONTROLLERS)
+def test_compiled_passes_give_the_numbers_of_the_numpy_step(ctrl, bitwise, monkeypatch):
+    """Large runs evaluate the controller's law (laws.py) and the dynamics in compiled passes;
+    a plain callable runs in Python between them. The same arithmetic in the same order: equal
+    bits for the PD family, a few ulps where the law sums M q̈d + C q̇ + g in another order than
+    the numpy controller (matrix products)."""
+    rng = np.random.default_rng(4)
+    q0, dq0 = rng.uniform(-1, 1, (3, 2)), rng.uniform(-1, 1, (3, 2))
+    monkeypatch.setattr(sim, "FUSE_AT", 10**12)
+    want = sim.simulate(ctrl, q0, dq0, 0.5, dt=1e-3)
+    monkeypatch.setattr(sim, "FUSE_AT", 0)
+    got = sim.simulate(ctrl, q0, dq0, 0.5, dt=1e-3)
+    for name in ("q", "dq", "work", "tau_cmd", "tau"):
+        a, b = getattr(got, name), getattr(want, name)
+        if bitwise:
+            np.testing.assert_array_equal(a, b, err_msg=name)
+        else:  # rounding of a few ulps, grown by the closed loop over 500 steps
+            np.testing.assert_allclose(a, b, rtol=0, atol=1e-12, err_msg=name)
+    if want.z is not None:
+        np.testing.assert_array_equal(got.z, want.z)
+    same_saturation(got.saturation, want.saturation)
+
+
+def same_saturation(a, b):
+    assert (a.limits, a.applied, a.count) == (b.limits, b.applied, b.count)
+    np.testing.assert_array_equal(a.first_time, b.first_time)
+    np.testing.assert_array_equal(a.runs, b.runs)
+
+
+def test_compiled_passes_report_divergence_and_saturation(monkeypatch):
+    monkeypatch.setattr(sim, "FUSE_AT", 0)
+    with pytest.raises(PelicanError, match="the simulation diverged at t = "):
+        sim.simulate(PD(30.0, [7.0, 3.0], [0.3, 0.1]), [0.0, 0.0], [0.0, 0.0], 5.0, dt=0.2)
+    strong = PDGravity(3000.0, 50.0, [2.0, 1.0])  # asks for more than 150 / 15 N m at first
+    got = sim.simulate(strong, [0.0, 0.0], [0.0, 0.0], 0.2)
+    monkeypatch.setattr(sim, "FUSE_AT", 10**12)
+    want = sim.simulate(strong, [0.0, 0.0], [0.0, 0.0], 0.2)
+    assert got.saturation.count[0] > 0
+    same_saturation(got.saturation, want.saturation)
+    np.testing.assert_array_equal(got.tau, want.tau)
+    assert np.abs(got.tau[..., 0]).max() == 150.0
+
+
+def test_compiled_passes_with_sample_and_hold(monkeypatch):
+    ctrl = PDGravity(30.0, [7.0, 3.0], [0.3, 0.1])
+    monkeypatch.setattr(sim, "FUSE_AT", 0)
+    got = sim.simulate(ctrl, [0.0, 0.0], [0.0, 0.0], 0.3, control_period=5e-3)
+    monkeypatch.setattr(sim, "FUSE_AT", 10**12)
+    want = sim.simulate(ctrl, [0.0, 0.0], [0.0, 0.0], 0.3, control_period=5e-3)
+    np.testing.assert_array_equal(got.q, want.q)
+
+
+def test_the_pinocchio_face_and_euler_never_take_the_compiled_passes(monkeypatch):
+    """Only RK4 on the analytic face is fused: the others give their own numbers unchanged."""
+    ctrl = PDGravity(30.0, [7.0, 3.0], [0.3, 0.1])
+    runs = {}
+    for fuse in (0, 10**12):
+        monkeypatch.setattr(sim, "FUSE_AT", fuse)
+        runs[fuse] = [
+            sim.simulate(ctrl, [0.1, 0.0], [0.0, 0.0], 0.05, face="pinocchio").q,
+            sim.simulate(ctrl, [0.1, 0.0], [0.0, 0.0], 0.05, method="euler").q,
+        ]
+    for a, b in zip(runs[0], runs[10**12]):
+        np.testing.assert_array_equal(a, b)

@@ -1,0 +1,58 @@
+"""The closed loop's one right-hand side (pelican_pin.sim.rhs), which every integrator calls."""
+
+import math
+
+import numpy as np
+import pytest
+
+from pelican_pin import PELICAN_LIMITS, analytic
+from pelican_pin.analytic import AnalyticFace
+from pelican_pin.control import PID, PDGravity
+from pelican_pin.pin_face import PinocchioFace
+from pelican_pin.sim.rhs import NonFiniteError, RightHandSide, diverged
+
+QD = np.array([math.pi / 10, math.pi / 30])
+EFFORT = np.array(PELICAN_LIMITS.effort)
+
+
+def states(rng, n=50):
+    return rng.uniform(-math.pi, math.pi, (n, 2)), rng.uniform(-3.0, 3.0, (n, 2))
+
+
+def test_it_is_the_state_space_form_with_the_saturated_controller(rng):
+    """q̈ = M⁻¹(sat(u) - C q̇ - g), ż = q̃ for PID, and the power q̇ᵀ sat(u)."""
+    q, dq = states(rng)
+    z = rng.normal(size=q.shape)
+    ctrl = PID(300.0, 20.0, 50.0, QD)  # strong enough to saturate at some of these states
+    stage = RightHandSide(ctrl, AnalyticFace(), EFFORT)(0.3, q, dq, z)
+    u = ctrl(0.3, q, dq, z)
+    tau = np.clip(u, -EFFORT, EFFORT)
+    assert (tau != u).any()  # the limits bite somewhere
+    np.testing.assert_array_equal(stage.tau_cmd, u)
+    np.testing.assert_array_equal(stage.ddq, analytic.forward_dynamics(q, dq, tau))
+    np.testing.assert_array_equal(stage.dz, QD - q)
+    np.testing.assert_allclose(stage.power, np.einsum("ni,ni->n", dq, tau), rtol=1e-15)
+    free = RightHandSide(ctrl, AnalyticFace(), None)(0.3, q, dq, z)
+    np.testing.assert_array_equal(free.ddq, analytic.forward_dynamics(q, dq, u))
+
+
+def test_held_samples_replace_the_controller_and_faces_agree(rng, model):
+    q, dq = states(rng, 10)
+    ctrl = PDGravity(30.0, [7.0, 3.0], QD)
+    rhs = RightHandSide(ctrl, AnalyticFace(), EFFORT)
+    held = rhs.sample(0.0, q[:1], dq[:1], None)  # the torque of the first state, for all
+    stage = rhs(0.5, q, dq, None, held)
+    np.testing.assert_array_equal(stage.tau_cmd, held[0])
+    assert stage.dz is None
+    pin = RightHandSide(ctrl, PinocchioFace(model), EFFORT)(0.5, q, dq, None, held)
+    assert np.abs(pin.ddq - stage.ddq).max() < 1e-9
+
+
+def test_a_state_that_is_not_finite_raises_with_its_time():
+    rhs = RightHandSide(PDGravity(30.0, [7.0, 3.0], QD), AnalyticFace(), EFFORT)
+    with pytest.raises(NonFiniteError) as exc:
+        rhs(0.25, np.array([np.nan, 0.0]), np.zeros(2), None)
+    assert exc.value.args == (0.25,)
+    message = str(diverged(0.25, "rk4", 1e-3))
+    assert message.startswith("the simulation diverged at t = 0.25 s")
+    assert "smaller dt (e.g. 0.0001 s" in message

@@ -1,0 +1,20 @@
+"""LaTeX of the derived model (pelican_pin.symbolic.latex), as ``pelican-pin latex`` writes it."""
+
+import pytest
+
+from pelican_pin import PelicanError
+
+sp = pytest.importorskip("sympy")
+from pelican_pin import symbolic  # noqa: E402
+
+
+def test_latex():
+    text = symbolic.latex()
+    lines = text.splitlines()
+    assert [line.split(" = ")[0] for line in lines] == ["M(q)", r"C(q, \dot{q})", "g(q)"]
+    assert r"l_{c2}" in text and r"\cos{\left(q_{2} \right)}" in text and r"\dot{q}_{1}" in text
+    assert symbolic.latex("theta").startswith(r"\theta = ")
+    assert len(symbolic.latex(("tau", "C1", "C2", "Y", "dtau_dq", "K1", "U2")).splitlines()) == 7
+    assert symbolic.latex(symbolic.derive().M[1, 1]) == r"I_{2} + l_{c2}^{2} m_{2}"
+    with pytest.raises(PelicanError, match="unknown"):
+        symbolic.latex("Q")

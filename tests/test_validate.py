@@ -1,0 +1,108 @@
+"""The input checks every module shares: each accepts what it documents and rejects the rest
+with a PelicanError naming the argument and what is accepted."""
+
+import math
+
+import numpy as np
+import pytest
+
+from pelican_pin import PELICAN, PelicanError, PelicanParams
+from pelican_pin._validate import (
+    as_float_array,
+    as_vectors,
+    broadcast_vectors,
+    check_params,
+    count,
+    params_or_book,
+    positive,
+    positive_time,
+    tolerance,
+)
+
+
+def test_as_float_array_upcasts_and_rejects_non_numbers():
+    assert as_float_array("q", [1, 2]).dtype == np.float64
+    assert as_float_array("q", np.float32(0.5)).dtype == np.float64
+    for bad, what in (([True], "boolean"), ([1j], "complex"), (["a"], "string")):
+        with pytest.raises(PelicanError, match=f"q must hold real numbers.*{what}"):
+            as_float_array("q", bad)
+    with pytest.raises(PelicanError, match="q contains NaN or inf"):
+        as_float_array("q", [0.0, math.nan])
+    with pytest.raises(PelicanError, match="q must be a numeric array"):
+        as_float_array("q", [[1.0], [1.0, 2.0]])
+
+
+@pytest.mark.filterwarnings("ignore:overflow encountered")  # their sum overflows; numpy says so
+def test_huge_finite_entries_are_accepted():
+    np.testing.assert_array_equal(as_float_array("q", [1e308, 1e308]), [1e308, 1e308])
+
+
+def test_as_vectors_checks_the_last_axis():
+    assert as_vectors("q", [[0.0, 1.0]] * 3).shape == (3, 2)
+    assert as_vectors("x", [0.0] * 4, size=4).shape == (4,)
+    with pytest.raises(PelicanError, match=r"q must have shape \(\.\.\., 2\).*got shape \(3,\)"):
+        as_vectors("q", [0.0, 1.0, 2.0])
+    with pytest.raises(PelicanError, match=r"got shape \(\)"):
+        as_vectors("q", 1.0)
+
+
+def test_broadcast_vectors_broadcasts_batches_or_names_them():
+    q, x = broadcast_vectors({"q": np.zeros((3, 1, 2)), "x": np.zeros((4, 4))}, sizes={"x": 4})
+    assert q.shape == (3, 4, 2) and x.shape == (3, 4, 4)
+    with pytest.raises(PelicanError, match=r"batch shapes do not match: q \(3, 2\), dq \(4, 2\)"):
+        broadcast_vectors({"q": np.zeros((3, 2)), "dq": np.zeros((4, 2))})
+
+
+def test_count_accepts_integers_from_the_minimum():
+    assert count("samples", 1, 1) == 1 and count("seed", np.int64(0), 0) == 0
+    for bad in (0, -1, 1.0, True, "3", None):
+        with pytest.raises(PelicanError, match="samples must be an integer >= 1"):
+            count("samples", bad, 1)
+
+
+def test_positive_accepts_finite_numbers_above_zero():
+    assert positive("dt", 0.5) == 0.5 and positive("dt", 2) == 2.0
+    assert positive("dt", np.float32(0.25)) == 0.25
+    for bad in (0, 0.0, -1e-3, math.inf, math.nan, True, "1", None):
+        with pytest.raises(PelicanError, match=r"dt must be a finite number > 0 \(s\)"):
+            positive("dt", bad, " (s)")
+
+
+def test_positive_time_is_in_seconds():
+    assert positive_time("t_final", 1e-3) == 1e-3
+    with pytest.raises(PelicanError, match=r"t_final must be a number > 0 \(seconds\)"):
+        positive_time("t_final", 0.0)
+    with pytest.raises(PelicanError, match=r"t_final must be a number > 0"):
+        positive_time("t_final", [1.0, 2.0])
+
+
+def test_tolerance_accepts_zero_and_up():
+    assert tolerance(0) == 0.0 and tolerance(1e-9) == 1e-9 and tolerance(0.5) == 0.5
+    for bad in (-1e-12, math.inf, math.nan, False, "0"):
+        with pytest.raises(PelicanError, match="tol must be a finite number >= 0"):
+            tolerance(bad)
+    with pytest.raises(PelicanError, match="atol must be"):
+        tolerance(-1.0, "atol")
+
+
+def test_params_or_book_none_is_table_5_1():
+    assert params_or_book(None) is PELICAN
+    heavy = PelicanParams(m2=3.0)
+    assert params_or_book(heavy) is heavy
+    for bad in ({"m2": 3.0}, "PELICAN", 1.0):
+        with pytest.raises(PelicanError, match="params must be a PelicanParams"):
+            params_or_book(bad)
+    with pytest.raises(PelicanError, match="params must be a PelicanParams, got NoneType"):
+        check_params(None)
+
+
+def test_limits_or_book_none_is_the_shipped_urdfs():
+    from pelican_pin import PELICAN_LIMITS, JointLimits
+    from pelican_pin._validate import limits_or_book
+
+    assert limits_or_book(None) is PELICAN_LIMITS
+    assert PELICAN_LIMITS.effort == (150.0, 15.0)  # N m, the book's actuator limits (Sect. 5.1)
+    mine = JointLimits(effort=(10.0, 1.0))
+    assert limits_or_book(mine) is mine
+    with pytest.raises(PelicanError, match="limits must be a JointLimits, got dict"):
+        limits_or_book({"effort": (10.0, 1.0)})

@@ -1,0 +1,269 @@
+"""pelican_pin.cli.viz: ``pelican-pin view``, ``animate`` and ``picture``.
+
+Pages are decoded into meshcat's drawing commands; pictures use a stand-in for Chromium that
+keeps the page it was given (the real browser is test_browser.py's).
+"""
+
+from __future__ import annotations
+
+import os
+import queue
+import re
+import signal
+import subprocess
+import sys
+import threading
+import time
+import urllib.request
+
+import numpy as np
+import psutil
+import pytest
+import test_viz_support as support
+from test_viz_support import (
+    book_point,
+    camera_of,
+    commands,
+    last_transform,
+    listening_ports,
+    our_servers,
+    port_of,
+    tip_keys,
+    wait_gone,
+)
+
+import book
+from pelican_pin.cli import build_parser, main
+from pelican_pin.cli import viz as cli_viz
+from pelican_pin.viz import export, framing, screenshots
+
+# Fixtures of test_viz_support, active in this module (no_server_left: autouse)
+no_server_left = support.no_server_left
+
+
+@pytest.mark.parametrize("stop", [signal.SIGINT, signal.SIGTERM], ids=["ctrl-c", "kill"])
+def test_cli_view_prints_the_url_and_stops_its_server(stop):
+    proc = subprocess.Popen(
+        [sys.executable, "-m", "pelican_pin", "view", "--q", "0.5", "-0.5", "--frames"],
+        stdout=subprocess.PIPE,
+        stderr=subprocess.PIPE,
+        text=True,
+    )
+    lines: queue.Queue[str] = queue.Queue()
+    threading.Thread(target=lambda: [lines.put(x) for x in proc.stdout], daemon=True).start()
+    try:
+        url = None
+        deadline = time.monotonic() + 60
+        while url is None and time.monotonic() < deadline:
+            try:
+                line = lines.get(timeout=1)
+            except queue.Empty:
+                assert proc.poll() is None, proc.stderr.read()
+                continue
+            if line.startswith("meshcat viewer: "):
+                url = line.split(": ", 1)[1].strip()
+        assert url and url.startswith("http://127.0.0.1:")
+        servers = [
+            p
+            for p in psutil.Process(proc.pid).children()
+            if "_serve_loopback" in " ".join(p.cmdline())
+        ]
+        assert len(servers) == 1
+        with urllib.request.urlopen(url, timeout=10) as reply:
+            assert reply.status == 200
+        proc.send_signal(stop)
+        assert proc.wait(timeout=20) == 0
+        assert wait_gone(servers[0].pid, within=5)
+        assert port_of(url) not in listening_ports()
+    finally:
+        if proc.poll() is None:
+            proc.kill()
+            proc.wait()
+
+
+def test_cli_view_rejects_nan():
+    assert main(["view", "--q", "nan", "0"]) == 2
+
+
+def test_cli_animate_writes_the_reference_trajectory(tmp_path, capsys):
+    trajectory = pytest.importorskip("pelican_pin.trajectory")
+    out = tmp_path / "pelican.html"
+    assert main(["animate", "--out", str(out), "--t-final", "2", "--fps", "10"]) == 0
+    assert "wrote" in capsys.readouterr().out
+    cmds = commands(out.read_text(encoding="utf-8"))
+    (anim,) = [c for c in cmds if c["type"] == "set_animation"]
+    clip = {a["path"]: a["clip"] for a in anim["animations"]}["/meshcat/pelican/visuals/tip_0"]
+    keys = {tr["name"]: tr for tr in clip["tracks"]}[".position"]["keys"]
+    t = np.linspace(0.0, 2.0, 21)
+    qd = trajectory.reference(t)[0]
+    assert np.allclose([k["value"] for k in keys], book_point(qd, book.L1, book.L2), atol=1e-12)
+
+
+@pytest.mark.parametrize(
+    "argv",
+    [
+        ["animate", "--out", "x.html", "--fps", "0"],
+        ["animate", "--out", "x.html", "--t-final", "-1"],
+        ["animate", "--out", "x.html", "--t-final", "1e6"],
+        ["animate", "--out", os.path.join("no-such-folder", "x.html")],
+    ],
+)
+def test_cli_animate_rejects_bad_options(argv, tmp_path, monkeypatch):
+    monkeypatch.chdir(tmp_path)
+    pytest.importorskip("pelican_pin.trajectory")
+    assert main(argv) == 2
+    assert not (tmp_path / "x.html").exists()
+
+
+@pytest.fixture(scope="module")
+def saved_runs(tmp_path_factory) -> dict:
+    """A single and a batched closed-loop run (0.5 s), saved as by `simulate --out`."""
+    sim = pytest.importorskip("pelican_pin.sim")
+    from pelican_pin.control import PDGravity
+
+    folder = tmp_path_factory.mktemp("runs")
+    pd = PDGravity(kp=30.0, kv=[7.0, 3.0], qd=[0.5, 0.3])
+    one = sim.simulate(pd, q0=[0.0, 0.0], dq0=[0.0, 0.0], t_final=0.5)
+    two = sim.simulate(pd, q0=[[0.0, 0.0], [1.0, -0.5]], dq0=[0.0, 0.0], t_final=0.5)
+    one.save_npz(folder / "one.npz")
+    two.save_npz(folder / "two.npz")
+    return {"one": (folder / "one.npz", one), "two": (folder / "two.npz", two)}
+
+
+def test_cli_animate_plays_a_saved_simulation(saved_runs, tmp_path, capsys):
+    path, run = saved_runs["one"]
+    out = tmp_path / "run.html"
+    assert main(["animate", "--from", str(path), "--out", str(out), "--fps", "20"]) == 0
+    assert "wrote" in capsys.readouterr().out
+    cmds = commands(out.read_text(encoding="utf-8"))
+    times, tips = tip_keys(cmds)
+    t, q = np.asarray(run.t), np.asarray(run.q)
+    assert np.allclose(times, np.linspace(0.0, 0.5, 11), atol=1e-9)  # resampled at 20 fps
+    at = np.stack([np.interp(times, t, q[:, k]) for k in range(2)], -1)
+    assert np.allclose(tips, book_point(at, book.L1, book.L2), atol=1e-12)
+    (line,) = [
+        c for c in cmds if c["type"] == "set_object" and c["path"] == "/meshcat/pelican/path"
+    ]
+    buf = line["object"]["geometries"][0]["data"]["attributes"]["position"]
+    points = np.frombuffer(buf["array"].data, dtype=np.float32).reshape(-1, 3)
+    assert np.allclose(points, book_point(q, book.L1, book.L2), atol=1e-6)  # the path: every step
+
+
+def test_cli_animate_picks_one_run_of_a_batch(saved_runs, tmp_path, capsys):
+    path, run = saved_runs["two"]
+    out = tmp_path / "second.html"
+    assert main(["animate", "--from", str(path), "--out", str(out)]) == 2
+    assert "--run" in capsys.readouterr().err and not out.exists()
+    assert main(["animate", "--from", str(path), "--out", str(out), "--run", "2"]) == 2
+    assert main(["animate", "--from", str(path), "--out", str(out), "--run", "1"]) == 0
+    times, tips = tip_keys(commands(out.read_text(encoding="utf-8")))
+    t, q = np.asarray(run.t), np.asarray(run.q)[:, 1]
+    at = np.stack([np.interp(times, t, q[:, k]) for k in range(2)], -1)
+    assert np.allclose(tips, book_point(at, book.L1, book.L2), atol=1e-12)
+
+
+def _no_work(*args, **kwargs):
+    raise AssertionError("the work started before the output path was checked")
+
+
+@pytest.mark.parametrize(
+    "argv",
+    [
+        ["animate", "--from", "run.npz"],
+        ["animate", "--t-final", "2"],
+        ["picture", "--q", "0.5", "1.0"],
+        ["picture", "--reference", "--time", "1.2"],
+    ],
+    ids=["animate-from", "animate", "picture", "picture-time"],
+)
+def test_cli_output_into_a_missing_folder_fails_first(argv, tmp_path, monkeypatch, capsys):
+    for module, name in [
+        (export, "build_page"),
+        (export, "Viewer"),
+        (cli_viz, "_recording"),
+        (screenshots, "chromium_path"),
+        (screenshots, "render"),
+    ]:
+        monkeypatch.setattr(module, name, _no_work)
+    monkeypatch.chdir(tmp_path)
+    assert main([*argv, "--out", os.path.join("missing", "out.file")]) == 2
+    err = capsys.readouterr().err
+    assert "does not exist" in err and "missing" in err, err
+    assert not our_servers()
+
+
+def _fake_chromium(monkeypatch) -> dict:
+    """Photograph nothing: record the page and the size Chromium would have been given."""
+    seen: dict = {}
+
+    def render(exe, page, size, budget_ms, timeout):
+        seen.update(page=page.read_text(encoding="utf-8"), size=size)
+        return b"\x89PNG not really"
+
+    monkeypatch.setattr(screenshots, "find_chromium", lambda: "/nonexistent/chromium")
+    monkeypatch.setattr(screenshots, "render", render)
+    return seen
+
+
+def test_cli_picture_of_a_pose(tmp_path, monkeypatch, capsys):
+    seen = _fake_chromium(monkeypatch)
+    out = tmp_path / "arm.png"
+    argv = ["picture", "--q", "0.5", "1.0", "--out", str(out), "--size", "640", "480"]
+    assert main(argv) == 0
+    assert "wrote" in capsys.readouterr().out
+    assert out.read_bytes() == b"\x89PNG not really" and seen["size"] == (640, 480)
+    cmds = commands(seen["page"])
+    tip = last_transform(cmds, "/meshcat/pelican/visuals/tip_0")
+    assert np.allclose(tip[:3, 3], book_point(np.array([0.5, 1.0]), book.L1, book.L2), atol=1e-12)
+    assert ".dg { display: none" in seen["page"]  # no control panel in a picture
+    assert camera_of(cmds)[2] == framing.FIT_FIELD_OF_VIEW  # the arm fills it
+    assert not our_servers()
+
+
+def test_cli_picture_at_a_time(saved_runs, tmp_path, monkeypatch):
+    trajectory = pytest.importorskip("pelican_pin.trajectory")
+    seen = _fake_chromium(monkeypatch)
+    out = tmp_path / "at.png"
+    assert main(["picture", "--reference", "--time", "1.2", "--out", str(out)]) == 0
+    tip = last_transform(commands(seen["page"]), "/meshcat/pelican/visuals/tip_0")
+    qd = trajectory.reference(np.array([1.2]))[0][0]
+    assert np.allclose(tip[:3, 3], book_point(qd, book.L1, book.L2), atol=1e-12)
+    path, run = saved_runs["two"]
+    argv = ["picture", "--from", str(path), "--run", "1", "--time", "0.25", "--out", str(out)]
+    assert main([*argv, "--framing", "workspace"]) == 0
+    cmds = commands(seen["page"])
+    t, q = np.asarray(run.t), np.asarray(run.q)[:, 1]
+    at = np.array([np.interp(0.25, t, q[:, k]) for k in range(2)])
+    tip = last_transform(cmds, "/meshcat/pelican/visuals/tip_0")
+    assert np.allclose(tip[:3, 3], book_point(at, book.L1, book.L2), atol=1e-12)
+    assert camera_of(cmds)[1:] == (framing.DEFAULT_DISTANCE, 75.0)
+
+
+@pytest.mark.parametrize(
+    ("argv", "match"),
+    [
+        (["--q", "0", "0", "--time", "1"], "need a trajectory"),
+        (["--reference", "--time", "11"], "outside the trajectory"),
+        (["--reference", "--run", "1"], "--from"),
+        (["--q", "nan", "0"], "NaN"),
+        (["--size", "0", "600"], "size"),
+        (["--from", "no-such-run.npz"], "no-such-run.npz"),
+    ],
+)
+def test_cli_picture_rejects_bad_options(argv, match, tmp_path, monkeypatch, capsys):
+    _fake_chromium(monkeypatch)
+    monkeypatch.chdir(tmp_path)
+    assert main(["picture", *argv, "--out", "x.png"]) == 2
+    assert re.search(match, capsys.readouterr().err)
+    assert not (tmp_path / "x.png").exists()
+    assert not our_servers()
+
+
+def test_cli_no_trail_draws_no_path(tmp_path):
+    pytest.importorskip("pelican_pin.trajectory")
+    out = tmp_path / "bare.html"
+    argv = ["animate", "--out", str(out), "--t-final", "1", "--fps", "5", "--no-trail"]
+    assert main(argv) == 0
+    assert "/meshcat/pelican/path" not in {c["path"] for c in commands(out.read_text("utf-8"))}
+    # --no-path, its former name, still works
+    assert build_parser().parse_args(["animate", "--out", "x", "--no-path"]).no_trail

@@ -1,0 +1,33 @@
+"""pelican_pin.viz.screenshots: Chromium found or refused, its arguments checked.
+
+Real pictures are taken in test_browser.py (slow, needs Chromium).
+"""
+
+from __future__ import annotations
+
+import pytest
+
+from pelican_pin import PelicanError, viz
+from pelican_pin.viz import screenshots
+
+
+def test_screenshot_rejects_bad_input(tmp_path):
+    with pytest.raises(PelicanError, match="html_path"):
+        viz.screenshot(tmp_path / "missing.html", tmp_path / "x.png", chromium="/bin/true")
+    page = tmp_path / "p.html"
+    page.write_text("<html></html>")
+    with pytest.raises(PelicanError, match="size"):
+        viz.screenshot(page, tmp_path / "x.png", size=(0, 600), chromium="/bin/true")
+    with pytest.raises(PelicanError, match="Chromium failed"):
+        viz.screenshot(page, tmp_path / "x.png", chromium="/bin/false")
+
+
+def test_chromium_is_looked_up_or_named(monkeypatch):
+    monkeypatch.setattr(screenshots, "find_chromium", lambda: None)
+    assert screenshots.chromium_path("/opt/chromium") == "/opt/chromium"
+    with pytest.raises(PelicanError, match="no Chromium found on PATH"):
+        screenshots.chromium_path(None)
+    assert screenshots.window_size((640, 480)) == (640, 480)
+    for bad in ((640,), [640, 480], (8, 600), (640, True)):
+        with pytest.raises(PelicanError, match="size"):
+            screenshots.window_size(bad)
