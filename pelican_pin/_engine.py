@@ -1,10 +1,10 @@
 """Evaluation of one quantity of :mod:`pelican_pin.quantities` over a batch.
 
-Two paths evaluate the same formula function and give the same bits (the sines and cosines are
-plain arithmetic, :func:`pelican_pin.formulas.sincos`, in both):
+Two paths evaluate the same formula function (the sines and cosines are plain arithmetic,
+:func:`pelican_pin.formulas.sincos`, in both) and agree to an ulp or so of the terms:
 
-- **compiled** (:mod:`pelican_pin._numba`): one numba loop per quantity over the flat batch,
-  compiled on first use and cached on disk;
+- **compiled** (:mod:`pelican_pin._numba`): one numba loop per quantity over the flat batch (and
+  a twin for rows), compiled on first use, with fused multiply-adds, and cached on disk;
 - **numpy** (no compilation): the formula on numpy columns, in blocks of :data:`NUMPY_BLOCK` states
   (bounded scratch memory). It is also the reference the compiled path is tested against, and
   the path for angles beyond :data:`~pelican_pin.formulas.LIMIT`, where numpy's own sine and
@@ -17,17 +17,17 @@ the disk cache) and uses the compiled loop for every later call of it, single st
 So a call of a million states compiles at once, a loop of single states after 5,000 calls, and
 a short script, or ``pelican-pin verify`` (at most 2e5 states per quantity), never waits. The
 environment variable ``PELICAN_PIN_NO_COMPILE=1`` keeps ``"auto"`` on numpy. ``"numba"`` compiles at
-once, ``"numpy"`` never does. The common case (float64 arrays of one batch shape, ``workers=1``)
-goes straight to the compiled loop, whose own type and size checks send anything else here:
-the reference validators of :mod:`pelican_pin._validate`, broadcasting, copies of strided
-inputs, ``out=`` checks, then the loop or the numpy blocks, on ``workers`` threads.
+once, ``"numpy"`` never does. The common case (C-contiguous float64 arrays, one state or rows
+``(n, size)`` of one batch, ``workers=1``) goes straight to a compiled loop, whose own size and
+shape checks send anything else to the general path: the reference validators of
+:mod:`pelican_pin._validate`, broadcasting, copies of strided inputs, ``out=`` checks, then the
+loop or the numpy blocks, on ``workers`` threads.
 """
 
 from __future__ import annotations
 
 import math
 import os
-import threading
 from collections.abc import Callable, Sequence
 from typing import Any
 
@@ -53,7 +53,8 @@ CALL_COST = 200
 #: Set ``PELICAN_PIN_NO_COMPILE=1`` to keep ``backend="auto"`` on the numpy path.
 NO_COMPILE = os.environ.get("PELICAN_PIN_NO_COMPILE", "") not in ("", "0")
 
-_KERNELS: dict[str, Any] = {}  # compiled loops, by quantity name
+_F64 = np.dtype(np.float64)
+_KERNELS: dict[str, Any] = {}  # compiled loops (flat, rows), by quantity name
 _WORK: dict[str, int] = {}  # numpy work so far, by quantity name
 # The last parameter set, its combinations as floats and as a vector: one tuple, read and
 # replaced at once, so that threads using other arms never mix their constants.
@@ -74,7 +75,7 @@ def constants(params: Any) -> tuple[F.Combinations, np.ndarray]:
 
 
 def compile_now(qty: Quantity) -> Any:
-    """The compiled loop of ``qty``, compiled (or loaded from the disk cache) if need be."""
+    """The compiled loops of ``qty``, compiled (or loaded from the disk cache) if need be."""
     fn = _KERNELS.get(qty.name)
     if fn is None:
         from . import _numba
@@ -97,43 +98,29 @@ def evaluate(
         last, _, vec = _LAST[0]
         v0 = values[0]
         if params is last and vec is not None and type(v0) is np.ndarray:
-            if v0.ndim == 1 and out is None:  # one state: the loop checks the sizes
-                res = np.empty(qty.ncomp)
-                try:
-                    code = kern(vec, *values, res)
-                except TypeError:  # not float64 arrays
-                    code = -1
-                if code == 0:
-                    if len(qty.shape) == 1:
+            try:
+                if v0.ndim == 1 and out is None:  # one state: the loop checks the sizes
+                    res = np.empty(qty.ncomp)
+                    if kern[0](vec, *values, res) == 0:
+                        shape = qty.shape
+                        return res if len(shape) == 1 else res.reshape(shape) if shape else res[0]
+                elif v0.ndim == 2 and _rows(values):
+                    res = np.empty((len(v0), *qty.shape)) if out is None else out
+                    if kern[1](vec, *values, res) == 0:  # rows (n, size): it checks the shapes
                         return res
-                    return res.reshape(qty.shape) if qty.shape else res[0]
-            else:
-                res = _batch(qty, kern, vec, values, out)
-                if res is not None:
-                    return res
+            except TypeError:  # not float64 arrays, or out of another rank or dtype
+                pass
     return _general(qty, values, params, out, workers, backend)
 
 
-def _batch(qty: Quantity, kern: Any, vec: np.ndarray, values: Sequence[Any], out: Any) -> Any:
-    """A batch of one shape in one compiled call, or None (then the general path decides)."""
-    batch = values[0].shape[:-1]
-    flats = []
-    for v, size in zip(values, qty.sizes):
-        if type(v) is not np.ndarray or v.shape[:-1] != batch or v.shape[-1] != size:
-            return None
-        flats.append(v.reshape(-1))  # a view when C-contiguous, else a contiguous copy
-    shape = (*batch, *qty.shape)
-    if out is None:
-        res = np.empty(shape)
-    elif type(out) is np.ndarray and out.shape == shape and out.flags.c_contiguous:
-        res = out
-    else:
-        return None
-    try:
-        code = kern(vec, *flats, res.reshape(-1))
-    except TypeError:
-        return None
-    return res if code == 0 else None
+def _rows(values: Sequence[Any]) -> bool:
+    """All are C-contiguous float64 2-D arrays (the general path copies others, once)."""
+    for v in values:
+        if type(v) is not np.ndarray or v.ndim != 2 or v.dtype is not _F64:
+            return False
+        if not v.flags.c_contiguous:
+            return False
+    return True
 
 
 def _general(qty, values, params, out, workers, backend):
@@ -168,20 +155,13 @@ def _general(qty, values, params, out, workers, backend):
 
 
 def _check_out(out: Any, shape: tuple[int, ...]) -> None:
-    if (
-        isinstance(out, np.ndarray)
-        and out.dtype == np.float64
-        and out.shape == shape
-        and out.flags.c_contiguous
-        and out.flags.writeable
-    ):
-        return
+    got = type(out).__name__
     if isinstance(out, np.ndarray):
-        flags = "C-contiguous" if out.flags.c_contiguous else "not C-contiguous"
-        ro = "" if out.flags.writeable else ", read-only"
-        got = f"a {out.dtype} array of shape {out.shape} ({flags}{ro})"
-    else:
-        got = type(out).__name__
+        c, w = out.flags.c_contiguous, out.flags.writeable
+        if out.dtype == np.float64 and out.shape == shape and c and w:
+            return
+        flags = ("C-contiguous" if c else "not C-contiguous") + ("" if w else ", read-only")
+        got = f"a {out.dtype} array of shape {out.shape} ({flags})"
     raise PelicanError(
         f"out must be a writeable, C-contiguous float64 array of shape {shape}, got {got}"
     )
@@ -202,7 +182,7 @@ def _run(qty, k, vec, flats, flat_out, n, workers, backend) -> None:
     """Fill ``flat_out`` from validated, flat, C-contiguous inputs."""
     sizes, nc = qty.sizes, qty.ncomp
     if _use_compiled(qty, n, backend):
-        kern = compile_now(qty)
+        kern = compile_now(qty)[0]
 
         def task(i0: int, i1: int) -> int:
             ins = [f[i0 * s : i1 * s] for f, s in zip(flats, sizes)]
@@ -233,6 +213,7 @@ def _numpy_block(qty: Quantity, k: F.Combinations, cols, out2: np.ndarray) -> No
         t = F.angles(q[:, 0], q[:, 1])
     vectors = [(q[:, 2], q[:, 3])] if q.shape[1] == 4 else []
     vectors += [(c[:, 0], c[:, 1]) for c in cols[1:]]
+    assert qty.formula is not None  # the registry's entries without one never come here
     res = qty.formula(k, t, *vectors)
     if qty.ncomp == 1:
         out2[:, 0] = res
@@ -254,22 +235,9 @@ def _split(task: Callable[[int, int], int], n: int, workers: int) -> list[int]:
     workers = min(workers, nblocks)
     if workers <= 1:
         return [task(0, n)]
+    from concurrent.futures import ThreadPoolExecutor  # imported on first use: 9 ms
+
     edges = [min(n, BLOCK * (nblocks * j // workers)) for j in range(workers + 1)]
-    codes = [0] * workers
-    errors: list[BaseException] = []
-
-    def work(j: int) -> None:
-        try:
-            codes[j] = task(edges[j], edges[j + 1])
-        except BaseException as exc:  # re-raised in the calling thread
-            errors.append(exc)
-
-    threads = [threading.Thread(target=work, args=(j,)) for j in range(1, workers)]
-    for t in threads:
-        t.start()
-    work(0)
-    for t in threads:
-        t.join()
-    if errors:
-        raise errors[0]
-    return codes
+    with ThreadPoolExecutor(workers - 1) as pool:  # the calling thread takes the first part
+        rest = [pool.submit(task, edges[j], edges[j + 1]) for j in range(1, workers)]
+        return [task(edges[0], edges[1])] + [f.result() for f in rest]

@@ -5,15 +5,22 @@ each state of flat, C-contiguous float64 inputs, evaluates the quantity's formul
 :func:`pelican_pin.formulas.angles` (plain arithmetic, so LLVM vectorises the loop) and writes
 the result once. It returns a code: 0 done; 1 some input is NaN or inf, or an angle is beyond
 :data:`~pelican_pin.formulas.LIMIT` (the caller then raises, or uses the numpy path); 2 the
-sizes do not fit together; 3 ``out`` overlaps an input. Each loop is compiled for one
-signature (compilation is then disabled, so other types are a TypeError the caller catches)
-and cached on disk, keyed by the digest of the formulas.
+sizes do not fit together; 3 ``out`` overlaps an input. Its twin ``rows`` takes 2-D inputs
+``(n, size)`` and ``out`` of shape ``(n, *shape)``, checks those shapes and runs the loop on
+flat views. Each is compiled for one signature (compilation is then disabled, so other types
+are a TypeError the caller catches) and cached on disk, keyed by the digest of the formulas.
+
+Compiled with floating-point contraction only (``a * b + c`` as one fused multiply-add, no
+other fast-math licence): twice as fast, each product rounded once, so results differ from the
+numpy path's by an ulp or so of the terms (tests/test_fast.py bounds it by 1e-13 of the largest
+entry). A state gives the same bits alone and inside any batch (the same operations fuse).
 """
 
 from __future__ import annotations
 
 import hashlib
 import inspect
+import types
 from pathlib import Path
 from typing import Any
 
@@ -26,11 +33,12 @@ __all__ = ["kernel", "require"]
 try:
     import numba as nb
 except ImportError as exc:  # pragma: no cover - numba is a dependency
-    nb = None
+    nb = None  # type: ignore[assignment]
     _IMPORT_ERROR: ImportError | None = exc
 else:
     _IMPORT_ERROR = None
 
+_FASTMATH = {"contract"}  # fused multiply-add only: no reassociation, NaN and inf kept
 _BIG = 1.7976931348623157e308  # largest float: abs(v) <= _BIG is False for NaN and inf
 _LIMIT = F.LIMIT
 
@@ -71,12 +79,15 @@ def _store(out: Any, i: int, nout: int, r: Any) -> None:
         out[nout * i + j] = r[j]
 
 
-# The loops by argument sizes. Each checks sizes and overlap, then runs over the states; `bad`
-# is or-ed with `|` (no branch) so that the loop stays vectorisable. `stamp` (the digest of
-# the formulas) is read so that it is part of the closure, hence of the disk cache's key.
+# The loops by argument sizes, each with its 2-D twin. A loop checks sizes and overlap, then
+# runs over the states; `bad` is or-ed with `|` (no branch) so that the loop stays vectorisable.
+# `stamp` (the quantity and the digest of the formulas) is read so that it is part of the
+# closure, hence of the disk cache's key. The twin calls the loop as the global `_LOOP`, set
+# per quantity by `kernel`: a compiled function in a closure would pickle with a random id.
+_LOOP: Any = None
 
 
-def _loop_q(formula, store, nout, stamp):
+def _loop_q(formula, store, nout, tail, stamp):
     def loop(k, q, out):
         n = out.size // nout
         if stamp == "" or q.size != 2 * n:
@@ -91,10 +102,14 @@ def _loop_q(formula, store, nout, stamp):
             bad |= _wide(q1) | _wide(q2)
         return 1 if bad else 0
 
-    return loop
+    def rows(k, q, out):
+        ok = stamp != "" and q.shape[0] == out.shape[0] and out.shape[1:] == tail
+        return _LOOP(k, q.reshape(-1), out.reshape(-1)) if ok else 2
+
+    return loop, rows
 
 
-def _loop_q_v(formula, store, nout, stamp):
+def _loop_q_v(formula, store, nout, tail, stamp):
     def loop(k, q, v, out):
         n = out.size // nout
         if stamp == "" or q.size != 2 * n or v.size != 2 * n:
@@ -109,10 +124,14 @@ def _loop_q_v(formula, store, nout, stamp):
             bad |= _wide(q1) | _wide(q2) | _bad(v1) | _bad(v2)
         return 1 if bad else 0
 
-    return loop
+    def rows(k, q, v, out):
+        ok = stamp != "" and q.shape[0] == v.shape[0] == out.shape[0] and out.shape[1:] == tail
+        return _LOOP(k, q.reshape(-1), v.reshape(-1), out.reshape(-1)) if ok else 2
+
+    return loop, rows
 
 
-def _loop_q_v_w(formula, store, nout, stamp):
+def _loop_q_v_w(formula, store, nout, tail, stamp):
     def loop(k, q, v, w, out):
         n = out.size // nout
         if stamp == "" or q.size != 2 * n or v.size != 2 * n or w.size != 2 * n:
@@ -128,10 +147,15 @@ def _loop_q_v_w(formula, store, nout, stamp):
             bad |= _wide(q1) | _wide(q2) | _bad(v1) | _bad(v2) | _bad(w1) | _bad(w2)
         return 1 if bad else 0
 
-    return loop
+    def rows(k, q, v, w, out):
+        n = out.shape[0] if stamp != "" and out.shape[1:] == tail else -1
+        ok = q.shape[0] == v.shape[0] == w.shape[0] == n
+        return _LOOP(k, q.reshape(-1), v.reshape(-1), w.reshape(-1), out.reshape(-1)) if ok else 2
+
+    return loop, rows
 
 
-def _loop_x_w(formula, store, nout, stamp):
+def _loop_x_w(formula, store, nout, tail, stamp):
     def loop(k, x, w, out):
         n = out.size // nout
         if stamp == "" or x.size != 4 * n or w.size != 2 * n:
@@ -147,11 +171,14 @@ def _loop_x_w(formula, store, nout, stamp):
             bad |= _wide(q1) | _wide(q2) | _bad(v1) | _bad(v2) | _bad(w1) | _bad(w2)
         return 1 if bad else 0
 
-    return loop
+    def rows(k, x, w, out):
+        ok = stamp != "" and x.shape[0] == w.shape[0] == out.shape[0] and out.shape[1:] == tail
+        return _LOOP(k, x.reshape(-1), w.reshape(-1), out.reshape(-1)) if ok else 2
+
+    return loop, rows
 
 
 _LOOPS = {(2,): _loop_q, (2, 2): _loop_q_v, (2, 2, 2): _loop_q_v_w, (4, 2): _loop_x_w}
-_KERNELS: dict[str, Any] = {}
 _READY: list[bool] = []
 
 
@@ -178,21 +205,25 @@ def _register() -> None:
     _READY.append(True)
 
 
-def kernel(qty: Quantity) -> Any:
-    """The compiled loop of ``qty``: ``loop(k, *flat_inputs, flat_out) -> code`` (see above),
-    ``k`` the :class:`~pelican_pin.formulas.Combinations` as a float64 vector."""
-    fn = _KERNELS.get(qty.name)
-    if fn is None:
-        require()
-        _register()
-        store = _store1 if qty.ncomp == 1 else _store
-        loop = _LOOPS[qty.sizes](qty.formula, store, qty.ncomp, _stamp())
-        # A plain name: the disk cache keys loops by qualified name and closure contents.
-        loop.__qualname__ = loop.__name__ = f"loop_{'_'.join(qty.args)}"
-        ro = nb.types.Array(nb.float64, 1, "C", readonly=True)
-        rw = nb.types.Array(nb.float64, 1, "C")
-        sig = nb.int64(ro, *(ro,) * len(qty.args), rw)
-        fn = nb.njit(sig, nogil=True, cache=True, error_model="numpy")(loop)
-        fn.disable_compile()
-        _KERNELS[qty.name] = fn
+def kernel(qty: Quantity) -> tuple[Any, Any]:
+    """The compiled loop of ``qty`` and its 2-D twin: ``loop(k, *flat_inputs, flat_out) -> code``
+    (see above), ``k`` the :class:`~pelican_pin.formulas.Combinations` as a float64 vector."""
+    require()
+    _register()
+    store, stamp = _store1 if qty.ncomp == 1 else _store, f"{qty.name} {_stamp()}"
+    loop, rows = _LOOPS[qty.sizes](qty.formula, store, qty.ncomp, qty.shape, stamp)
+    ro, ro2 = (nb.types.Array(nb.float64, d, "C", readonly=True) for d in (1, 2))
+    rw = nb.types.Array(nb.float64, 1 + len(qty.shape), "C")
+    flat = _jit(loop, "loop", qty, nb.int64(ro, *(ro,) * len(qty.args), nb.float64[::1]))
+    rows = types.FunctionType(
+        rows.__code__, {**globals(), "_LOOP": flat}, "", None, rows.__closure__
+    )
+    return flat, _jit(rows, "rows", qty, nb.int64(ro, *(ro2,) * len(qty.args), rw))
+
+
+def _jit(fn: Any, kind: str, qty: Quantity, sig: Any) -> Any:
+    # A plain name: the disk cache keys functions by qualified name and closure contents.
+    fn.__qualname__ = fn.__name__ = f"{kind}_{'_'.join(qty.args)}"
+    fn = nb.njit(sig, nogil=True, cache=True, error_model="numpy", fastmath=_FASTMATH)(fn)
+    fn.disable_compile()
     return fn

@@ -101,18 +101,22 @@ class Angles(NamedTuple):
 
 
 # --- sine and cosine in plain arithmetic ---------------------------------------------------------
-# Cody-Waite reduction by π/2 in three parts, then the Taylor series of sin to r¹⁵ and of cos to
+# Cody-Waite reduction by π/2 in four parts, then the Taylor series of sin to r¹⁵ and of cos to
 # r¹⁶ on |r| <= π/4 (truncation below 5e-17). No branch and no library call: LLVM vectorises it
 # inside a compiled loop (numba's math.sin does not vectorise here), and numpy evaluates the
-# very same operations on arrays, so both paths give the same bits.
+# very same operations on arrays. The compiled loops fuse multiply-adds, so the two paths differ
+# by an ulp or so; each is within 2 ulps of the C library.
 
 #: Largest |q| (rad) :func:`sincos` is accurate for; larger angles take numpy's sin and cos.
 LIMIT = 1.0e6
-# π/2 = P1 + P2 + P3, P1 and P2 with 29 significant bits: k·P1 and k·P2 are exact for
-# |k| < 2^24, and |k| <= LIMIT · 2/π < 2^20.
+# π/2 = P1 + P2 + P3 + P4, P1, P2 and P3 with 29 significant bits: k·P1, k·P2 and k·P3 are
+# exact for |k| < 2^24, and |k| <= LIMIT · 2/π < 2^20; P4 is the rest, rounded. Near a zero of
+# sin or cos, r is tiny and the last subtraction is the only rounding, with or without fused
+# multiply-adds (three parts cost up to 2e3 ulps there, at |x| ~ 6e5).
 _P1 = float.fromhex("0x1.921fb54000000p+0")
 _P2 = float.fromhex("0x1.10b4611800000p-30")
-_P3 = float.fromhex("0x1.313198a2e0370p-61")
+_P3 = float.fromhex("0x1.313198a000000p-61")
+_P4 = float.fromhex("0x1.701b839a25205p-92")
 _TWO_OVER_PI = float.fromhex("0x1.45f306dc9c883p-1")
 _ROUND = 6755399441055744.0  # 1.5 · 2^52: (x + _ROUND) - _ROUND is x rounded to an integer
 _S0, _S1, _S2, _S3, _S4, _S5, _S6 = ((-1) ** j / math.factorial(2 * j + 1) for j in range(1, 8))
@@ -120,9 +124,9 @@ _C0, _C1, _C2, _C3, _C4, _C5, _C6 = ((-1) ** j / math.factorial(2 * j) for j in 
 
 
 def sincos(x: Any) -> tuple[Any, Any]:
-    """``(sin x, cos x)`` for ``|x| <= LIMIT``, within 5 ulps (2 away from zeros) of the C library."""
+    """``(sin x, cos x)`` for ``|x| <= LIMIT``, within 2 ulps of the C library, zeros included."""
     k = (x * _TWO_OVER_PI + _ROUND) - _ROUND  # the nearest quadrant
-    r = ((x - k * _P1) - k * _P2) - k * _P3  # |r| <= π/4
+    r = (((x - k * _P1) - k * _P2) - k * _P3) - k * _P4  # |r| <= π/4
     z = r * r
     s = r + r * z * (_S0 + z * (_S1 + z * (_S2 + z * (_S3 + z * (_S4 + z * (_S5 + z * _S6))))))
     c = 1.0 - 0.5 * z + z * z * (_C0 + z * (_C1 + z * (_C2 + z * (_C3 + z * (_C4 + z * (_C5 + z * _C6))))))  # fmt: skip

@@ -4,6 +4,8 @@ Numbers here come from the book (tests/book.py), not from the package: the analy
 Table 5.1 must give ``M22 = m2 lc2² + I2`` and the face of another arm its own value.
 """
 
+import math
+
 import numpy as np
 import pytest
 
@@ -75,3 +77,18 @@ def test_ik_returns_both_solutions_by_name():
     assert isinstance(sol, IKSolutions)
     assert sol.q_pos[1] >= 0 >= sol.q_neg[1]
     np.testing.assert_allclose(AnalyticFace().fk(sol.q_neg), [0.2, -0.3], atol=1e-15)
+
+
+@pytest.mark.parametrize("face", [AnalyticFace(), PinocchioFace()], ids=["analytic", "pinocchio"])
+def test_the_methods_default_tolerances_are_the_functions(face):
+    # |det J| <= 1e-9 l1 l2, i.e. q2 within about 1e-9 rad of 0 or ±π (Fig. 5.4)
+    np.testing.assert_array_equal(face.is_singular([[0.3, 0.9e-9], [0.3, 1.5e-9]]), [True, False])
+    # a target 1.5e-9 (relative, in c) beyond the reach is unreachable; 0.5e-9 is projected
+    l1, l2 = book.L1, book.L2
+    for excess, reachable in ((0.5e-9, True), (1.5e-9, False)):
+        r = math.sqrt(l1**2 + l2**2 + 2 * l1 * l2 * (1 + excess))
+        if reachable:
+            np.testing.assert_allclose(face.ik([r, 0.0]).q_pos, [math.pi / 2, 0.0], atol=1e-4)
+        else:
+            with pytest.raises(PelicanError, match="unreachable"):
+                face.ik([r, 0.0])

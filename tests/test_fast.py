@@ -12,6 +12,7 @@ agree to 1e-12 relative to the largest entry of the array (measured: below 1e-15
 """
 
 import math
+import re
 import subprocess
 import sys
 import tracemalloc
@@ -252,9 +253,10 @@ BATCHES = [(), (1,), (7,), (3, 4), (2, 3, 5), (3 * BLOCK + 17,)]
 
 def test_every_fast_function_is_covered():
     # base_parameters takes no state: tests/test_derivatives.py checks it.
-    batched = set(A.__all__) | set(A.DERIVATIVES)
+    batched = set(A.__all__)
     assert set(KINDS) == batched - {
         "AnalyticFace",
+        "Options",
         "precompile",
         "ik",
         "is_singular",
@@ -273,17 +275,27 @@ def test_fast_path_equals_the_book_formulas(name, params, pdict, rng):
         close(got, ref(*args))
 
 
+@pytest.mark.parametrize("backend", ["numpy", "numba", "compiled-auto"])
 @pytest.mark.parametrize("name", NAMES)
-def test_a_single_state_is_bit_for_bit_an_element_of_the_batch(name, rng):
-    """Across block boundaries and in the ragged last block too."""
+def test_a_single_state_is_bit_for_bit_an_element_of_the_batch(name, backend, rng):
+    """Across block boundaries and in the ragged last block too. The compiled loop fuses
+    multiply-adds in its vectorised body and in its scalar remainder alike; "compiled-auto" is
+    the default backend once compiled: rows of one batch, and one state, straight to the loop."""
+    if backend != "numpy":
+        pytest.importorskip("numba")
+        A.precompile(name)
+    kw = {} if backend == "compiled-auto" else {"backend": backend}
     n = 2 * BLOCK + 5
     args = [make(k, (n,), rng) for k in KINDS[name]]
-    batch = call(name, args)
-    for i in (0, 1, BLOCK - 1, BLOCK, 2 * BLOCK - 1, 2 * BLOCK, n - 1):
-        one = call(name, [a[i] for a in args])
+    batch = call(name, args, **kw)
+    for i in (0, 1, 2, 3, 4, 5, BLOCK - 1, BLOCK, 2 * BLOCK - 1, 2 * BLOCK, n - 2, n - 1):
+        one = call(name, [a[i] for a in args], **kw)
         np.testing.assert_array_equal(one, batch[i])
+        np.testing.assert_array_equal(
+            call(name, [a[i : i + 3] for a in args], **kw), batch[i : i + 3]
+        )
     if not TAILS[name]:
-        assert isinstance(call(name, [a[0] for a in args]), np.float64)
+        assert isinstance(call(name, [a[0] for a in args], **kw), np.float64)
 
 
 def layouts(a):
@@ -601,31 +613,129 @@ def test_large_but_finite_values_are_not_mistaken_for_inf(rng):
 # --- the compiled and the numpy paths ------------------------------------------------------------
 
 
+def agree(got, want):
+    """Equal to 1e-13 relative to the largest entry of ``want``: the compiled loops fuse
+    multiply-adds (each product rounded once, not twice), so their results differ from the
+    numpy path's by an ulp or so of the terms they are summed from (measured: below 1e-15). An
+    entry near a zero of a sine or of a sum that cancels carries the rounding of those larger
+    terms, so a bound relative to each entry would not hold there, in either path."""
+    assert got.shape == want.shape and got.dtype == np.float64
+    np.testing.assert_allclose(got, want, rtol=0, atol=1e-13 * np.abs(want).max(initial=0.0))
+
+
 @pytest.mark.parametrize("name", NAMES)
-def test_compiled_and_numpy_paths_give_the_same_bits(name, rng):
-    """Both evaluate the same formula with the same sine and cosine: equal bits, whatever the
-    batch shape, memory layout or number of workers (the issue asks for 1e-13 relative)."""
+def test_compiled_and_numpy_paths_agree(name, rng):
+    """Within 1e-13 (see ``agree``) whatever the batch shape or memory layout; the compiled
+    results themselves are the same bits on every compiled route: the general one, workers=2,
+    and the default backend once compiled (rows straight to the loop)."""
+    A.precompile(name)
     for batch in [(), (3,), (2, 5), (4, 3, 2), (2 * BLOCK + 9,)]:
         args = [make(k, batch, rng) for k in KINDS[name]]
         want = call(name, args, backend="numpy")
         close(want, getattr(Ref(BOOK), name)(*[np.asarray(a) for a in args]))
-        for kw in ({"backend": "numba"}, {"backend": "numba", "workers": 2}, {}):
-            np.testing.assert_array_equal(call(name, args, **kw), want)
+        fast = call(name, args, backend="numba")
+        agree(np.asarray(fast), np.asarray(want))
+        for kw in ({"backend": "numba", "workers": 2}, {}):
+            np.testing.assert_array_equal(call(name, args, **kw), fast)
         if batch and len(batch) < 3:
             for pos in range(len(args)):
                 for label, other in layouts(args[pos].reshape(-1, args[pos].shape[-1])).items():
                     moved = [a.reshape(-1, a.shape[-1]) for a in args]
                     moved[pos] = other
-                    got = call(name, moved, backend="numba")
-                    assert np.array_equal(got, want.reshape(got.shape)), (pos, label)
-    # Angles up to the sine's range limit, and beyond it (numpy's sine and cosine there).
+                    for kw in ({"backend": "numba"}, {}):
+                        got = call(name, moved, **kw)
+                        assert np.array_equal(got, fast.reshape(got.shape)), (pos, label, kw)
+    # Angles up to the sine's range limit, and beyond it (numpy's sine and cosine there, so
+    # the same bits: the loop hands such a batch back to the numpy path).
     for scale in (1e3, 1e6, 1e9):
         args = [make(k, (1000,), rng) for k in KINDS[name]]
         args[0][..., :2] = rng.uniform(-scale, scale, (1000, 2))
         want = call(name, args, backend="numpy")
-        np.testing.assert_array_equal(call(name, args, backend="numba"), want)
+        for kw in ({"backend": "numba"}, {}):
+            if scale > 1e6:
+                np.testing.assert_array_equal(call(name, args, **kw), want)
+            else:
+                agree(call(name, args, **kw), want)
         if scale < 1e6:  # beyond, the reference's rounded q1 + q2 is off by ~ulp(q) ~ 1e-10
             close(want, getattr(Ref(BOOK), name)(*args))
+
+
+def test_compiled_sincos_is_within_2_ulps_of_the_c_library():
+    """The sine and cosine as the loops compile them (fused multiply-adds) keep the bound that
+    formulas.sincos states, on the angles of tests/test_formulas.py and on the float multiples
+    of π/2 and π/4 up to 1e6 rad, where sin or cos is nearly zero and the reduction by π/2 is
+    what sets the error."""
+    numba = pytest.importorskip("numba")
+    from test_formulas import angles_to_test, ulps
+
+    from pelican_pin import _numba, formulas
+
+    _numba._register()
+
+    @numba.njit(fastmath=_numba._FASTMATH)
+    def loop(x, s, c):
+        for i in range(x.size):
+            s[i], c[i] = formulas.sincos(x[i])
+
+    k = np.arange(-636619, 636620, 3)  # |k π/2| <= 1e6
+    x = np.concatenate([angles_to_test(), k * (math.pi / 2), k * (math.pi / 4) + 1e-7])
+    s, c = np.empty_like(x), np.empty_like(x)
+    loop(x, s, c)
+    want_s, want_c = np.array([math.sin(v) for v in x]), np.array([math.cos(v) for v in x])
+    assert ulps(s, want_s).max() <= 2
+    assert ulps(c, want_c).max() <= 2
+
+
+def test_the_compiled_fast_path_hands_anything_else_to_the_general_path(rng):
+    """Once compiled, C-contiguous float64 rows of one batch go straight to the loop; anything
+    else gives the numbers and the errors of the general path."""
+    A.precompile("torque", "inertia", "state_derivative", "kinetic_energy")
+    n = 50
+    q, dq, ddq = (make(k, (n,), rng) for k in ("q", "dq", "ddq"))
+    want = A.torque(q, dq, ddq, backend="numba")
+    same = [
+        (q, dq[:1], ddq),  # broadcast rows
+        (q, dq[0], ddq),  # one state against rows
+        (q.astype(np.float32), dq, ddq),
+        (np.asfortranarray(q), dq, ddq),
+        (q, np.repeat(dq, 2, axis=0)[::2], ddq),
+        tuple(a.reshape(5, 10, 2) for a in (q, dq, ddq)),
+    ]
+    for args in same:
+        bcast = [np.broadcast_to(a.reshape(-1, 2), (n, 2)).astype(np.float64) for a in args]
+        np.testing.assert_array_equal(A.torque(*args).reshape(n, 2), A.torque(*bcast))
+    np.testing.assert_array_equal(A.torque(q, dq, ddq), want)
+    assert A.torque(q[:0], dq[:0], ddq[:0]).shape == (0, 2)
+    np.testing.assert_array_equal(A.torque(q, dq, ddq, out=dq), want)  # out is an input
+    x = np.concatenate([q, dq], -1)
+    np.testing.assert_array_equal(
+        A.state_derivative(x, ddq), A.state_derivative(x, ddq, backend="numba")
+    )
+    assert A.kinetic_energy(q, dq).shape == (n,)
+    bad = [
+        ((q, dq[:7], ddq), {}),
+        ((q[:, :1], dq, ddq), {}),
+        ((np.concatenate([q, q], -1), dq, ddq), {}),
+        ((q, dq, ddq), {"out": np.empty((n, 2, 1))}),
+        ((q, dq, ddq), {"out": np.empty((n + 1, 2))}),
+        ((q, dq, ddq), {"out": np.empty((n, 2), np.float32)}),
+        ((q, dq, ddq), {"out": np.empty((n, 4))[:, ::2]}),
+        ((q, dq, ddq), {"out": np.zeros((n, 2)).tolist()}),
+        ((np.where(np.arange(n)[:, None] == 7, np.nan, q), dq, ddq), {}),
+    ]
+    frozen = np.empty((n, 2))
+    frozen.flags.writeable = False
+    bad.append(((q, dq, ddq), {"out": frozen}))
+    for args, kw in bad:
+        with pytest.raises(PelicanError) as numpy_error:
+            A.torque(*args, backend="numpy", **kw)
+        with pytest.raises(PelicanError, match=f"^{re.escape(str(numpy_error.value))}$"):
+            A.torque(*args, **kw)
+    for out in (np.empty((n, 4, 1)), np.empty((n, 1, 4)), np.empty((2 * n, 1, 2))):
+        with pytest.raises(PelicanError, match=rf"of shape \({n}, 2, 2\)"):
+            A.inertia(q, out=out)
+    with pytest.raises(PelicanError, match=r"^x must have shape"):
+        A.state_derivative(q, ddq)
 
 
 def test_auto_compiles_large_batches_and_then_serves_single_states(rng):
@@ -638,17 +748,23 @@ def test_auto_compiles_large_batches_and_then_serves_single_states(rng):
     kern = _engine._KERNELS["gravity"]
     calls = []
 
-    def spy(*args):
-        calls.append(len(args))
-        return kern(*args)
+    def spy(which):
+        def call(*args):
+            calls.append((which, len(args)))
+            return kern[which](*args)
 
-    _engine._KERNELS["gravity"] = spy
+        return call
+
+    _engine._KERNELS["gravity"] = (spy(0), spy(1))
     try:
         got = A.gravity(q[0])
+        rows = A.gravity(q[:7])
     finally:
         _engine._KERNELS["gravity"] = kern
-    assert calls == [3]  # one compiled call for one state
-    np.testing.assert_array_equal(got, A.gravity(q[:1], backend="numpy")[0])
+    assert calls == [(0, 3), (1, 3)]  # one compiled call for one state, one for the rows
+    np.testing.assert_array_equal(got, A.gravity(q[:1], backend="numba")[0])
+    np.testing.assert_array_equal(rows, A.gravity(q[:7], backend="numba"))
+    agree(got, A.gravity(q[0], backend="numpy"))
     assert QUANTITIES["gravity"].formula is not None
 
 
@@ -665,7 +781,6 @@ def test_numba_missing_is_a_pelican_error(monkeypatch, rng):
 
     monkeypatch.setattr(_numba, "nb", None)
     monkeypatch.setattr(_numba, "_IMPORT_ERROR", ImportError("No module named 'numba'"))
-    monkeypatch.setattr(_numba, "_KERNELS", {})
     monkeypatch.setattr(_engine, "_KERNELS", {})
     with pytest.raises(PelicanError, match=r"the compiled path needs numba"):
         A.fk(make("q", (4,), rng), backend="numba")
@@ -712,17 +827,28 @@ def test_import_is_light():
 
 
 def test_compiled_code_comes_from_the_disk_cache_in_a_new_process():
-    """A second process loads the compiled loop instead of compiling it (the cache key must not
-    hold anything that differs from process to process)."""
+    """A second process loads the compiled loop and its 2-D twin instead of compiling them (the
+    cache key must not hold anything that differs from process to process), and two quantities
+    of the same arguments and shape (inertia and jacobian) each find their own."""
     code = (
         "import numpy as np\n"
         "from pelican_pin import analytic, _engine\n"
         "q = np.zeros((5, 2))\n"
         "analytic.torque(q, q, q, backend='numba')\n"
-        "s = _engine._KERNELS['torque'].stats\n"
-        "print(sum(s.cache_hits.values()), sum(s.cache_misses.values()))\n"
+        "analytic.precompile('inertia', 'jacobian')\n"
+        "fns = [f for n in ('torque', 'inertia', 'jacobian') for f in _engine._KERNELS[n]]\n"
+        "print(sum(sum(f.stats.cache_hits.values()) for f in fns), "
+        "sum(sum(f.stats.cache_misses.values()) for f in fns))\n"
+        "one = np.ones((3, 2))\n"
+        "print(analytic.inertia(one)[1, 0, 1], analytic.jacobian(one)[1, 0, 1])\n"
     )
     run = [sys.executable, "-c", code]
     subprocess.run(run, capture_output=True, text=True, check=True)  # compiles if need be
     res = subprocess.run(run, capture_output=True, text=True, check=True)
-    assert res.stdout.split() == ["1", "0"]
+    hits, misses, m12, j12 = res.stdout.split()
+    assert (hits, misses) == ("6", "0")
+    want = [
+        A.inertia(np.ones((3, 2)), backend="numba"),
+        A.jacobian(np.ones((3, 2)), backend="numba"),
+    ]
+    assert (float(m12), float(j12)) == (want[0][1, 0, 1], want[1][1, 0, 1])

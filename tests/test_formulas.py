@@ -23,6 +23,7 @@ def angles_to_test():
     return np.concatenate(
         [
             np.arange(-4000, 4001) * (math.pi / 2),  # the multiples of π/2 (their float values)
+            np.arange(-636_600, 636_601, 97) * (math.pi / 2),  # ... up to 1e6 rad
             np.arange(-40, 41) * (math.pi / 4),
             [0.0, -0.0, 5e-324, 1e-300, 1e6, -1e6, np.nextafter(1e6, 0), 3 * math.pi / 2],
             rng.uniform(-10, 10, 20000),
@@ -37,19 +38,19 @@ def ulps(got, want):
     return np.abs(got - want) / np.spacing(np.abs(want))
 
 
-def test_sincos_is_within_5_ulps_of_the_c_library_up_to_1e6_rad():
-    """Cody-Waite reduction in three parts and Taylor series to r¹⁵/r¹⁶. Away from the zeros of
-    sin and cos, rounding gives at most 2 ulps; at the float multiples of π/2 the values are
-    tiny (k · 6e-17) and the rounding of k·P3 in the reduction (~1e-31) costs up to 5 ulps of
-    their own size (measured: 5 and 2); the absolute error is at most 2.2e-16.
+def test_sincos_is_within_2_ulps_of_the_c_library_up_to_1e6_rad():
+    """Cody-Waite reduction in four parts and Taylor series to r¹⁵/r¹⁶: at most 2 ulps
+    everywhere, the zeros of sin and cos included (at the float multiples of π/2 the values are
+    tiny, k · 6e-17, and the reduction keeps their digits); the absolute error is at most
+    2.2e-16.
     The reference is the C library's sin and cos (numpy's own SIMD versions may differ from
     it by ulps on some processors)."""
     x = angles_to_test()
     s, c = formulas.sincos(x)
     want_s = np.array([math.sin(v) for v in x])
     want_c = np.array([math.cos(v) for v in x])
-    assert ulps(s, want_s).max() <= 5
-    assert ulps(c, want_c).max() <= 5
+    assert ulps(s, want_s).max() <= 2
+    assert ulps(c, want_c).max() <= 2
     assert np.abs(s - want_s).max() <= 2.3e-16
     assert np.abs(c - want_c).max() <= 2.3e-16
     big_s, big_c = np.abs(want_s) > 1e-3, np.abs(want_c) > 1e-3
@@ -68,8 +69,8 @@ def test_sincos_is_the_same_on_floats_and_arrays():
 
 
 def test_compiled_sincos_gives_the_bits_of_the_python_one():
-    """The loops compile the same function: their results equal the numpy path bit for bit
-    (checked for every quantity in test_fast.py); here the bare sine and cosine."""
+    """The same function compiled as it is written (no fused multiply-adds) gives the numpy
+    path's bits; the quantities' loops fuse multiply-adds (within 2 ulps: test_fast.py)."""
     numba = pytest.importorskip("numba")
     from pelican_pin import _numba
 

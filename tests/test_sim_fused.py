@@ -1,14 +1,26 @@
 """The compiled passes of large analytic RK4 runs (pelican_pin.sim.fused, pelican_pin._rk4).
 
 ``sim.FUSE_AT`` is the threshold in state-steps: 0 sends every RK4 run on the analytic face
-through the compiled passes, 10**12 none. Both paths must give the same numbers.
+through the compiled passes, 10**12 none. Both paths must give the same numbers as the numpy
+step. The reference runs on the analytic face's numpy path: its compiled loops (used once a
+quantity has been compiled in this process, e.g. by test_fast.py) fuse multiply-adds, which
+the fused passes do not, so they differ from both by an ulp or so, and a saturated closed loop
+can grow an ulp into a visible difference.
 """
 
 import numpy as np
 import pytest
 
-from pelican_pin import PelicanError, sim
+from pelican_pin import PelicanError, _engine, sim
 from pelican_pin.control import PD, PID, ComputedTorque, PDDesiredGravity, PDGravity, PDPlus
+
+
+@pytest.fixture(autouse=True)
+def numpy_step(monkeypatch):
+    """The numpy step as the reference: no compiled loop of the analytic face is used."""
+    monkeypatch.setattr(_engine, "_KERNELS", {})
+    monkeypatch.setattr(_engine, "NO_COMPILE", True)
+
 
 FUSED_CONTROLLERS = [
     pytest.param(PD(30.0, [7.0, 3.0], [0.3, 0.1]), True, id="pd"),

@@ -19,8 +19,13 @@ import urllib.request
 import numpy as np
 import psutil
 import pytest
-import test_viz_support as support
-from test_viz_support import (
+
+import book
+import viz_support as support
+from pelican_pin.cli import build_parser, main
+from pelican_pin.cli import viz as cli_viz
+from pelican_pin.viz import export, framing, screenshots
+from viz_support import (
     book_point,
     camera_of,
     commands,
@@ -32,12 +37,7 @@ from test_viz_support import (
     wait_gone,
 )
 
-import book
-from pelican_pin.cli import build_parser, main
-from pelican_pin.cli import viz as cli_viz
-from pelican_pin.viz import export, framing, screenshots
-
-# Fixtures of test_viz_support, active in this module (no_server_left: autouse)
+# Fixtures of viz_support, active in this module (no_server_left: autouse)
 no_server_left = support.no_server_left
 
 

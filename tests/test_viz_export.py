@@ -1,6 +1,6 @@
 """pelican_pin.viz.export: self-contained pages and PNG pictures, bad input refused first.
 
-A page is decoded back into meshcat's drawing commands (``test_viz_support.commands``): the tests
+A page is decoded back into meshcat's drawing commands (``viz_support.commands``): the tests
 check what it draws -- object names, colours and placements against the book's kinematics (5.1).
 """
 
@@ -11,8 +11,13 @@ import re
 
 import numpy as np
 import pytest
-import test_viz_support as support
-from test_viz_support import (
+
+import book
+import viz_support as support
+from pelican_pin import PelicanError, PelicanParams, viz
+from pelican_pin.cli import main
+from pelican_pin.viz import export, screenshots
+from viz_support import (
     VISUALS,
     Q,
     book_point,
@@ -23,12 +28,7 @@ from test_viz_support import (
     visible,
 )
 
-import book
-from pelican_pin import PelicanError, PelicanParams, viz
-from pelican_pin.cli import main
-from pelican_pin.viz import export, screenshots
-
-# Fixtures of test_viz_support, active in this module (no_server_left: autouse)
+# Fixtures of viz_support, active in this module (no_server_left: autouse)
 no_server_left = support.no_server_left
 still_page = support.still_page
 

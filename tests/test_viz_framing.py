@@ -10,8 +10,13 @@ import math
 
 import numpy as np
 import pytest
-import test_viz_support as support
-from test_viz_support import (
+
+import book
+import viz_support as support
+from pelican_pin import PelicanError, PelicanParams, viz
+from pelican_pin.urdf import GEOMETRY
+from pelican_pin.viz import framing
+from viz_support import (
     Q,
     arm_box,
     bars_box,
@@ -22,12 +27,7 @@ from test_viz_support import (
     visible,
 )
 
-import book
-from pelican_pin import PelicanError, PelicanParams, viz
-from pelican_pin.urdf import GEOMETRY
-from pelican_pin.viz import framing
-
-# Fixtures of test_viz_support, active in this module (no_server_left: autouse)
+# Fixtures of viz_support, active in this module (no_server_left: autouse)
 no_server_left = support.no_server_left
 still_page = support.still_page
 

@@ -6,10 +6,10 @@ import base64
 
 import pytest
 import umsgpack
-from test_viz_support import commands
 
 from pelican_pin import PelicanError
 from pelican_pin.viz.page import hide_controls, in_order
+from viz_support import commands
 
 
 def _meshcat_page(payloads: list[bytes]) -> str:

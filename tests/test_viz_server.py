@@ -13,8 +13,12 @@ import urllib.request
 import numpy as np
 import psutil
 import pytest
-import test_viz_support as support
-from test_viz_support import (
+
+import book
+import viz_support as support
+from pelican_pin import PelicanError, viz
+from pelican_pin.viz.server import LOOPBACK, Server, ask_web_url
+from viz_support import (
     Q,
     book_point,
     commands,
@@ -27,11 +31,7 @@ from test_viz_support import (
     wait_gone,
 )
 
-import book
-from pelican_pin import PelicanError, viz
-from pelican_pin.viz.server import LOOPBACK, Server, ask_web_url
-
-# Fixtures of test_viz_support, active in this module (no_server_left: autouse)
+# Fixtures of viz_support, active in this module (no_server_left: autouse)
 no_server_left = support.no_server_left
 
 

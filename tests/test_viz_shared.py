@@ -3,12 +3,12 @@
 from __future__ import annotations
 
 import psutil
-import test_viz_support as support
-from test_viz_support import Q
 
+import viz_support as support
 from pelican_pin import viz
+from viz_support import Q
 
-# Fixtures of test_viz_support, active in this module (no_server_left: autouse)
+# Fixtures of viz_support, active in this module (no_server_left: autouse)
 no_server_left = support.no_server_left
 
 

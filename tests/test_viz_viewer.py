@@ -5,12 +5,12 @@ from __future__ import annotations
 import numpy as np
 import psutil
 import pytest
-import test_viz_support as support
-from test_viz_support import Q, book_point
 
+import viz_support as support
 from pelican_pin import PelicanError, PelicanParams, viz
+from viz_support import Q, book_point
 
-# Fixtures of test_viz_support, active in this module (no_server_left: autouse)
+# Fixtures of viz_support, active in this module (no_server_left: autouse)
 no_server_left = support.no_server_left
 
 

@@ -325,6 +325,13 @@ def urdf_mutants(path: str, text: str) -> list[Mutant]:
 
 #: (path, regular expression matched against "source line | change") -> why it cannot be killed.
 EQUIVALENT: list[tuple[str, str, str]] = [
+    # face.py: the Protocol's methods are declarations (bodies "..."); no code calls them.
+    (
+        "pelican_pin/face.py",
+        r"^\s*(def is_singular|self, p: ArrayLike).*tol: float = 1e-9.* \| `1e-9`: 1e-09 -> 2e-09$",
+        "a default in a Protocol declaration is documentation: the faces' own defaults run "
+        "(tests/test_face.py checks them)",
+    ),
     # formulas.py: constants whose exact value cannot change a number.
     (
         "pelican_pin/formulas.py",
@@ -445,7 +452,7 @@ _EXISTING = lambda *names: tuple(n for n in names if (ROOT / n).is_file())  # no
 # The analytic face's tests, on the no-compile path (see the module docstring).
 _FACE_TESTS = _EXISTING(
     "tests/test_analytic.py", "tests/test_pin_face.py", "tests/test_fast.py",
-    "tests/test_formulas.py", "tests/test_derivatives.py",
+    "tests/test_formulas.py", "tests/test_derivatives.py", "tests/test_face.py",
 )  # fmt: skip
 _NO_NUMBA = "not numba and not compiled and not precompile and not compiles"
 TARGETS = [

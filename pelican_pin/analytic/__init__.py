@@ -19,9 +19,11 @@ keyword-only: ``params=`` (a :class:`~pelican_pin.PelicanParams`; None, the defa
   calls have covered about a million states (one large call, or 5,000 single states; see
   :mod:`pelican_pin._engine`), and from then on every call of it, single states included, runs
   the compiled loop; before that, and with ``"numpy"``, the same formula runs on numpy arrays
-  without compiling. :func:`precompile` compiles ahead. ``"numba"`` compiles at once. All paths give the same bits:
-  the sines and cosines are :func:`pelican_pin.formulas.sincos` (within 5 ulps of the C library's for
-  ``|q| <= 1e6`` rad; beyond that numpy's own are used).
+  without compiling. :func:`precompile` compiles ahead. ``"numba"`` compiles at once. The
+  compiled loops fuse multiply-adds, so they agree with the numpy path to an ulp or so of the
+  terms (tests bound it by 1e-13 of the largest entry); on either path a single state gives the
+  bits it has inside any batch. The sines and cosines are :func:`pelican_pin.formulas.sincos`
+  (within 2 ulps of the C library's for ``|q| <= 1e6`` rad; beyond that numpy's own are used).
 
 The derivatives of the model (``torque_dq``, ``forward_dynamics_dq``, ``state_derivative_dx``,
 ...), the regressor ``τ = Y θ`` and :func:`base_parameters` (the ``derivatives`` group of the

@@ -124,14 +124,15 @@ def context(params: Any, model: Any) -> Context:
 
 
 def per_state(
-    per_state: Callable[..., Any], arrays: list[np.ndarray], tail: tuple[int, ...]
+    one: Callable[..., Any], arrays: list[np.ndarray], tail: tuple[int, ...]
 ) -> np.ndarray:
-    """Apply ``per_state`` to every state of the broadcast ``arrays``; shape ``batch + tail``."""
+    """``one`` applied to every state of the broadcast ``arrays`` (a Python loop: Pinocchio's
+    algorithms take one state), stacked into shape ``batch + tail``. The face's one loop."""
     batch = arrays[0].shape[:-1]
     flat = [np.ascontiguousarray(a.reshape(-1, a.shape[-1])) for a in arrays]
     n = flat[0].shape[0]
     out = np.empty((n, *tail))
     for i in range(n):
-        out[i] = per_state(*(f[i] for f in flat))
+        out[i] = one(*(f[i] for f in flat))
     out = out.reshape(batch + tail)
     return out[()] if out.ndim == 0 else out

@@ -20,6 +20,7 @@ from typing import TYPE_CHECKING, Any
 import numpy as np
 
 from ..params import PELICAN, PelicanParams
+from ..pin_face.context import per_state
 from ..quantities import FACE_QUANTITIES
 from ..report import Check
 from .faces import _compare
@@ -54,8 +55,8 @@ def derivatives_section(
 
     q, dq, ddq = states["q"], states["dq"], states["ddq"]
     data = model.createData()
-    dtau_da = np.stack(
-        [np.array(pin.computeRNEADerivatives(model, data, *s)[2]) for s in zip(q, dq, ddq)]
+    dtau_da = per_state(
+        lambda *s: pin.computeRNEADerivatives(model, data, *s)[2], [q, dq, ddq], (2, 2)
     )
     err, why = _compare("", analytic.inertia(q, params=params), dtau_da)
     checks.append(
@@ -63,8 +64,8 @@ def derivatives_section(
     )
     pi = np.concatenate([model.inertias[j].toDynamicParameters() for j in (1, 2)])
     rnea = pin_face.torque(q, dq, ddq, model=model)
-    y_pin = np.stack(
-        [np.array(pin.computeJointTorqueRegressor(model, data, *s)) for s in zip(q, dq, ddq)]
+    y_pin = per_state(
+        lambda *s: pin.computeJointTorqueRegressor(model, data, *s), [q, dq, ddq], (2, 20)
     )
     err, why = _compare("", y_pin @ pi, rnea)
     checks.append(
