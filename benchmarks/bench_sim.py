@@ -90,11 +90,19 @@ def main() -> None:
           "(the loop the pinocchio face runs per RK4 stage, behind input checks)")  # fmt: skip
 
     # --- the analytic face: the whole run -----------------------------------------------------
+    # Compile (or load from the disk cache) the fused passes first, so that the run is timed
+    # alone: a short run with the threshold lowered takes the same compiled code.
+    fuse_at, sim.FUSE_AT = sim.FUSE_AT, 0
+    t0 = time.perf_counter()
+    sim.simulate(ctrl, q0[:2], dq0[:2], 10 * args.dt, dt=args.dt)
+    sim.FUSE_AT = fuse_at
+    print(f"\ncompiling (or loading) the fused RK4 passes: {time.perf_counter() - t0:.2f} s")
+
     t0 = time.perf_counter()
     res_a = sim.simulate(ctrl, q0, dq0, args.t_final, dt=args.dt, record_every=max(1, steps // 10))
     t_analytic = time.perf_counter() - t0
     err = np.abs(QD - res_a.q[-1]).max()
-    print(f"\nanalytic face:    {t_analytic:8.2f} s for the full run, "
+    print(f"analytic face:    {t_analytic:8.2f} s for the full run, "
           f"{state_steps / t_analytic:12.4g} state-steps/s; final max |q~| = {err:.1e} rad")  # fmt: skip
 
     # --- the pinocchio face: the first aba-steps steps (or all), extrapolated --------------------
