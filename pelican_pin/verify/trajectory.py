@@ -22,7 +22,7 @@ from ..trajectory import AMPLITUDE, OFFSET, OMEGA, peak_demands, reference
 if TYPE_CHECKING:
     import pinocchio as pin
 
-__all__: list[str] = []
+__all__ = ["verify_section"]
 
 _JOINTS = ("shoulder", "elbow")
 
