@@ -10,37 +10,7 @@ from numpy.typing import ArrayLike
 from .._validate import params_or_book
 from ..face import Array, IKSolutions
 from ..params import PelicanParams
-from .derivatives import (
-    base_parameters,
-    coriolis_torque_dq,
-    coriolis_torque_dv,
-    energy_regressor,
-    forward_dynamics_dq,
-    forward_dynamics_dv,
-    gravity_dq,
-    inertia_inverse,
-    regressor,
-    state_derivative_dtau,
-    state_derivative_dx,
-    torque_dq,
-    torque_dv,
-)
-from .dynamics import (
-    coriolis,
-    coriolis_exercise,
-    forward_dynamics,
-    gravity,
-    inertia,
-    inertia_dot,
-    kinetic_energy,
-    lagrangian,
-    nonlinear_effects,
-    potential_energy,
-    state_derivative,
-    torque,
-    total_energy,
-)
-from .kinematics import det_jacobian, fk, ik, is_singular, jacobian, jacobian_dot
+from . import derivatives, dynamics, kinematics
 
 if TYPE_CHECKING:
     from typing_extensions import Unpack
@@ -66,113 +36,113 @@ class AnalyticFace:
         return f"AnalyticFace({self.params!r})"
 
     def fk(self, q: ArrayLike, **options: Unpack[Options]) -> Array:
-        return fk(q, params=self.params, **options)
+        return kinematics.fk(q, params=self.params, **options)
 
     def jacobian(self, q: ArrayLike, **options: Unpack[Options]) -> Array:
-        return jacobian(q, params=self.params, **options)
+        return kinematics.jacobian(q, params=self.params, **options)
 
     def jacobian_dot(self, q: ArrayLike, dq: ArrayLike, **options: Unpack[Options]) -> Array:
-        return jacobian_dot(q, dq, params=self.params, **options)
+        return kinematics.jacobian_dot(q, dq, params=self.params, **options)
 
     def det_jacobian(self, q: ArrayLike, **options: Unpack[Options]) -> Array:
-        return det_jacobian(q, params=self.params, **options)
+        return kinematics.det_jacobian(q, params=self.params, **options)
 
     def is_singular(self, q: ArrayLike, *, tol: float = 1e-9) -> np.ndarray:
-        return is_singular(q, tol=tol, params=self.params)
+        return kinematics.is_singular(q, tol=tol, params=self.params)
 
     def ik(
         self, p: ArrayLike, *, on_unreachable: Literal["raise", "nan"] = "raise", tol: float = 1e-9
     ) -> IKSolutions:
-        return ik(p, params=self.params, on_unreachable=on_unreachable, tol=tol)
+        return kinematics.ik(p, params=self.params, on_unreachable=on_unreachable, tol=tol)
 
     def inertia(self, q: ArrayLike, **options: Unpack[Options]) -> Array:
-        return inertia(q, params=self.params, **options)
+        return dynamics.inertia(q, params=self.params, **options)
 
     def inertia_dot(self, q: ArrayLike, dq: ArrayLike, **options: Unpack[Options]) -> Array:
-        return inertia_dot(q, dq, params=self.params, **options)
+        return dynamics.inertia_dot(q, dq, params=self.params, **options)
 
     def coriolis(self, q: ArrayLike, dq: ArrayLike, **options: Unpack[Options]) -> Array:
-        return coriolis(q, dq, params=self.params, **options)
+        return dynamics.coriolis(q, dq, params=self.params, **options)
 
     def coriolis_exercise(self, q: ArrayLike, dq: ArrayLike, **options: Unpack[Options]) -> Array:
-        return coriolis_exercise(q, dq, params=self.params, **options)
+        return dynamics.coriolis_exercise(q, dq, params=self.params, **options)
 
     def gravity(self, q: ArrayLike, **options: Unpack[Options]) -> Array:
-        return gravity(q, params=self.params, **options)
+        return dynamics.gravity(q, params=self.params, **options)
 
     def nonlinear_effects(self, q: ArrayLike, dq: ArrayLike, **options: Unpack[Options]) -> Array:
-        return nonlinear_effects(q, dq, params=self.params, **options)
+        return dynamics.nonlinear_effects(q, dq, params=self.params, **options)
 
     def torque(
         self, q: ArrayLike, dq: ArrayLike, ddq: ArrayLike, **options: Unpack[Options]
     ) -> Array:
-        return torque(q, dq, ddq, params=self.params, **options)
+        return dynamics.torque(q, dq, ddq, params=self.params, **options)
 
     def forward_dynamics(
         self, q: ArrayLike, dq: ArrayLike, tau: ArrayLike, **options: Unpack[Options]
     ) -> Array:
-        return forward_dynamics(q, dq, tau, params=self.params, **options)
+        return dynamics.forward_dynamics(q, dq, tau, params=self.params, **options)
 
     def state_derivative(self, x: ArrayLike, tau: ArrayLike, **options: Unpack[Options]) -> Array:
-        return state_derivative(x, tau, params=self.params, **options)
+        return dynamics.state_derivative(x, tau, params=self.params, **options)
 
     def kinetic_energy(self, q: ArrayLike, dq: ArrayLike, **options: Unpack[Options]) -> Array:
-        return kinetic_energy(q, dq, params=self.params, **options)
+        return dynamics.kinetic_energy(q, dq, params=self.params, **options)
 
     def potential_energy(self, q: ArrayLike, **options: Unpack[Options]) -> Array:
-        return potential_energy(q, params=self.params, **options)
+        return dynamics.potential_energy(q, params=self.params, **options)
 
     def total_energy(self, q: ArrayLike, dq: ArrayLike, **options: Unpack[Options]) -> Array:
-        return total_energy(q, dq, params=self.params, **options)
+        return dynamics.total_energy(q, dq, params=self.params, **options)
 
     def lagrangian(self, q: ArrayLike, dq: ArrayLike, **options: Unpack[Options]) -> Array:
-        return lagrangian(q, dq, params=self.params, **options)
+        return dynamics.lagrangian(q, dq, params=self.params, **options)
 
     def torque_dq(
         self, q: ArrayLike, dq: ArrayLike, ddq: ArrayLike, **options: Unpack[Options]
     ) -> Array:
-        return torque_dq(q, dq, ddq, params=self.params, **options)
+        return derivatives.torque_dq(q, dq, ddq, params=self.params, **options)
 
     def torque_dv(self, q: ArrayLike, dq: ArrayLike, **options: Unpack[Options]) -> Array:
-        return torque_dv(q, dq, params=self.params, **options)
+        return derivatives.torque_dv(q, dq, params=self.params, **options)
 
     def gravity_dq(self, q: ArrayLike, **options: Unpack[Options]) -> Array:
-        return gravity_dq(q, params=self.params, **options)
+        return derivatives.gravity_dq(q, params=self.params, **options)
 
     def coriolis_torque_dq(self, q: ArrayLike, dq: ArrayLike, **options: Unpack[Options]) -> Array:
-        return coriolis_torque_dq(q, dq, params=self.params, **options)
+        return derivatives.coriolis_torque_dq(q, dq, params=self.params, **options)
 
     def coriolis_torque_dv(self, q: ArrayLike, dq: ArrayLike, **options: Unpack[Options]) -> Array:
-        return coriolis_torque_dv(q, dq, params=self.params, **options)
+        return derivatives.coriolis_torque_dv(q, dq, params=self.params, **options)
 
     def inertia_inverse(self, q: ArrayLike, **options: Unpack[Options]) -> Array:
-        return inertia_inverse(q, params=self.params, **options)
+        return derivatives.inertia_inverse(q, params=self.params, **options)
 
     def forward_dynamics_dq(
         self, q: ArrayLike, dq: ArrayLike, tau: ArrayLike, **options: Unpack[Options]
     ) -> Array:
-        return forward_dynamics_dq(q, dq, tau, params=self.params, **options)
+        return derivatives.forward_dynamics_dq(q, dq, tau, params=self.params, **options)
 
     def forward_dynamics_dv(self, q: ArrayLike, dq: ArrayLike, **options: Unpack[Options]) -> Array:
-        return forward_dynamics_dv(q, dq, params=self.params, **options)
+        return derivatives.forward_dynamics_dv(q, dq, params=self.params, **options)
 
     def state_derivative_dx(
         self, x: ArrayLike, tau: ArrayLike, **options: Unpack[Options]
     ) -> Array:
-        return state_derivative_dx(x, tau, params=self.params, **options)
+        return derivatives.state_derivative_dx(x, tau, params=self.params, **options)
 
     def state_derivative_dtau(
         self, x: ArrayLike, tau: ArrayLike, **options: Unpack[Options]
     ) -> Array:
-        return state_derivative_dtau(x, tau, params=self.params, **options)
+        return derivatives.state_derivative_dtau(x, tau, params=self.params, **options)
 
     def regressor(
         self, q: ArrayLike, dq: ArrayLike, ddq: ArrayLike, **options: Unpack[Options]
     ) -> Array:
-        return regressor(q, dq, ddq, params=self.params, **options)
+        return derivatives.regressor(q, dq, ddq, params=self.params, **options)
 
     def energy_regressor(self, q: ArrayLike, dq: ArrayLike, **options: Unpack[Options]) -> Array:
-        return energy_regressor(q, dq, params=self.params, **options)
+        return derivatives.energy_regressor(q, dq, params=self.params, **options)
 
     def base_parameters(self) -> Array:
-        return base_parameters(params=self.params)
+        return derivatives.base_parameters(params=self.params)
