@@ -2,7 +2,7 @@
 
 1,000 runs of 10 s at 1 kHz (RK4, PD + gravity compensation, chapter 7) from seeded random
 starts. The analytic face integrates the whole batch at once: each RK4 stage is one compiled
-pass over the batch with the controller's law (:mod:`pelican_pin.laws`) inside; the
+pass over the batch with the controller's law (:mod:`pelican_pin._laws`) inside; the
 ``pinocchio`` face calls ``pinocchio.aba`` per state in a Python loop, with the same
 controller evaluated in Python (its gravity term from the analytic face).
 

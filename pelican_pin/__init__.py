@@ -33,7 +33,6 @@ _LAZY = (
     "pin_face",
     "quantities",
     "identification",
-    "laws",
     "verify",
     "properties",
     "trajectory",

@@ -2,9 +2,9 @@
 
 Used by :func:`pelican_pin.sim.simulate` (the analytic face, ``method="rk4"``; the steps are
 :class:`pelican_pin.sim.fused.FusedRK4`). One pass
-over the batch computes the controller's torque (its law of :mod:`pelican_pin.laws`, the model
+over the batch computes the controller's torque (its law of :mod:`pelican_pin._laws`, the model
 terms from :mod:`pelican_pin.formulas` with the controller's parameters; or, for any other
-controller, the torque it computed in Python, :func:`pelican_pin.laws.given`), clips it to the
+controller, the torque it computed in Python, :func:`pelican_pin._laws.given`), clips it to the
 effort limits, evaluates :func:`pelican_pin.formulas.forward_dynamics`, the power ``q̇ᵀτ`` and
 ``ż = qd - q`` (PID's integral), adds the stage to the RK4 sums and writes the state of the
 next stage, or at the last stage that of the next step. The arithmetic is that of the numpy
@@ -18,8 +18,8 @@ from collections.abc import Callable
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
+from . import _laws as L
 from . import formulas as F
-from . import laws as L
 from ._numba import _unpack
 
 if TYPE_CHECKING:
@@ -63,7 +63,7 @@ def _make(stamp: str, mode: int, law: Callable[..., Any], rs: int) -> Any:
             C11, C12, C21, C22 = F.coriolis(Kc, t, (v1, v2))
             m = L.Terms(
                 F.inertia(Kc, t),
-                (C11 * v1 + C12 * v2, C21 * v1 + C22 * v2),
+                F.nonlinear_effects(Kc, t, (v1, v2)),  # its C(q, q̇) is the one above (CSE)
                 (C11 * dqd[r] + C12 * dqd[r + 1], C21 * dqd[r] + C22 * dqd[r + 1]),
                 F.gravity(Kc, t),
                 F.gravity(Kc, F.angles(qd[r], qd[r + 1])),

@@ -21,7 +21,7 @@ from .params import PelicanParams
 if TYPE_CHECKING:
     import pinocchio as pin
 
-__all__ = ["Array", "Face", "FaceLike", "IKSolutions", "as_face"]
+__all__ = ["Face", "FaceLike", "IKSolutions", "as_face"]
 
 #: A float64 array: every quantity's result (a numpy scalar for one state's energy).
 Array = NDArray[np.float64]

@@ -14,7 +14,6 @@ from typing import Any
 from .errors import PelicanError
 
 __all__ = [
-    "PARAM_NAMES",
     "PELICAN",
     "PELICAN_LIMITS",
     "STANDARD_GRAVITY",
@@ -122,9 +121,9 @@ class PelicanParams:
 
 
 #: The names of the fields of :class:`PelicanParams`, in order (Table 5.1).
-PARAM_NAMES: tuple[str, ...] = tuple(f.name for f in fields(PelicanParams))
+_PARAM_NAMES: tuple[str, ...] = tuple(f.name for f in fields(PelicanParams))
 _ACCEPTED = (
-    f"accepted names: {', '.join(PARAM_NAMES)} (SI units: m, kg, kg m², m/s²); "
+    f"accepted names: {', '.join(_PARAM_NAMES)} (SI units: m, kg, kg m², m/s²); "
     "names not given keep their Table 5.1 values"
 )
 _FILE_SUFFIXES = (".json", ".toml")
@@ -141,7 +140,7 @@ def _check_values(values: Any, where: str) -> None:
             f"{type(values).__name__}; {_ACCEPTED}"
         )
     for name, value in values.items():
-        if name not in PARAM_NAMES:
+        if name not in _PARAM_NAMES:
             raise PelicanError(
                 f"unknown parameter {name!r}{where}{_did_you_mean(name)}; {_ACCEPTED}"
             )
@@ -153,8 +152,8 @@ def _check_values(values: Any, where: str) -> None:
 
 
 def _did_you_mean(name: str) -> str:
-    close = difflib.get_close_matches(str(name), PARAM_NAMES, n=1, cutoff=0.5)
-    lower = [n for n in PARAM_NAMES if n.lower() == str(name).lower()]
+    close = difflib.get_close_matches(str(name), _PARAM_NAMES, n=1, cutoff=0.5)
+    lower = [n for n in _PARAM_NAMES if n.lower() == str(name).lower()]
     match = lower or close
     return f" (did you mean {match[0]!r}?)" if match else ""
 

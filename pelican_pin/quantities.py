@@ -28,7 +28,7 @@ from typing import Any, Literal, NamedTuple
 
 from . import formulas as F
 
-__all__ = ["FACE_QUANTITIES", "QUANTITIES", "SIZES", "Quantity"]
+__all__ = ["FACE_QUANTITIES", "Quantity"]
 
 #: Last-axis length of each argument kind: joint vectors, the state ``x = [q, q̇]``, a target.
 SIZES = {"q": 2, "dq": 2, "ddq": 2, "tau": 2, "x": 4, "p": 2}

@@ -35,7 +35,7 @@ from ._validate import params_or_book
 from .errors import PelicanError
 from .params import PELICAN_LIMITS, JointLimits, PelicanParams
 
-__all__ = ["COLORS", "GEOMETRY", "urdf_path", "urdf_string", "write_urdf"]
+__all__ = ["urdf_path", "urdf_string", "write_urdf"]
 
 #: Sizes of the primitive geometry, m: a direct-drive arm with large motor housings.
 GEOMETRY = {

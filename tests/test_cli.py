@@ -165,3 +165,13 @@ def test_identify_excites_writes_and_identifies(capsys, tmp_path, monkeypatch):
     assert main(["identify", "--excite", str(tmp_path / "missing" / "r.npz")]) == 2
     assert "does not exist" in capsys.readouterr().err
     assert main(["identify", str(tmp_path / "none.npz")]) == 2
+
+
+def test_the_library_log_is_shown_for_the_command_only(capsys):
+    import logging
+
+    log = logging.getLogger("pelican_pin")
+    before = (log.level, list(log.handlers))
+    assert main(["urdf"]) == 0
+    assert (log.level, log.handlers) == before  # nothing left behind in the caller's process
+    capsys.readouterr()

@@ -7,7 +7,7 @@ import numpy as np
 import pytest
 
 import book
-from pelican_pin import PELICAN, PelicanError, analytic, control
+from pelican_pin import PELICAN, PelicanError, analytic
 from pelican_pin.control import (
     PD,
     PID,
@@ -17,6 +17,7 @@ from pelican_pin.control import (
     PDDesiredGravity,
     PDGravity,
     PDPlus,
+    controllers,
 )
 
 KP = np.array([[40.0, 5.0], [5.0, 30.0]])  # symmetric positive definite, not diagonal
@@ -193,6 +194,6 @@ def test_bad_inputs():
     with pytest.raises(PelicanError, match="lacks"):
         PDGravity(KP, KV, QD, face=object())
     with pytest.raises(PelicanError, match="a controller must be a Controller or a callable"):
-        control.as_controller(42)
+        controllers.as_controller(42)
     with pytest.raises(PelicanError, match=r"z must have shape \(\.\.\., 2\)"):
         PID(KP, KV, KI, QD)(0.0, QD, QD, z=[1.0])

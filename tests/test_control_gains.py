@@ -7,8 +7,8 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from pelican_pin import PelicanError, control
-from pelican_pin.control import PD, PID, ComputedTorque, PDDesiredGravity, PDGravity, PDPlus
+from pelican_pin import PelicanError
+from pelican_pin.control import PD, PID, ComputedTorque, PDDesiredGravity, PDGravity, PDPlus, gains
 
 KP = np.array([[40.0, 5.0], [5.0, 30.0]])  # symmetric positive definite, not diagonal
 KV = np.array([[7.0, 1.0], [1.0, 3.0]])
@@ -17,10 +17,10 @@ QD = np.array([math.pi / 10, math.pi / 30])
 
 
 def test_gain_forms():
-    assert np.array_equal(control.gain_matrix("kp", 3.0), 3.0 * np.eye(2))
-    assert np.array_equal(control.gain_matrix("kp", [3.0, 4.0]), np.diag([3.0, 4.0]))
-    assert np.array_equal(control.gain_matrix("kp", KP), KP)
-    assert not control.gain_matrix("kp", KP).flags.writeable
+    assert np.array_equal(gains.gain_matrix("kp", 3.0), 3.0 * np.eye(2))
+    assert np.array_equal(gains.gain_matrix("kp", [3.0, 4.0]), np.diag([3.0, 4.0]))
+    assert np.array_equal(gains.gain_matrix("kp", KP), KP)
+    assert not gains.gain_matrix("kp", KP).flags.writeable
 
 
 @pytest.mark.parametrize("bad", [[1.0, 2.0, 3.0], np.ones((2, 3)), np.ones((2, 2, 2))])
@@ -56,13 +56,13 @@ def test_gain_spd_check_matches_the_eigenvalues(a, shift):
     """Any A Aᵀ + s I is accepted unchanged; its negative (or a skewed copy) is refused."""
     a = np.array(a).reshape(2, 2)
     spd = a @ a.T + shift * np.eye(2)
-    assert np.allclose(control.gain_matrix("kp", spd), spd, rtol=1e-15, atol=0)
+    assert np.allclose(gains.gain_matrix("kp", spd), spd, rtol=1e-15, atol=0)
     with pytest.raises(PelicanError, match="positive definite"):
-        control.gain_matrix("kp", -spd)
+        gains.gain_matrix("kp", -spd)
     skewed = spd + np.array([[0.0, 1.0], [-1.0, 0.0]])
     with pytest.raises(PelicanError, match="symmetric"):
-        control.gain_matrix("kp", skewed)
-    assert np.array_equal(control.gain_matrix("kp", skewed, spd=False), skewed)
+        gains.gain_matrix("kp", skewed)
+    assert np.array_equal(gains.gain_matrix("kp", skewed, spd=False), skewed)
 
 
 def test_gain_rejects_nan_and_strings():
@@ -70,3 +70,11 @@ def test_gain_rejects_nan_and_strings():
         PD([30.0, math.nan], KV, QD)
     with pytest.raises(PelicanError, match="kp must hold real numbers"):
         PD("thirty", KV, QD)
+
+
+def test_the_gains_a_law_reads_are_row_major_and_read_only():
+    pid = PID(KP, KV, KI, QD)
+    assert pid.gains.tolist() == [40.0, 5.0, 5.0, 30.0, 7.0, 1.0, 1.0, 3.0, 70.0, 0.0, 0.0, 100.0]
+    assert PD(KP, KV, QD).gains.tolist() == [40.0, 5.0, 5.0, 30.0, 7.0, 1.0, 1.0, 3.0] + [0.0] * 4
+    with pytest.raises(ValueError, match="read-only"):
+        pid.gains[0] = 1.0

@@ -6,16 +6,16 @@ import numpy as np
 import pytest
 
 from pelican_pin import PelicanError, control
-from pelican_pin.control import PID
+from pelican_pin.control import PID, registry
 
 QD = np.array([math.pi / 10, math.pi / 30])
 
 
 def test_make_controller():
-    assert set(control.CONTROLLERS) == {
+    assert set(registry.CONTROLLERS) == {
         "passive", "pd", "pd-gravity", "pd-desired-gravity", "pid", "pd-plus", "computed-torque",
     }  # fmt: skip
-    for name in control.CONTROLLERS:
+    for name in registry.CONTROLLERS:
         ctrl = control.make_controller(name, qd=QD)
         assert ctrl.name == name
     assert np.array_equal(control.make_controller("pd", kp=50.0, qd=QD).kp, 50.0 * np.eye(2))

@@ -43,7 +43,7 @@ FUSED_CONTROLLERS = [
 
 @pytest.mark.parametrize(("ctrl", "bitwise"), FUSED_CONTROLLERS)
 def test_compiled_passes_give_the_numbers_of_the_numpy_step(ctrl, bitwise, monkeypatch):
-    """Large runs evaluate the controller's law (laws.py) and the dynamics in compiled passes;
+    """Large runs evaluate the controller's law (_laws.py) and the dynamics in compiled passes;
     a plain callable runs in Python between them. The same arithmetic in the same order: equal
     bits for the PD family, a few ulps where the law sums M q̈d + C q̇ + g in another order than
     the numpy controller (matrix products)."""

@@ -62,6 +62,24 @@ def test_library_modules_never_import_argparse_or_matplotlib():
     assert not offenders, offenders
 
 
+def test_library_modules_never_print():
+    """Below the command line nothing prints: results are returned, messages logged.
+
+    The one exception is the meshcat server's own process (``viz/server.py``), whose stdout is
+    how it tells its parent the URLs it bound."""
+    import ast
+
+    offenders = []
+    for path in _library_modules():
+        for node in ast.walk(ast.parse(path.read_text(encoding="utf-8"))):
+            if isinstance(node, ast.Call) and getattr(node.func, "id", None) == "print":
+                offenders.append(f"{path.relative_to(REPO)}:{node.lineno}")
+    assert offenders == [
+        "pelican_pin/viz/server.py:66",
+        "pelican_pin/viz/server.py:67",
+    ], offenders
+
+
 def test_every_module_is_short_enough_to_read_in_one_sitting():
     long = {}
     for path in sorted((REPO / "pelican_pin").rglob("*.py")):

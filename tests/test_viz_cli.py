@@ -89,7 +89,11 @@ def test_cli_animate_writes_the_reference_trajectory(tmp_path, capsys):
     trajectory = pytest.importorskip("pelican_pin.trajectory")
     out = tmp_path / "pelican.html"
     assert main(["animate", "--out", str(out), "--t-final", "2", "--fps", "10"]) == 0
-    assert "wrote" in capsys.readouterr().out
+    printed = capsys.readouterr()
+    assert "wrote" in printed.out
+    # the library's steps are logged; the command line shows them on stderr, one line each
+    assert "starting a meshcat server on 127.0.0.1 ...\n" in printed.err
+    assert "meshcat server stopped\n" in printed.err
     cmds = commands(out.read_text(encoding="utf-8"))
     (anim,) = [c for c in cmds if c["type"] == "set_animation"]
     clip = {a["path"]: a["clip"] for a in anim["animations"]}["/meshcat/pelican/visuals/tip_0"]

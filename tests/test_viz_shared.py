@@ -21,3 +21,17 @@ def test_show_reuses_one_viewer_and_shutdown_stops_it():
     assert third is first
     viz.shutdown()
     assert first.closed and not psutil.pid_exists(pid)
+
+
+def test_show_logs_the_url_prints_nothing_and_returns_it(capsys, caplog):
+    with caplog.at_level("INFO", logger="pelican_pin.viz"):
+        viewer = viz.show(Q)
+        again = viz.show(Q)
+    try:
+        assert capsys.readouterr() == ("", "")  # the library never prints
+        logged = [r.getMessage() for r in caplog.records if r.name == "pelican_pin.viz"]
+        assert logged == [f"meshcat viewer: {viewer.url}"]  # once: the second call reuses it
+        assert again is viewer and viewer.url.startswith("http://127.0.0.1:")
+        assert viewer.url in repr(viewer)  # what a notebook or a REPL shows
+    finally:
+        viz.shutdown()

@@ -5,7 +5,8 @@ Each mutant is the repository with one small change:
 - ``pelican_pin/formulas.py`` (the closed form, each formula once, and its sine and cosine),
   the analytic face ``pelican_pin/analytic/`` (inverse kinematics, singularity test, the batched
   functions and :class:`AnalyticFace`), ``pelican_pin/face.py`` (:func:`as_face`) and
-  ``pelican_pin/_validate.py`` (the input checks every module shares), by their syntax trees: every arithmetic operator flipped
+  ``pelican_pin/_validate.py`` (the input checks every module shares) and ``pelican_pin/_laws.py``
+  (the controllers' laws, each written once), by their syntax trees: every arithmetic operator flipped
   (``+ <-> -``, ``* <-> /``, ``** -> *``, ``% -> *``, ``// -> /``), every unary minus dropped,
   every numeric literal changed (``0 -> 1``, ``2.0 -> 3.0``, ``0.5 -> 1.0``: ``+1`` from 1 up,
   ``x2`` below), ``sin <-> cos``, and every index ``0 <-> 1`` in a subscript (``q[..., 0]``).
@@ -332,6 +333,13 @@ EQUIVALENT: list[tuple[str, str, str]] = [
         "a default in a Protocol declaration is documentation: the faces' own defaults run "
         "(tests/test_face.py checks them)",
     ),
+    # _laws.py: K12 read in place of K21. Every controller's gains are symmetric (gain_matrix
+    # refuses others), so the two entries are the same number.
+    (
+        "pelican_pin/_laws.py",
+        r"^return gains\[b\] \* x\[0\] \+ gains\[b \+ 1\] \* x\[1\], .* \| `1`: 1 -> 2$",
+        "the gain matrices are symmetric (control.gains.gain_matrix checks it): K12 == K21",
+    ),
     # formulas.py: constants whose exact value cannot change a number.
     (
         "pelican_pin/formulas.py",
@@ -473,6 +481,13 @@ TARGETS = [
         "pelican_pin/_validate.py",
         python_mutants,
         _EXISTING("tests/test_validate.py", "tests/test_analytic.py"),
+        _NO_NUMBA,
+    ),
+    Target(
+        "laws",
+        "pelican_pin/_laws.py",
+        python_mutants,
+        _EXISTING("tests/test_control.py"),
         _NO_NUMBA,
     ),
     Target("params", "pelican_pin/params.py", params_mutants, _EXISTING("tests/test_analytic.py")),

@@ -10,6 +10,7 @@ from __future__ import annotations
 
 import argparse
 import importlib
+import logging
 import sys
 from collections.abc import Sequence
 
@@ -43,9 +44,20 @@ def build_parser() -> argparse.ArgumentParser:
     return parser
 
 
+class _Stderr(logging.Handler):
+    """The library's INFO messages (``pelican_pin.*`` loggers), one line each on stderr."""
+
+    def emit(self, record: logging.LogRecord) -> None:
+        print(self.format(record), file=sys.stderr, flush=True)
+
+
 def main(argv: Sequence[str] | None = None) -> int:
     parser = build_parser()
     args = parser.parse_args(argv)
+    log, handler = logging.getLogger("pelican_pin"), _Stderr()
+    level = log.level
+    log.addHandler(handler)  # for this command only: the library is left as it was found
+    log.setLevel(logging.INFO)
     try:
         return int(args.func(args) or 0)
     except PelicanError as exc:
@@ -53,3 +65,6 @@ def main(argv: Sequence[str] | None = None) -> int:
         return 2
     except KeyboardInterrupt:
         return 130
+    finally:
+        log.removeHandler(handler)
+        log.setLevel(level)

@@ -21,7 +21,7 @@ _DEFAULT_SET_POINT = (math.pi / 10, math.pi / 30)
 
 def register_cli(subparsers: Any) -> None:
     """Add ``pelican-pin simulate``."""
-    from ..control import CONTROLLERS
+    from ..control.registry import CONTROLLERS
     from ..sim import METHODS
 
     p = subparsers.add_parser(
@@ -98,7 +98,7 @@ def simulate_command(args: argparse.Namespace) -> int:
     from .. import sim
     from .._extras import require
     from .._io import figure_path, output_path
-    from ..control import CONTROLLERS, make_controller
+    from ..control.registry import CONTROLLERS, make_controller
     from ..params import PELICAN, parse_params
 
     if args.controller not in CONTROLLERS:

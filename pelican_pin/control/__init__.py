@@ -54,10 +54,8 @@ from .controllers import (
     PDGravity,
     PDPlus,
     Sum,
-    as_controller,
 )
-from .gains import desired_motion, gain_matrix
-from .registry import CONTROLLERS, DEFAULT_GAINS, make_controller
+from .registry import make_controller
 from .tuning import (
     PIDTuning,
     TuningCheck,
@@ -67,8 +65,6 @@ from .tuning import (
 )
 
 __all__ = [
-    "CONTROLLERS",
-    "DEFAULT_GAINS",
     "PD",
     "PID",
     "ComputedTorque",
@@ -82,9 +78,6 @@ __all__ = [
     "Passive",
     "Sum",
     "TuningCheck",
-    "as_controller",
-    "desired_motion",
-    "gain_matrix",
     "make_controller",
     "pd_desired_gravity_tuning",
     "pd_tuning",

@@ -1,8 +1,10 @@
 """The controllers: the protocol ``τ = u(t, q, q̇[, z])``, its composition, and the book's laws.
 
-Each class of chapters 6-11 evaluates its law of :mod:`pelican_pin.laws` on numpy batches, the
-model terms from its face (:func:`pelican_pin.face.as_face`: the analytic face of Table 5.1 by
-default); :func:`pelican_pin.sim.simulate` runs the same law inside its compiled RK4 passes.
+Each class of chapters 6-11 evaluates its law of :mod:`pelican_pin._laws` on numpy batches (the
+law's pairs are the columns of ``(..., 2)`` arrays), the model terms from its face
+(:func:`pelican_pin.face.as_face`: the analytic face of Table 5.1 by default);
+:func:`pelican_pin.sim.simulate` runs the same law on floats inside its compiled RK4 passes.
+Each law is written once, there.
 """
 
 from __future__ import annotations
@@ -13,12 +15,12 @@ from typing import Any
 import numpy as np
 from numpy.typing import ArrayLike
 
-from .. import laws
+from .. import _laws as laws
 from .._validate import as_vectors, broadcast_vectors
 from ..errors import PelicanError
 from ..face import Face, FaceName, as_face
 from ..params import PelicanParams
-from .gains import Desired, bmv, check_time, desired_motion, full, gain_matrix, mv
+from .gains import Desired, bmv, check_time, desired_motion, full, gain_matrix
 from .tuning import PIDTuning, TuningCheck, pd_desired_gravity_tuning, pd_tuning, pid_tuning
 
 __all__ = [
@@ -38,8 +40,41 @@ __all__ = [
 
 #: What a controller's ``face=`` accepts (see :func:`pelican_pin.face.as_face`).
 FaceLike = Face | PelicanParams | FaceName | None
-#: What a desired motion ``qd`` may be (see :func:`pelican_pin.control.desired_motion`).
+#: What a desired motion ``qd`` may be (see :func:`pelican_pin.control.gains.desired_motion`).
 Goal = ArrayLike | Desired | None
+
+_NONE = (0.0, 0.0)  # a pair the law does not read: no integral state, no torque given
+
+
+def _pair(a: np.ndarray) -> tuple[Any, Any]:
+    """The columns of ``a`` (..., 2): the pair a law of :mod:`pelican_pin._laws` reads."""
+    return a[..., 0], a[..., 1]
+
+
+def _terms(
+    M: np.ndarray | None = None,
+    n: np.ndarray | None = None,
+    Cdqd: np.ndarray | None = None,
+    g: np.ndarray | None = None,
+    gd: np.ndarray | None = None,
+) -> laws.Terms:
+    """The model terms a law reads, as columns; the others None (a law reading one fails)."""
+    entries = None if M is None else (M[..., 0, 0], M[..., 0, 1], M[..., 1, 0], M[..., 1, 1])
+    cols = [None if a is None else _pair(a) for a in (n, Cdqd, g, gd)]
+    return laws.Terms(entries, *cols)
+
+
+_NO_TERMS = _terms()
+
+
+def gain_vector(kp: np.ndarray, kv: np.ndarray, ki: np.ndarray | None = None) -> np.ndarray:
+    """The 12 gains a law reads, ``(Kp11, Kp12, Kp21, Kp22, Kv11, ..., Ki22)`` (read-only)."""
+    gains = np.zeros(12)
+    for j, k in enumerate((kp, kv, ki)):
+        if k is not None:
+            gains[4 * j : 4 * j + 4] = k.reshape(4)
+    gains.flags.writeable = False
+    return gains
 
 
 class Controller:
@@ -212,16 +247,31 @@ class _PDBase(Controller):
         self.kv = gain_matrix("kv", kv)
         self._desired, self.regulation = desired_motion(qd)
         self.face = as_face(face)
+        self.gains = gain_vector(self.kp, self.kv)
 
     def desired(self, t: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         return self._desired(t)
 
-    def _pd(
-        self, t: float, q: np.ndarray, dq: np.ndarray
-    ) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+    #: The controller's law, written once in :mod:`pelican_pin._laws`.
+    law: Callable[..., tuple[Any, Any]]
+
+    def evaluate(
+        self, t: float, q: np.ndarray, dq: np.ndarray, z: np.ndarray | None = None
+    ) -> np.ndarray:
         qd, dqd, ddqd = self._desired(t)
         e, de = full(qd, q.shape) - q, full(dqd, dq.shape) - dq
-        return qd, dqd, ddqd, mv(self.kp, e) + mv(self.kv, de)
+        m = self._model_terms(q, dq, qd, dqd)
+        zs = _NONE if z is None else _pair(z)
+        u1, u2 = self.law(self.gains, _pair(e), _pair(de), _pair(ddqd), zs, m, _NONE)
+        out = np.empty(e.shape)  # e has the batch's shape: so does each column of the law
+        out[..., 0], out[..., 1] = u1, u2
+        return out
+
+    def _model_terms(
+        self, q: np.ndarray, dq: np.ndarray, qd: np.ndarray, dqd: np.ndarray
+    ) -> laws.Terms:
+        """The model terms the law reads, from the face (none for PD and PID)."""
+        return _NO_TERMS
 
     def __repr__(self) -> str:
         ki = getattr(self, "ki", None)
@@ -244,11 +294,6 @@ class PD(_PDBase):
     def __init__(self, kp: ArrayLike, kv: ArrayLike, qd: Goal, face: FaceLike = None) -> None:
         super().__init__(kp, kv, qd, face)
 
-    def evaluate(
-        self, t: float, q: np.ndarray, dq: np.ndarray, z: np.ndarray | None = None
-    ) -> np.ndarray:
-        return self._pd(t, q, dq)[3]
-
     def tuning(self, *, params: PelicanParams | None = None, tight: bool = False) -> TuningCheck:
         """The chapter 6 condition ``λmin(Kp) > kg`` (unique equilibrium)."""
         return pd_tuning(self.kp, params=params, tight=tight)
@@ -268,10 +313,10 @@ class PDGravity(_PDBase):
         super().__init__(kp, kv, qd, face)
         self._gravity = self.face.gravity
 
-    def evaluate(
-        self, t: float, q: np.ndarray, dq: np.ndarray, z: np.ndarray | None = None
-    ) -> np.ndarray:
-        return self._pd(t, q, dq)[3] + self._gravity(q)
+    def _model_terms(
+        self, q: np.ndarray, dq: np.ndarray, qd: np.ndarray, dqd: np.ndarray
+    ) -> laws.Terms:
+        return _terms(g=self._gravity(q))
 
     def lyapunov(self, t: float, q: ArrayLike, dq: ArrayLike) -> np.ndarray:
         """``V = ½ q̇ᵀ M(q) q̇ + ½ q̃ᵀ Kp q̃`` (chapter 7), shape (...)."""
@@ -297,11 +342,10 @@ class PDDesiredGravity(_PDBase):
         super().__init__(kp, kv, qd, face)
         self._gravity = self.face.gravity
 
-    def evaluate(
-        self, t: float, q: np.ndarray, dq: np.ndarray, z: np.ndarray | None = None
-    ) -> np.ndarray:
-        qd, _, _, u = self._pd(t, q, dq)
-        return u + self._gravity(qd)
+    def _model_terms(
+        self, q: np.ndarray, dq: np.ndarray, qd: np.ndarray, dqd: np.ndarray
+    ) -> laws.Terms:
+        return _terms(gd=self._gravity(qd))
 
     def tuning(self, *, params: PelicanParams | None = None, tight: bool = False) -> TuningCheck:
         """The chapter 8 condition ``λmin(Kp) > kg``."""
@@ -326,12 +370,7 @@ class PID(_PDBase):
     ) -> None:
         super().__init__(kp, kv, qd, face)
         self.ki = gain_matrix("ki", ki)
-
-    def evaluate(
-        self, t: float, q: np.ndarray, dq: np.ndarray, z: np.ndarray | None = None
-    ) -> np.ndarray:
-        u = self._pd(t, q, dq)[3]
-        return u if z is None else u + mv(self.ki, z)
+        self.gains = gain_vector(self.kp, self.kv, self.ki)
 
     def state_derivative(
         self, t: float, q: np.ndarray, dq: np.ndarray, z: np.ndarray | None
@@ -367,11 +406,11 @@ class PDPlus(_PDBase):
             self.face.gravity,
         )
 
-    def evaluate(
-        self, t: float, q: np.ndarray, dq: np.ndarray, z: np.ndarray | None = None
-    ) -> np.ndarray:
-        _, dqd, ddqd, u = self._pd(t, q, dq)
-        return u + bmv(self._inertia(q), ddqd) + bmv(self._coriolis(q, dq), dqd) + self._gravity(q)
+    def _model_terms(
+        self, q: np.ndarray, dq: np.ndarray, qd: np.ndarray, dqd: np.ndarray
+    ) -> laws.Terms:
+        c = self._coriolis(q, dq)
+        return _terms(M=self._inertia(q), Cdqd=bmv(c, dqd), g=self._gravity(q))
 
 
 class ComputedTorque(_PDBase):
@@ -390,9 +429,7 @@ class ComputedTorque(_PDBase):
         super().__init__(kp, kv, qd, face)
         self._inertia, self._nle = self.face.inertia, self.face.nonlinear_effects
 
-    def evaluate(
-        self, t: float, q: np.ndarray, dq: np.ndarray, z: np.ndarray | None = None
-    ) -> np.ndarray:
-        qd, dqd, ddqd = self._desired(t)
-        v = ddqd + mv(self.kv, dqd - dq) + mv(self.kp, qd - q)
-        return bmv(self._inertia(q), v) + self._nle(q, dq)
+    def _model_terms(
+        self, q: np.ndarray, dq: np.ndarray, qd: np.ndarray, dqd: np.ndarray
+    ) -> laws.Terms:
+        return _terms(M=self._inertia(q), n=self._nle(q, dq))

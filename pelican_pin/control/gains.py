@@ -11,7 +11,7 @@ from numpy.typing import ArrayLike
 from .._validate import as_float_array, as_vectors, broadcast_vectors
 from ..errors import PelicanError
 
-__all__ = ["Desired", "bmv", "check_time", "desired_motion", "full", "gain_matrix", "mv"]
+__all__ = ["Desired", "bmv", "check_time", "desired_motion", "full", "gain_matrix"]
 
 #: A desired motion: ``t -> (qd, q̇d, q̈d)``, three ``(..., 2)`` arrays.
 Desired = Callable[[float], tuple[np.ndarray, np.ndarray, np.ndarray]]
@@ -119,13 +119,6 @@ def full(a: np.ndarray, shape: tuple[int, ...]) -> np.ndarray:
         tile.flags.writeable = False
         _TILES[key] = tile
     return tile
-
-
-def mv(k: np.ndarray, x: np.ndarray) -> np.ndarray:
-    """``K x`` for a 2×2 ``K`` and a batch ``x`` of shape (..., 2)."""
-    if k[0, 1] == 0.0 and k[1, 0] == 0.0:  # diagonal gains: one product, the same numbers
-        return x * full(k.diagonal(), x.shape)
-    return x @ k.T
 
 
 def bmv(m: np.ndarray, x: np.ndarray) -> np.ndarray:

@@ -18,7 +18,8 @@ from .._validate import (
     positive,
     positive_time,
 )
-from ..control import Controller, as_controller
+from ..control import Controller
+from ..control.controllers import as_controller
 from ..errors import PelicanError
 from ..face import Face, FaceName, as_face
 from ..params import JointLimits, PelicanParams

@@ -2,7 +2,7 @@
 
 Large runs on the analytic face (at least :data:`pelican_pin.sim.FUSE_AT` state-steps) take
 this path. With a controller of :mod:`pelican_pin.control` whose law is in
-:mod:`pelican_pin.laws` (and whose desired motion is one state or one per run), the law runs
+:mod:`pelican_pin._laws` (and whose desired motion is one state or one per run), the law runs
 inside the passes too; any other controller runs in Python at each stage and the pass takes
 its torque. The arithmetic is that of the numpy step of :mod:`pelican_pin.sim.integrators`, in
 the same order, so the numbers are the same.
@@ -22,14 +22,14 @@ from .rhs import Held, NonFiniteError, RightHandSide
 
 __all__ = ["CompiledLaw", "FusedRK4", "arm_vector", "compiled_law"]
 
-#: ``(law of pelican_pin.laws, the controller's parameter vector, its 12 gains)``.
+#: ``(law of pelican_pin._laws, the controller's parameter vector, its 12 gains)``.
 CompiledLaw = tuple[Callable[..., Any], np.ndarray, np.ndarray]
 
 
 def compiled_law(ctrl: Controller, batch: tuple[int, ...]) -> CompiledLaw | None:
     """``(law, controller's parameter vector, gains)`` when ``ctrl`` can run inside the
     compiled RK4 passes: a controller of :mod:`pelican_pin.control` with a law of
-    :mod:`pelican_pin.laws`, on the analytic face, whose desired motion is one state or one per
+    :mod:`pelican_pin._laws`, on the analytic face, whose desired motion is one state or one per
     run of the batch; else None (it then runs in Python at each stage)."""
     from .._engine import constants
     from ..analytic import AnalyticFace
@@ -41,11 +41,9 @@ def compiled_law(ctrl: Controller, batch: tuple[int, ...]) -> CompiledLaw | None
     ref = ctrl.desired(0.0)
     if ref is None or any(np.shape(x) not in ((2,), (*batch, 2)) for x in ref):
         return None
-    gains = np.zeros(12)
-    for j, name in enumerate(("kp", "kv", "ki")):
-        if hasattr(ctrl, name):
-            gains[4 * j : 4 * j + 4] = np.asarray(getattr(ctrl, name), dtype=float).reshape(4)
-    gains.flags.writeable = False
+    gains = getattr(ctrl, "gains", None)  # the 12 gains its law reads, read-only
+    if gains is None:
+        return None
     return law, constants(face.params)[1], gains
 
 
@@ -71,7 +69,7 @@ class FusedRK4:
         rhs: RightHandSide,
         law: CompiledLaw | None,
     ) -> None:
-        from .. import laws
+        from .. import _laws as laws
         from .._rk4 import stage
 
         self.vec, self.lim = vec, effort

@@ -8,8 +8,8 @@ before the work starts and written atomically.
 
 from __future__ import annotations
 
+import logging
 import os
-import sys
 import tempfile
 from dataclasses import dataclass
 from pathlib import Path
@@ -26,6 +26,8 @@ from .framing import check_framing
 from .inputs import Trajectory, decimate, flag, pose, pose_at, trajectory
 from .server import LOOPBACK
 from .viewer import Viewer
+
+_log = logging.getLogger("pelican_pin.viz")
 
 __all__ = [
     "Drawing",
@@ -103,14 +105,10 @@ def drawing(t: Any, q: Any, time: Any, trail: Any, *, still: bool) -> Drawing:
 def build_page(scene: Drawing, options: PageOptions, *, progress: bool = False) -> str:
     """Draw ``scene`` in a private viewer, frame it, and return the page.
 
-    ``progress`` reports the steps (and the keyframes of an animation) on stderr.
+    Its steps are logged (logger ``pelican_pin.viz``, level INFO; the command line shows them);
+    ``progress`` shows a tqdm bar of the keyframes of an animation.
     """
-
-    def say(message: str) -> None:
-        if progress:
-            print(message, file=sys.stderr, flush=True)
-
-    say(f"starting a meshcat server on {LOOPBACK} ...")
+    _log.info("starting a meshcat server on %s ...", LOOPBACK)
     with Viewer(
         params=options.params, frames=options.frames, collision=options.collision
     ) as viewer:
@@ -126,9 +124,9 @@ def build_page(scene: Drawing, options: PageOptions, *, progress: bool = False) 
         camera = viewer.frame(shown if options.framing == "fit" else None, aspect=options.aspect)
         if options.distance is not None:
             viewer.set_camera(options.distance, center=camera.center, fov=camera.fov)
-        say("packing the scene into one page ...")
+        _log.info("packing the scene into one page ...")
         html = viewer.static_html(controls=options.controls)
-    say("meshcat server stopped")
+    _log.info("meshcat server stopped")
     return html
 
 
@@ -165,7 +163,7 @@ def export_html(
         aspect: width / height of the window the page will be seen in (for the framing).
         distance: camera distance from the book plane, m, instead of the framing's.
         controls: False hides meshcat's control panel ("Open Controls").
-        progress: show progress bars on stderr (the command line does).
+        progress: show a progress bar of the keyframes on stderr (the command line does).
 
     A private server runs while the page is built and is stopped before this returns; the
     page opens from disk with no server.

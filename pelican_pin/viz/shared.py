@@ -1,13 +1,15 @@
 """One viewer shared by the process: :func:`show` and :func:`animate` reuse it, :func:`shutdown`
 closes it (and stops its server); it is also closed at interpreter exit.
 
-The first call starts the viewer and prints its URL: in a notebook or a REPL, that is how the
-page is found.
+The first call starts the viewer; its URL is in the viewer these functions return (its
+``url``, and its repr, which a notebook or a REPL shows), and it is logged (logger
+``pelican_pin.viz``, level INFO). Nothing here prints.
 """
 
 from __future__ import annotations
 
 import atexit
+import logging
 from typing import Any
 
 from .._validate import params_or_book
@@ -16,6 +18,8 @@ from .inputs import pose, trajectory
 from .viewer import Viewer
 
 __all__ = ["animate", "show", "shutdown"]
+
+_log = logging.getLogger("pelican_pin.viz")
 
 _shared: Viewer | None = None
 
@@ -32,7 +36,7 @@ def _shared_viewer(params: PelicanParams | None, zmq_url: str | None, open: bool
         _shared = None
     if _shared is None:
         _shared = Viewer(params=arm, zmq_url=zmq_url, open=open)
-        print(f"meshcat viewer: {_shared.url}")
+        _log.info("meshcat viewer: %s", _shared.url)
     return _shared
 
 
@@ -47,7 +51,8 @@ def show(
 ) -> Viewer:
     """Show configuration ``q`` in this process's shared viewer and return that viewer.
 
-    The first call starts the viewer (its URL is printed); later calls reuse it. It is closed
+    The first call starts the viewer (its URL is logged, and shown by the viewer's repr); later
+    calls reuse it. It is closed
     by :func:`shutdown` or at interpreter exit. Arguments as for
     :class:`~pelican_pin.viz.Viewer`.
     """

@@ -30,14 +30,15 @@ Pair = tuple[Any, Any]
 
 
 class Terms(NamedTuple):
-    """Model terms at the measured state: ``M(q)``, ``C(q, q̇) q̇``, ``C(q, q̇) q̇d``, ``g(q)``,
-    ``g(qd)`` (each law reads the ones it needs)."""
+    """Model terms at the measured state: ``M(q)`` (``M11, M12, M21, M22``), the nonlinear
+    effects ``n = C(q, q̇) q̇ + g(q)``, ``C(q, q̇) q̇d``, ``g(q)``, ``g(qd)``; each law reads the
+    ones it needs (the controllers pass None for the others)."""
 
-    M: tuple[Any, Any, Any, Any]
-    Cdq: Pair
-    Cdqd: Pair
-    g: Pair
-    gd: Pair
+    M: Any
+    n: Any
+    Cdqd: Any
+    g: Any
+    gd: Any
 
 
 def _k(gains: Any, j: int, x: Pair) -> Pair:
@@ -88,7 +89,7 @@ def computed_torque(
     v, p = _k(gains, 1, de), _k(gains, 0, e)
     a1, a2 = ddqd[0] + v[0] + p[0], ddqd[1] + v[1] + p[1]
     M11, M12, M21, M22 = m.M
-    return M11 * a1 + M12 * a2 + m.Cdq[0] + m.g[0], M21 * a1 + M22 * a2 + m.Cdq[1] + m.g[1]
+    return M11 * a1 + M12 * a2 + m.n[0], M21 * a1 + M22 * a2 + m.n[1]
 
 
 def given(gains: Any, e: Pair, de: Pair, ddqd: Pair, z: Pair, m: Terms, given: Pair) -> Pair:
