@@ -47,7 +47,12 @@ _NONE = (0.0, 0.0)  # a pair the law does not read: no integral state, no torque
 
 
 def _pair(a: np.ndarray) -> tuple[Any, Any]:
-    """The columns of ``a`` (..., 2): the pair a law of :mod:`pelican_pin._laws` reads."""
+    """The columns of ``a`` (..., 2): the pair a law of :mod:`pelican_pin._laws` reads.
+
+    One state gives two floats: arithmetic on numpy's 0-d arrays costs ~1 µs an operation."""
+    if a.ndim == 1:
+        x0, x1 = a.tolist()
+        return x0, x1
     return a[..., 0], a[..., 1]
 
 
@@ -59,7 +64,9 @@ def _terms(
     gd: np.ndarray | None = None,
 ) -> laws.Terms:
     """The model terms a law reads, as columns; the others None (a law reading one fails)."""
-    entries = None if M is None else (M[..., 0, 0], M[..., 0, 1], M[..., 1, 0], M[..., 1, 1])
+    entries = None
+    if M is not None:
+        entries = (*_pair(M[..., 0, :]), *_pair(M[..., 1, :]))
     cols = [None if a is None else _pair(a) for a in (n, Cdqd, g, gd)]
     return laws.Terms(entries, *cols)
 
@@ -248,6 +255,7 @@ class _PDBase(Controller):
         self._desired, self.regulation = desired_motion(qd)
         self.face = as_face(face)
         self.gains = gain_vector(self.kp, self.kv)
+        self._gains = tuple(self.gains.tolist())  # floats: quicker to index than the array
 
     def desired(self, t: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         return self._desired(t)
@@ -262,7 +270,7 @@ class _PDBase(Controller):
         e, de = full(qd, q.shape) - q, full(dqd, dq.shape) - dq
         m = self._model_terms(q, dq, qd, dqd)
         zs = _NONE if z is None else _pair(z)
-        u1, u2 = self.law(self.gains, _pair(e), _pair(de), _pair(ddqd), zs, m, _NONE)
+        u1, u2 = self.law(self._gains, _pair(e), _pair(de), _pair(ddqd), zs, m, _NONE)
         out = np.empty(e.shape)  # e has the batch's shape: so does each column of the law
         out[..., 0], out[..., 1] = u1, u2
         return out
@@ -371,6 +379,7 @@ class PID(_PDBase):
         super().__init__(kp, kv, qd, face)
         self.ki = gain_matrix("ki", ki)
         self.gains = gain_vector(self.kp, self.kv, self.ki)
+        self._gains = tuple(self.gains.tolist())
 
     def state_derivative(
         self, t: float, q: np.ndarray, dq: np.ndarray, z: np.ndarray | None
