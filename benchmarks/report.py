@@ -51,6 +51,12 @@ compensation) from seeded random starts, the analytic face (each RK4 stage one c
 pass with the controller's law inside) against the `pinocchio` face (`pinocchio.aba` state
 by state, the same controller in Python). The `aba` run is timed on its first steps and
 extrapolated (the cost per step is constant).""",
+    "bench_control.py": """\
+The six controllers on the analytic face, each evaluating its law of `pelican_pin._laws` in
+numpy: one `evaluate` call at one state, and per state on batches of 1e3 and 1e5; a one-state
+closed loop (2 s at 1 kHz, RK4) and the controller's share of it; and what one call of the
+numpy path costs, counted in states, next to the `CALL_COST` with which `backend="auto"`
+decides when a loop of small calls has done enough numpy work to compile.""",
     "bench_properties.py": """Table 5.2's bounds and their checks.""",
 }
 

@@ -14,7 +14,7 @@ Two paths evaluate the same formula function (the sines and cosines are plain ar
 plus :data:`CALL_COST` per call for the overhead) would reach :data:`COMPILE_WORK`: then it
 compiles that quantity (about the cost of that much numpy work on a cold cache, far less from
 the disk cache) and uses the compiled loop for every later call of it, single states included.
-So a call of a million states compiles at once, a loop of single states after 5,000 calls, and
+So a call of a million states compiles at once, a loop of single states after 1,000 calls, and
 a short script, or ``pelican-pin verify`` (at most 2e5 states per quantity), never waits. The
 environment variable ``PELICAN_PIN_NO_COMPILE=1`` keeps ``"auto"`` on numpy. ``"numba"`` compiles at
 once, ``"numpy"`` never does. The common case (C-contiguous float64 arrays, one state or rows
@@ -48,8 +48,9 @@ BLOCK = 16384
 NUMPY_BLOCK = 4096
 #: Numpy work (in states) after which a quantity is compiled: ~0.1-0.2 s of numpy time.
 COMPILE_WORK = 1_000_000
-#: The overhead of one numpy-path call, counted as this many states (~30 µs).
-CALL_COST = 200
+#: The overhead of one numpy-path call, counted as this many states (~0.1 ms: a one-state call
+#: costs about as much as 1,100 states of a large one, ``benchmarks/bench_control.py``).
+CALL_COST = 1000
 #: Set ``PELICAN_PIN_NO_COMPILE=1`` to keep ``backend="auto"`` on the numpy path.
 NO_COMPILE = os.environ.get("PELICAN_PIN_NO_COMPILE", "") not in ("", "0")
 

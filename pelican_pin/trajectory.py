@@ -76,7 +76,21 @@ def reference(t: Any, *, b: Any = OFFSET, c: Any = AMPLITUDE, omega: Any = OMEGA
     omega = as_vectors("omega", omega)
     if b.ndim != 1 or c.ndim != 1 or omega.ndim != 1:
         raise PelicanError("b, c and omega must each be a pair (joint 1, joint 2), shape (2,)")
-    tt = t[..., None]
+    return _motion(t[..., None], b, c, omega)
+
+
+def book_reference(t: float) -> Motion:
+    """Eq. (5.7) with the book's constants at one time ``t >= 0`` s, a float, unchecked: the
+    controllers' default desired motion, evaluated at every stage of a simulation. The same
+    bits as ``reference(t)`` (the same numpy loops, on the same one-element array)."""
+    return _motion(np.array([t]), *_BOOK)
+
+
+_BOOK = tuple(np.array(v) for v in (OFFSET, AMPLITUDE, OMEGA))
+
+
+def _motion(tt: np.ndarray, b: np.ndarray, c: np.ndarray, omega: np.ndarray) -> Motion:
+    """Eq. (5.7) at times ``tt`` with a trailing axis ``(..., 1)`` (no checks)."""
     e = np.exp(-2.0 * tt**3)
     s = 1.0 - e
     ds = 6.0 * tt**2 * e

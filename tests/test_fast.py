@@ -852,3 +852,23 @@ def test_compiled_code_comes_from_the_disk_cache_in_a_new_process():
         A.jacobian(np.ones((3, 2)), backend="numba"),
     ]
     assert (float(m12), float(j12)) == (want[0][1, 0, 1], want[1][1, 0, 1])
+
+
+def test_auto_compiles_a_loop_of_single_states_after_the_calls_cost_its_work(rng, monkeypatch):
+    from pelican_pin import _engine
+
+    # CALL_COST is what one numpy-path call costs, in states (benchmarks/bench_control.py
+    # measures it): 1000 one-state calls are about the numpy time of a million states.
+    assert _engine.CALL_COST == 1000 and _engine.COMPILE_WORK == 1_000_000
+    monkeypatch.setattr(_engine, "NO_COMPILE", False)
+    monkeypatch.setattr(_engine, "_WORK", {})
+    kernels = dict(_engine._KERNELS)
+    kernels.pop("potential_energy", None)
+    monkeypatch.setattr(_engine, "_KERNELS", kernels)
+    q = make("q", (), rng)
+    calls = _engine.COMPILE_WORK // (_engine.CALL_COST + 1)  # each call: its state + the cost
+    for _ in range(calls):
+        A.potential_energy(q)
+    assert "potential_energy" not in _engine._KERNELS  # still on numpy
+    A.potential_energy(q)
+    assert "potential_energy" in _engine._KERNELS  # this call's work reached COMPILE_WORK

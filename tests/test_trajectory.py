@@ -315,3 +315,19 @@ def test_plot_help(capsys):
     assert stop.value.code == 0
     out = capsys.readouterr().out
     assert "--out" in out and "--t-final" in out
+
+
+def test_the_controllers_reference_gives_the_same_bits_as_reference():
+    # book_reference is (5.7) for one float time without the checks: the default desired
+    # motion of the tracking controllers, evaluated at every stage of a simulation.
+    rng = np.random.default_rng(57)
+    times = np.concatenate([rng.uniform(0.0, 20.0, 2000), np.linspace(0.0, 3.0, 301), [1e-9]])
+    for t in times:
+        for fast, checked in zip(T.book_reference(float(t)), T.reference(t), strict=True):
+            assert fast.shape == (2,)
+            np.testing.assert_array_equal(fast, checked)
+    from pelican_pin.control import ComputedTorque
+
+    ctrl = ComputedTorque(40.0, 7.0)
+    for got, want in zip(ctrl.desired(1.3), T.reference(1.3), strict=True):
+        np.testing.assert_array_equal(got, want)

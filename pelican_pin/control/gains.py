@@ -67,10 +67,10 @@ def desired_motion(qd: ArrayLike | Desired | None = None) -> tuple[Desired, bool
     returning three ``(..., 2)`` arrays for a scalar ``t`` (checked once at ``t = 0``).
     """
     if qd is None:
-        from ..trajectory import reference
+        from ..trajectory import book_reference
 
         def fn(t: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-            return reference(t)
+            return book_reference(t)  # the controllers check t
 
         _check_desired(fn, "the reference trajectory (5.7)")
         return fn, False
