@@ -197,3 +197,22 @@ def test_bad_inputs():
         controllers.as_controller(42)
     with pytest.raises(PelicanError, match=r"z must have shape \(\.\.\., 2\)"):
         PID(KP, KV, KI, QD)(0.0, QD, QD, z=[1.0])
+
+
+def test_a_desired_motion_batched_in_its_derivatives_only_broadcasts():
+    # qd one state, q̇d and q̈d one per run: the torque has the runs' batch shape
+    n = 5
+    dqd, ddqd = np.full((n, 2), 0.1), np.full((n, 2), 0.2)
+
+    def desired(t):
+        return QD, dqd, ddqd
+
+    q, dq = np.array([0.1, 0.2]), np.zeros(2)
+    e, de = QD - q, dqd - dq
+    pd = PD(KP, KV, desired)(0.0, q, dq)
+    assert pd.shape == (n, 2)
+    np.testing.assert_allclose(pd, e @ KP.T + de @ KV.T, rtol=1e-15, atol=0)
+    plus = PDPlus(KP, KV, desired)(0.0, q, dq)
+    m, c, g = analytic.inertia(q), analytic.coriolis(q, dq), analytic.gravity(q)
+    want = e @ KP.T + de @ KV.T + ddqd @ m.T + dqd @ c.T + g
+    np.testing.assert_allclose(plus, want, rtol=1e-14, atol=1e-12)

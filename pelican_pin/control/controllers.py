@@ -271,7 +271,7 @@ class _PDBase(Controller):
         m = self._model_terms(q, dq, qd, dqd)
         zs = _NONE if z is None else _pair(z)
         u1, u2 = self.law(self._gains, _pair(e), _pair(de), _pair(ddqd), zs, m, _NONE)
-        out = np.empty(e.shape)  # e has the batch's shape: so does each column of the law
+        out = np.empty((*np.shape(u1), 2))  # the batch of every input the law broadcast
         out[..., 0], out[..., 1] = u1, u2
         return out
 
