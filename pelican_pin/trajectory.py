@@ -126,9 +126,11 @@ def time_grid(*, t_final: float = 10.0, dt: float = 1e-3) -> np.ndarray:
     t_final, dt = positive_time("t_final", t_final), positive_time("dt", dt)
     if t_final / dt > 1e8:
         raise PelicanError(f"t_final / dt = {t_final / dt:.3g} time steps is too many (max 1e8)")
-    n = math.floor(t_final / dt + 1e-9)
-    t = np.arange(n + 1) * dt
-    return t if t[-1] >= t_final - 1e-12 else np.append(t, t_final)
+    t = np.arange(math.floor(t_final / dt) + 1) * dt
+    if t_final - t[-1] <= 1e-9 * dt:  # the last step lands on t_final, up to rounding
+        t[-1] = t_final
+        return t
+    return np.append(t, t_final)  # a shorter last step
 
 
 @dataclass(frozen=True)

@@ -216,3 +216,46 @@ def test_a_desired_motion_batched_in_its_derivatives_only_broadcasts():
     m, c, g = analytic.inertia(q), analytic.coriolis(q, dq), analytic.gravity(q)
     want = e @ KP.T + de @ KV.T + ddqd @ m.T + dqd @ c.T + g
     np.testing.assert_allclose(plus, want, rtol=1e-14, atol=1e-12)
+
+
+def test_pid_without_its_state_uses_zero():
+    pid, rng = PID(KP, KV, KI, QD), np.random.default_rng(9)
+    q, dq = rng.uniform(-1, 1, (4, 2)), rng.uniform(-1, 1, (4, 2))
+    want = (QD - q) @ KP.T + (-dq) @ KV.T
+    np.testing.assert_array_equal(pid.evaluate(0.0, q, dq), pid.evaluate(0.0, q, dq, 0 * q))
+    np.testing.assert_allclose(pid.evaluate(0.0, q, dq), want, rtol=1e-15, atol=0)
+    np.testing.assert_array_equal(pid(0.0, q, dq), pid.evaluate(0.0, q, dq, 0 * q))
+
+
+@pytest.mark.parametrize("batch", [(), (3,), (3, 4)])
+def test_states_keep_the_batch_shape(batch):
+    rng = np.random.default_rng(len(batch))
+    q, dq = rng.uniform(-1, 1, (*batch, 2)), rng.uniform(-1, 1, (*batch, 2))
+    z = np.array([0.1, -0.2])  # one integral state for the whole batch, broadcast
+    pid, pd = PID(KP, KV, KI, QD), PD(KP, KV, QD)
+    u = pid(0.0, q, dq, z)
+    assert u.shape == (*batch, 2)
+    np.testing.assert_allclose(u, (QD - q) @ KP.T - dq @ KV.T + z @ KI.T, rtol=1e-14, atol=1e-15)
+    assert pd.state_derivative(0.0, q, dq, None).shape == (*batch, 0)
+    assert pid.initial_state(batch).shape == (*batch, 2)
+    both, mixed = pid + pid, pd + pid
+    zz = np.broadcast_to(np.array([0.1, -0.2, 0.3, 0.4]), (*batch, 4))
+    assert both.initial_state(batch).shape == (*batch, 4)
+    assert mixed.initial_state(batch).shape == (*batch, 2)
+    dz = both.state_derivative(0.0, q, dq, zz)
+    assert dz.shape == (*batch, 4)
+    np.testing.assert_array_equal(dz[..., :2], QD - q)
+    np.testing.assert_array_equal(dz[..., 2:], QD - q)
+    np.testing.assert_array_equal(mixed.state_derivative(0.0, q, dq, zz[..., :2]), QD - q)
+    np.testing.assert_allclose(
+        both(0.0, q, dq, zz), 2 * ((QD - q) @ KP.T - dq @ KV.T) + zz[..., :2] @ KI.T
+        + zz[..., 2:] @ KI.T, rtol=1e-14, atol=1e-14,
+    )  # fmt: skip
+
+
+def test_the_pid_repr_names_its_three_gains():
+    text = repr(PID(KP, KV, KI, QD))
+    assert text == (
+        "PID(kp=[[40.0, 5.0], [5.0, 30.0]], kv=[[7.0, 1.0], [1.0, 3.0]], "
+        "ki=[[70.0, 0.0], [0.0, 100.0]], regulation)"
+    )

@@ -331,3 +331,42 @@ def test_the_controllers_reference_gives_the_same_bits_as_reference():
     ctrl = ComputedTorque(40.0, 7.0)
     for got, want in zip(ctrl.desired(1.3), T.reference(1.3), strict=True):
         np.testing.assert_array_equal(got, want)
+
+
+def test_time_grid_s_last_sample_is_t_final_exactly():
+    # 0.3 / 0.1 = 2.9999999999999996 and 3 * 0.1 = 0.30000000000000004: still 4 samples, the
+    # last one t_final itself
+    grid = T.time_grid(t_final=0.3, dt=0.1)
+    assert grid.tolist() == [0.0, 0.1, 0.2, 0.3]
+    grid = T.time_grid(t_final=0.7, dt=0.1)  # 0.7 / 0.1 = 6.999999999999999
+    assert grid.size == 8 and grid[-1] == 0.7 and np.allclose(np.diff(grid), 0.1, atol=1e-15)
+    grid = T.time_grid(t_final=0.25, dt=0.1)  # a shorter last step
+    np.testing.assert_allclose(grid, [0.0, 0.1, 0.2, 0.25], rtol=0, atol=1e-16)
+    assert grid[-1] == 0.25
+    grid = T.time_grid()
+    assert grid.size == 10_001 and grid[-1] == 10.0 and grid[1] == 1e-3
+
+
+def test_peak_demands_defaults_and_where_the_peaks_are():
+    p = T.peak_demands()
+    assert (p.t_final, p.dt) == (10.0, 1e-3)
+    t = T.time_grid(t_final=2.5, dt=0.01)
+    p = T.peak_demands(t_final=2.5, dt=0.01)
+    tau = np.abs(T.required_torque(t))
+    _, dqd, ddqd = T.reference(t)
+    for j in range(2):  # joint by joint, written out
+        k = int(np.argmax(tau[:, j]))
+        assert p.t_peak_torque[j] == t[k] and p.peak_torque[j] == tau[k, j]
+        k = int(np.argmax(np.abs(dqd[:, j])))
+        assert p.t_peak_speed[j] == t[k] and p.peak_speed[j] == abs(dqd[k, j])
+        assert p.peak_acceleration[j] == np.abs(ddqd[:, j]).max()
+    assert p.t_peak_torque != p.t_peak_torque[::-1]  # the two joints peak at different times
+
+
+def test_time_grid_keeps_a_last_step_longer_than_rounding():
+    # within 1e-9 dt of t_final the last step lands on it; beyond, a short last step is kept
+    assert T.time_grid(t_final=3.0 + 0.5e-9, dt=1.0).tolist() == [0.0, 1.0, 2.0, 3.0 + 0.5e-9]
+    grid = T.time_grid(t_final=3.0 + 1.5e-9, dt=1.0)
+    assert grid.tolist() == [0.0, 1.0, 2.0, 3.0, 3.0 + 1.5e-9]
+    grid = T.time_grid(t_final=1.0 + 5e-10, dt=1e-3)  # 5e-7 dt
+    assert grid.size == 1002 and grid[-1] == 1.0 + 5e-10 and grid[-2] == 1.0

@@ -5,8 +5,10 @@ Each mutant is the repository with one small change:
 - ``pelican_pin/formulas.py`` (the closed form, each formula once, and its sine and cosine),
   the analytic face ``pelican_pin/analytic/`` (inverse kinematics, singularity test, the batched
   functions and :class:`AnalyticFace`), ``pelican_pin/face.py`` (:func:`as_face`) and
-  ``pelican_pin/_validate.py`` (the input checks every module shares) and ``pelican_pin/_laws.py``
-  (the controllers' laws, each written once), by their syntax trees: every arithmetic operator flipped
+  ``pelican_pin/_validate.py`` (the input checks every module shares), ``pelican_pin/_laws.py``
+  (the controllers' laws, each written once), the controller classes
+  (``pelican_pin/control/controllers.py``) and the reference trajectory
+  (``pelican_pin/trajectory.py``, eq. 5.7), by their syntax trees: every arithmetic operator flipped
   (``+ <-> -``, ``* <-> /``, ``** -> *``, ``% -> *``, ``// -> /``), every unary minus dropped,
   every numeric literal changed (``0 -> 1``, ``2.0 -> 3.0``, ``0.5 -> 1.0``: ``+1`` from 1 up,
   ``x2`` below), ``sin <-> cos``, and every index ``0 <-> 1`` in a subscript (``q[..., 0]``).
@@ -428,6 +430,13 @@ EQUIVALENT: list[tuple[str, str, str]] = [
 #: Mutants that are run, but excused if they survive: equivalent for every number, though a
 #: test may still notice them (e.g. by memory use). Same format as :data:`EQUIVALENT`.
 EXCUSED: list[tuple[str, str, str]] = [
+    # trajectory.py: the guard against grids of more than 1e8 steps. Its boundary is not
+    # tested: the first grid past it would be 0.8 GB.
+    (
+        "pelican_pin/trajectory.py",
+        r"^if t_final / dt > 1e8: .*\| `1e8`: 100000000\.0 -> 100000001\.0$",
+        "the exact limit of the 1e8-step guard: a grid at its boundary allocates 0.8 GB",
+    ),
     (
         "pelican_pin/analytic/",
         r"^workers: int = 1,? \| `1`: 1 -> 2$",
@@ -488,6 +497,25 @@ TARGETS = [
         "pelican_pin/_laws.py",
         python_mutants,
         _EXISTING("tests/test_control.py"),
+        _NO_NUMBA,
+    ),
+    Target(
+        "controllers",
+        "pelican_pin/control/controllers.py",
+        python_mutants,
+        _EXISTING(
+            "tests/test_control.py",
+            "tests/test_control_gains.py",
+            "tests/test_control_tuning.py",
+            "tests/test_control_registry.py",
+        ),
+        _NO_NUMBA,
+    ),
+    Target(
+        "trajectory",
+        "pelican_pin/trajectory.py",
+        python_mutants,
+        _EXISTING("tests/test_trajectory.py"),
         _NO_NUMBA,
     ),
     Target("params", "pelican_pin/params.py", params_mutants, _EXISTING("tests/test_analytic.py")),
