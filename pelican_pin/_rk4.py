@@ -63,7 +63,7 @@ def _make(stamp: str, mode: int, law: Callable[..., Any], rs: int) -> Any:
             C11, C12, C21, C22 = F.coriolis(Kc, t, (v1, v2))
             m = L.Terms(
                 F.inertia(Kc, t),
-                F.nonlinear_effects(Kc, t, (v1, v2)),  # its C(q, q̇) is the one above (CSE)
+                F.nonlinear_effects(Kc, t, (v1, v2)),  # C(q, q̇) again: the compiler may share it
                 (C11 * dqd[r] + C12 * dqd[r + 1], C21 * dqd[r] + C22 * dqd[r + 1]),
                 F.gravity(Kc, t),
                 F.gravity(Kc, F.angles(qd[r], qd[r + 1])),
