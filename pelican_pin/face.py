@@ -10,6 +10,7 @@ and returns batched results, like the module functions of :mod:`pelican_pin.anal
 
 from __future__ import annotations
 
+from types import ModuleType
 from typing import TYPE_CHECKING, Any, Literal, NamedTuple, Protocol, runtime_checkable
 
 import numpy as np
@@ -21,7 +22,7 @@ from .params import PelicanParams
 if TYPE_CHECKING:
     import pinocchio as pin
 
-__all__ = ["Face", "FaceLike", "IKSolutions", "as_face"]
+__all__ = ["Face", "IKSolutions", "as_face"]
 
 #: A float64 array: every quantity's result (a numpy scalar for one state's energy).
 Array = NDArray[np.float64]
@@ -131,3 +132,17 @@ def _missing_methods(obj: Any) -> list[str]:
     members = [n for n in Face.__dict__ if not n.startswith("_")]
     members += list(Face.__annotations__)
     return [n for n in dict.fromkeys(members) if not hasattr(obj, n)]
+
+
+def document_methods(cls: type, *modules: ModuleType) -> None:
+    """Give each quantity method of the face class ``cls`` the docstring of its module function.
+
+    A face's methods bind the functions of the same name in ``modules``, so ``help()`` and a
+    notebook's tooltip show the function's docstring (its equation and result shape) on either.
+    """
+    for name in [n for n in Face.__dict__ if not n.startswith("_")]:
+        method = getattr(cls, name, None)
+        source = next((getattr(m, name) for m in modules if hasattr(m, name)), None)
+        if method is None or source is None:
+            raise TypeError(f"{cls.__name__}.{name} has no module function to document it")
+        method.__doc__ = source.__doc__

@@ -30,11 +30,9 @@ import math
 from typing import Any, NamedTuple
 
 __all__ = [
-    "LIMIT",
     "Angles",
     "Combinations",
     "angles",
-    "angles_of",
     "base_parameters",
     "combinations",
     "coriolis",

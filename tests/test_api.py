@@ -42,12 +42,12 @@ PINNED = {
     "pelican_pin.control": {
         "PD", "PDGravity", "PDDesiredGravity", "PID", "ComputedTorque", "PDPlus", "Passive",
         "GravityCompensation", "Controller", "FunctionController", "Sum", "make_controller",
-        "TuningCheck", "PIDTuning", "pd_tuning", "pd_desired_gravity_tuning", "pid_tuning",
+        "TuningCheck", "PIDTuning",
     },
     "pelican_pin.errors": {"PelicanError"},
-    "pelican_pin.face": {"Face", "FaceLike", "IKSolutions", "as_face"},
+    "pelican_pin.face": {"Face", "IKSolutions", "as_face"},
     "pelican_pin.formulas": QUANTITY_FORMULAS | {
-        "Angles", "Combinations", "LIMIT", "angles", "angles_of", "combinations", "sincos",
+        "Angles", "Combinations", "angles", "combinations", "sincos",
     },
     "pelican_pin.frames": {
         "T_WORLD_BASE", "R_WORLD_BASE", "P_WORLD_BASE", "points_book_to_world",
@@ -63,7 +63,7 @@ PINNED = {
     "pelican_pin.quantities": {"FACE_QUANTITIES", "Quantity"},
     "pelican_pin.report": {"Check", "Report"},
     "pelican_pin.sim": {
-        "METHODS", "Saturation", "SimResult", "energy", "power", "power_residual", "simulate",
+        "Saturation", "SimResult", "energy", "power", "power_residual", "simulate",
     },
     "pelican_pin.urdf": {"urdf_path", "urdf_string", "write_urdf"},
     "pelican_pin.verify": {"SECTIONS", "run"},
@@ -75,7 +75,9 @@ PLUMBING = {
     "register_cli", "verify_section", "command", "in_order", "find_chromium",
     "CHROMIUM_NAMES", "LOOPBACK", "FUNCTIONS", "DERIVATIVES", "BACKENDS", "COLORS",
     "GEOMETRY", "QUANTITIES", "SIZES", "PARAM_NAMES", "CONTROLLERS", "DEFAULT_GAINS",
-    "as_controller", "desired_motion", "gain_matrix", "Array", "bounds_table",
+    "as_controller", "desired_motion", "gain_matrix", "Array", "bounds_table", "FaceLike",
+    "METHODS", "LIMIT", "angles_of", "pd_tuning", "pd_desired_gravity_tuning", "pid_tuning",
+    "document_methods",
 }  # fmt: skip
 
 
@@ -124,10 +126,10 @@ def test_every_public_module_says_what_it_is_for_and_exports_no_plumbing(module)
 
 
 def test_how_big_the_public_api_is():
-    """237 entries, 160 distinct names in 22 modules (the package and its 21 public modules).
+    """230 entries, 153 distinct names in 22 modules (the package and its 21 public modules).
 
     The 32 quantities are one function each in ``analytic`` and ``pin_face`` and (30 of them)
     one formula in ``formulas``, by design: that is 94 of the entries."""
     modules = ["pelican_pin", *(f"pelican_pin.{m}" for m in sorted(PUBLIC_MODULES))]
     entries = [n for m in modules for n in importlib.import_module(m).__all__]
-    assert (len(modules), len(entries), len(set(entries))) == (22, 237, 160)
+    assert (len(modules), len(entries), len(set(entries))) == (22, 230, 153)

@@ -7,36 +7,36 @@ import pytest
 
 import book
 from pelican_pin import PELICAN, control
-from pelican_pin.control import PDDesiredGravity
+from pelican_pin.control import PDDesiredGravity, tuning
 
 KV = np.array([[7.0, 1.0], [1.0, 3.0]])
 QD = np.array([math.pi / 10, math.pi / 30])
 
 
 def test_pd_tuning_uses_table_5_2_kg():
-    ok = control.pd_tuning([30.0, 30.0])
+    ok = tuning.pd_tuning([30.0, 30.0])
     assert ok.holds and bool(ok)
     assert abs(ok.rhs - book.K_G) < 0.01  # 23.935, which the book prints as 23.94
     assert ok.lhs == 30.0 and ok.margin == pytest.approx(30.0 - 23.9348, abs=1e-4)
-    bad = control.pd_tuning(np.diag([50.0, 20.0]))  # λmin = 20 < kg
+    bad = tuning.pd_tuning(np.diag([50.0, 20.0]))  # λmin = 20 < kg
     assert not bad.holds and "FAILS" in str(bad) and "chapter 6" in bad.source
     # the tight kg (about half) admits it
-    tight = control.pd_tuning(np.diag([50.0, 20.0]), tight=True)
+    tight = tuning.pd_tuning(np.diag([50.0, 20.0]), tight=True)
     assert tight.holds and tight.rhs < book.K_G / 1.5
     # eigenvalues, not diagonal entries: [[30, 10], [10, 30]] has λmin = 20
-    assert not control.pd_desired_gravity_tuning([[30.0, 10.0], [10.0, 30.0]]).holds
+    assert not tuning.pd_desired_gravity_tuning([[30.0, 10.0], [10.0, 30.0]]).holds
     assert PDDesiredGravity([31.0, 25.0], KV, QD).tuning().holds
     assert "chapter 8" in PDDesiredGravity(31.0, KV, QD).tuning().source
 
 
 def test_pid_tuning():
-    first, second = control.pid_tuning(30.0, [7.0, 3.0], [70.0, 100.0])
+    first, second = tuning.pid_tuning(30.0, [7.0, 3.0], [70.0, 100.0])
     assert first.holds  # λmin(Kp) = 30 > 23.94
     # λmin(Kv) must exceed λmax(Ki)/(λmin(Kp) - kg) · λMax(M)²/λmin(M): far beyond Kv = 3 here
     lam_max, lam_min = 0.7193, 0.0109  # Table 5.2 and the tight minimum (PELICAN.md)
     assert second.rhs == pytest.approx(100.0 / (30.0 - book.K_G) * lam_max**2 / lam_min, rel=2e-3)
     assert not second.holds
-    strong = control.pid_tuning(30.0, 900.0, 1.0)
+    strong = tuning.pid_tuning(30.0, 900.0, 1.0)
     assert all(strong)
     # no margin on Kp: the second condition cannot hold
     weak = control.PID(20.0, 900.0, 1.0, QD).tuning()
@@ -49,12 +49,12 @@ def test_pid_tuning_is_a_named_result():
     assert check.kp is check[0] and check.kv is check[1]
     assert check.kp.condition == "λmin(Kp) > kg" and check.kv.condition.startswith("λmin(Kv) >")
     assert check.holds and str(check) == f"{check.kp}\n{check.kv}"
-    assert not control.pid_tuning(30.0, [7.0, 3.0], [70.0, 100.0]).holds
+    assert not tuning.pid_tuning(30.0, [7.0, 3.0], [70.0, 100.0]).holds
 
 
 def test_tuning_takes_another_arm_by_keyword():
-    heavy = control.pd_tuning(30.0, params=PELICAN.replace(m2=3.0))
-    assert heavy.rhs > control.pd_tuning(30.0).rhs  # a heavier link 2: a larger kg
-    assert control.PD(30.0, 7.0, QD).tuning(params=PELICAN) == control.pd_tuning(30.0)
+    heavy = tuning.pd_tuning(30.0, params=PELICAN.replace(m2=3.0))
+    assert heavy.rhs > tuning.pd_tuning(30.0).rhs  # a heavier link 2: a larger kg
+    assert control.PD(30.0, 7.0, QD).tuning(params=PELICAN) == tuning.pd_tuning(30.0)
     with pytest.raises(TypeError):
-        control.pd_tuning(30.0, PELICAN)  # params is keyword-only
+        tuning.pd_tuning(30.0, PELICAN)  # params is keyword-only

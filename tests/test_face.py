@@ -72,6 +72,35 @@ def test_both_faces_have_one_method_per_registry_entry():
         assert set(FACE_QUANTITIES) <= set(vars(cls)), cls  # real methods, not __getattr__
 
 
+def test_each_method_shows_the_docstring_of_its_function():
+    from pelican_pin import analytic
+    from pelican_pin.pin_face import derivatives, dynamics, kinematics
+
+    for name in FACE_QUANTITIES:
+        pin_fn = next(
+            getattr(m, name) for m in (kinematics, dynamics, derivatives) if hasattr(m, name)
+        )
+        assert getattr(AnalyticFace, name).__doc__ == getattr(analytic, name).__doc__, name
+        assert getattr(PinocchioFace, name).__doc__ == pin_fn.__doc__, name
+        assert pin_fn.__doc__.strip() and pin_fn.__doc__ != getattr(analytic, name).__doc__, name
+    assert "``crba``" in PinocchioFace.inertia.__doc__  # the Pinocchio face's own docstring
+    assert "``crba``" not in AnalyticFace.inertia.__doc__
+
+
+def test_a_face_class_without_a_function_for_a_method_is_refused():
+    from pelican_pin.analytic import kinematics
+    from pelican_pin.face import document_methods
+
+    with pytest.raises(TypeError, match=r"AnalyticFace\.inertia has no module function"):
+        document_methods(AnalyticFace, kinematics)
+
+    class Short:
+        fk = AnalyticFace.fk
+
+    with pytest.raises(TypeError, match=r"Short\.jacobian has no module function"):
+        document_methods(Short, kinematics)
+
+
 def test_ik_returns_both_solutions_by_name():
     sol = AnalyticFace().ik([0.2, -0.3])
     assert isinstance(sol, IKSolutions)

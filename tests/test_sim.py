@@ -174,7 +174,7 @@ def test_pd_settles_where_kp_error_balances_gravity(rng):
 
 def test_pd_desired_gravity_reaches_qd(rng):
     """Chapter 8: with λmin(Kp) > kg, q = qd is the globally asymptotically stable equilibrium."""
-    assert control.pd_desired_gravity_tuning(KP).holds
+    assert PDDesiredGravity(KP, KV, QD).tuning().holds
     q0, dq0 = near_set_point(rng, 6)
     res = sim.simulate(PDDesiredGravity(KP, KV, QD), q0, dq0, 3.0, saturate=False)
     assert np.abs(res.error[-1]).max() < 1e-6

@@ -8,7 +8,7 @@ import numpy as np
 from numpy.typing import ArrayLike
 
 from .._validate import params_or_book
-from ..face import Array, IKSolutions
+from ..face import Array, IKSolutions, document_methods
 from ..params import PelicanParams
 from . import derivatives, dynamics, kinematics
 
@@ -146,3 +146,6 @@ class AnalyticFace:
 
     def base_parameters(self) -> Array:
         return derivatives.base_parameters(params=self.params)
+
+
+document_methods(AnalyticFace, kinematics, dynamics, derivatives)

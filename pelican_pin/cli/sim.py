@@ -22,7 +22,7 @@ _DEFAULT_SET_POINT = (math.pi / 10, math.pi / 30)
 def register_cli(subparsers: Any) -> None:
     """Add ``pelican-pin simulate``."""
     from ..control.registry import CONTROLLERS
-    from ..sim import METHODS
+    from ..sim.closed_loop import METHODS
 
     p = subparsers.add_parser(
         "simulate",

@@ -31,9 +31,11 @@ A controller with internal state (the PID integral) declares ``state_dim > 0``; 
 and DOP853 keep their order. Controllers add: ``PD(...) + GravityCompensation()`` is
 ``PDGravity(...)``.
 
-The tuning helpers (:func:`pd_tuning`, :func:`pd_desired_gravity_tuning`,
-:func:`pid_tuning`) check the book's sufficient conditions with the constants of Table 5.2
-(``pelican_pin.properties.bounds``) or the tight ones (``tight_bounds``).
+A regulator's ``tuning()`` (``PD``, ``PDDesiredGravity``, ``PID``) checks the book's
+sufficient conditions on its gains with the constants of Table 5.2
+(``pelican_pin.properties.bounds``) or the tight ones (``tight=True``): a :class:`TuningCheck`,
+or a :class:`PIDTuning` of two. The same checks on gains alone are the functions of
+:mod:`~pelican_pin.control.tuning`.
 
 Modules: :mod:`~pelican_pin.control.gains` (gains, desired motions),
 :mod:`~pelican_pin.control.controllers` (the classes), :mod:`~pelican_pin.control.tuning` (the
@@ -56,13 +58,7 @@ from .controllers import (
     Sum,
 )
 from .registry import make_controller
-from .tuning import (
-    PIDTuning,
-    TuningCheck,
-    pd_desired_gravity_tuning,
-    pd_tuning,
-    pid_tuning,
-)
+from .tuning import PIDTuning, TuningCheck
 
 __all__ = [
     "PD",
@@ -79,7 +75,4 @@ __all__ = [
     "Sum",
     "TuningCheck",
     "make_controller",
-    "pd_desired_gravity_tuning",
-    "pd_tuning",
-    "pid_tuning",
 ]

@@ -18,7 +18,7 @@ from numpy.typing import ArrayLike
 from .. import _laws as laws
 from .._validate import as_vectors, broadcast_vectors
 from ..errors import PelicanError
-from ..face import Face, FaceName, as_face
+from ..face import FaceLike, as_face
 from ..params import PelicanParams
 from .gains import Desired, bmv, check_time, desired_motion, full, gain_matrix
 from .tuning import PIDTuning, TuningCheck, pd_desired_gravity_tuning, pd_tuning, pid_tuning
@@ -38,8 +38,6 @@ __all__ = [
     "as_controller",
 ]
 
-#: What a controller's ``face=`` accepts (see :func:`pelican_pin.face.as_face`).
-FaceLike = Face | PelicanParams | FaceName | None
 #: What a desired motion ``qd`` may be (see :func:`pelican_pin.control.gains.desired_motion`).
 Goal = ArrayLike | Desired | None
 
@@ -293,7 +291,7 @@ class PD(_PDBase):
     """PD control (chapter 6): ``τ = Kp q̃ + Kv q̃̇``, no model terms.
 
     Under gravity the arm does not reach ``qd``: it settles where ``Kp q̃ = g(q)``, a unique
-    equilibrium when ``λmin(Kp) > kg`` (:func:`pelican_pin.control.pd_tuning`).
+    equilibrium when ``λmin(Kp) > kg`` (:func:`pelican_pin.control.tuning.pd_tuning`).
     """
 
     name = "pd"
@@ -339,7 +337,7 @@ class PDDesiredGravity(_PDBase):
     """PD with desired gravity compensation (chapter 8): ``τ = Kp q̃ + Kv q̃̇ + g(qd)``.
 
     ``q = qd`` is an equilibrium; it is unique and globally asymptotically stable when
-    ``λmin(Kp) > kg`` (:func:`pelican_pin.control.pd_desired_gravity_tuning`). The feedforward
+    ``λmin(Kp) > kg`` (:func:`pelican_pin.control.tuning.pd_desired_gravity_tuning`). The feedforward
     needs no measurement, so it can be computed off line.
     """
 
@@ -387,7 +385,7 @@ class PID(_PDBase):
         return self._desired(t)[0] - q
 
     def tuning(self, *, params: PelicanParams | None = None, tight: bool = False) -> PIDTuning:
-        """The chapter 9 conditions (:func:`pelican_pin.control.pid_tuning`)."""
+        """The chapter 9 conditions (:func:`pelican_pin.control.tuning.pid_tuning`)."""
         return pid_tuning(self.kp, self.kv, self.ki, params=params, tight=tight)
 
 

@@ -7,12 +7,12 @@ from collections.abc import Callable
 from numpy.typing import ArrayLike
 
 from ..errors import PelicanError
+from ..face import FaceLike
 from .controllers import (
     PD,
     PID,
     ComputedTorque,
     Controller,
-    FaceLike,
     Goal,
     Passive,
     PDDesiredGravity,

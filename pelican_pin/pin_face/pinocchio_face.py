@@ -8,7 +8,7 @@ import numpy as np
 from numpy.typing import ArrayLike
 
 from .._validate import params_or_book
-from ..face import Array, IKSolutions
+from ..face import Array, IKSolutions, document_methods
 from ..params import PelicanParams
 from . import derivatives, dynamics, kinematics
 from .context import context
@@ -138,3 +138,6 @@ class PinocchioFace:
 
     def base_parameters(self) -> Array:
         return derivatives.base_parameters(params=self.params, model=self.model)
+
+
+document_methods(PinocchioFace, kinematics, dynamics, derivatives)

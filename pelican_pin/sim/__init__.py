@@ -40,11 +40,10 @@ simulator in MuJoCo is :mod:`pelican_pin.mujoco_sim`.
 
 from __future__ import annotations
 
-from .closed_loop import METHODS, simulate
+from .closed_loop import simulate
 from .result import Saturation, SimResult, energy, power, power_residual
 
 __all__ = [
-    "METHODS",
     "Saturation",
     "SimResult",
     "energy",
