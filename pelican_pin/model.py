@@ -2,9 +2,11 @@
 
 from __future__ import annotations
 
+import os
 from functools import lru_cache
 from pathlib import Path
 from typing import TYPE_CHECKING
+from xml.parsers import expat
 
 import numpy as np
 
@@ -30,6 +32,11 @@ def _source(params: PelicanParams | None, urdf: str | Path | None) -> tuple[str,
             "give either params= (a variant built in memory) or urdf= (a file), not both"
         )
     if params is not None:
+        if isinstance(params, (str, os.PathLike)):  # load_model("my.urdf"): a path in params
+            raise PelicanError(
+                f"params must be a PelicanParams, got {type(params).__name__}; "
+                f"to load a URDF file pass urdf={os.fspath(params)!r}"
+            )
         if not isinstance(params, PelicanParams):
             raise PelicanError(f"params must be a PelicanParams, got {type(params).__name__}")
         return urdf_string(params), None
@@ -56,9 +63,41 @@ def _check_structure(model: pin.Model, where: str) -> None:
             raise PelicanError(f"{where} is not a Pelican arm: it has no frame '{frame}'")
 
 
+def _check_xml(text: str, where: str) -> None:
+    """Raise unless ``text`` is well-formed XML with a named ``<robot>`` root.
+
+    Checked before Pinocchio, whose C++ parser prints its own errors on stderr. Plain expat
+    (ElementTree's parser) without namespace processing: like Pinocchio, it accepts a prefix
+    with no ``xmlns`` (``<gazebo><sensor:camera/>``), which ElementTree rejects.
+    """
+    parser = expat.ParserCreate()
+    roots: list[tuple[str, dict[str, str]]] = []
+
+    def start(tag: str, attributes: dict[str, str]) -> None:
+        if not roots:
+            roots.append((tag, attributes))
+
+    parser.StartElementHandler = start
+    try:
+        parser.Parse(text, True)
+    except expat.ExpatError as exc:
+        raise PelicanError(
+            f"malformed URDF ({where}): not well-formed XML at line {exc.lineno}, column "
+            f"{exc.offset + 1} ({expat.errors.messages[exc.code]}); {_URDF_IS}"
+        ) from None
+    tag, attributes = roots[0]  # a parse that succeeds has seen the root element
+    if tag != "robot" or not attributes.get("name"):
+        found = f"<{tag}>" if tag != "robot" else "<robot> without a name"
+        raise PelicanError(f"malformed URDF ({where}): the root element is {found}; {_URDF_IS}")
+
+
+_URDF_IS = "a URDF file is an XML document <robot name=...>...</robot>"
+
+
 def _build(text: str, where: str, geometry: bool):
     import pinocchio as pin
 
+    _check_xml(text, where)
     try:
         model = pin.buildModelFromXML(text)
     except Exception as exc:  # Pinocchio raises ValueError/RuntimeError with parser text

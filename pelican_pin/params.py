@@ -6,10 +6,12 @@ import difflib
 import json
 import math
 import os
-from collections.abc import Iterable, Mapping
+from collections.abc import Iterable, Mapping, Sequence
 from dataclasses import dataclass, fields
 from pathlib import Path
 from typing import Any
+
+import numpy as np
 
 from .errors import PelicanError
 
@@ -24,6 +26,21 @@ __all__ = [
 
 #: Gravity that every URDF consumer (Pinocchio, MuJoCo, ...) applies by default, m/s².
 STANDARD_GRAVITY = 9.81
+
+
+def _real(value: Any) -> bool:
+    """A real number: ``int``, ``float`` or a numpy integer/floating scalar, not a bool."""
+    return isinstance(value, (int, float, np.integer, np.floating)) and not isinstance(
+        value, (bool, np.bool_)
+    )
+
+
+def _finite(value: Any) -> bool:
+    """A real number that is finite as a float (an ``int`` too large for a float is not)."""
+    try:
+        return math.isfinite(value)
+    except OverflowError:
+        return False
 
 
 @dataclass(frozen=True)
@@ -59,12 +76,12 @@ class PelicanParams:
     def __post_init__(self) -> None:
         for f in fields(self):
             value = getattr(self, f.name)
-            if isinstance(value, bool) or not isinstance(value, (int, float)):
+            if not _real(value):
                 raise PelicanError(
                     f"PelicanParams.{f.name} must be a real number, got {value!r} "
                     f"of type {type(value).__name__}"
                 )
-            if not math.isfinite(value):
+            if not _finite(value):
                 raise PelicanError(f"PelicanParams.{f.name} must be finite, got {value!r}")
             object.__setattr__(self, f.name, float(value))
         for name in ("l1", "l2", "lc1", "lc2", "m1", "m2", "I1", "I2"):
@@ -105,9 +122,9 @@ class PelicanParams:
     ) -> PelicanParams:
         """``base`` (Table 5.1 when None) with the fields named in ``values`` changed.
 
-        Values must be real numbers (``int`` or ``float``; strings are not converted). Unknown
-        names, non-numbers and invalid values raise :class:`PelicanError` naming ``source``
-        (e.g. the file they came from) and listing the accepted names.
+        Values must be real numbers (``int``, ``float`` or numpy scalars; strings are not
+        converted). Unknown names, non-numbers and invalid values raise :class:`PelicanError`
+        naming ``source`` (e.g. the file they came from) and listing the accepted names.
         """
         where = f" in {source}" if source else ""
         _check_values(values, where)
@@ -144,7 +161,7 @@ def _check_values(values: Any, where: str) -> None:
             raise PelicanError(
                 f"unknown parameter {name!r}{where}{_did_you_mean(name)}; {_ACCEPTED}"
             )
-        if isinstance(value, bool) or not isinstance(value, (int, float)):
+        if not _real(value):
             raise PelicanError(
                 f"parameter {name}{where} must be a number, got {value!r} "
                 f"({type(value).__name__}); {_ACCEPTED}"
@@ -281,6 +298,7 @@ class JointLimits:
     used in the book's later chapters (they are not in the chapter 5 text). The velocity limit
     is this project's choice (one turn per second, well above what eq. (5.7) demands, about
     2.1 rad/s at the elbow); the position limits ±π leave the whole workspace reachable.
+    Each field takes a pair (tuple, list or 1-D array) of finite numbers, stored as floats.
     """
 
     effort: tuple[float, float] = (150.0, 15.0)
@@ -289,16 +307,8 @@ class JointLimits:
     upper: tuple[float, float] = (math.pi, math.pi)
 
     def __post_init__(self) -> None:
-        for name in ("effort", "velocity", "lower", "upper"):
-            value = getattr(self, name)
-            if len(value) != 2 or not all(
-                isinstance(v, (int, float)) and not isinstance(v, bool) and math.isfinite(v)
-                for v in value
-            ):
-                raise PelicanError(
-                    f"JointLimits.{name} must be two finite numbers (shoulder, elbow), got {value!r}"
-                )
-            object.__setattr__(self, name, (float(value[0]), float(value[1])))
+        for f in fields(self):
+            object.__setattr__(self, f.name, _pair(f.name, getattr(self, f.name), f.default))
         if min(self.effort) <= 0 or min(self.velocity) <= 0:
             raise PelicanError(
                 f"JointLimits effort and velocity must be > 0, got {self.effort!r}, {self.velocity!r}"
@@ -307,6 +317,21 @@ class JointLimits:
             raise PelicanError(
                 f"JointLimits.lower must be < upper per joint, got {self.lower!r}, {self.upper!r}"
             )
+
+
+def _pair(name: str, value: Any, example: Any) -> tuple[float, float]:
+    """``value`` (a tuple, list or 1-D array of two finite real numbers) as two floats."""
+    is_array = isinstance(value, np.ndarray) and value.ndim == 1
+    if not is_array and (isinstance(value, (str, bytes)) or not isinstance(value, Sequence)):
+        raise PelicanError(
+            f"JointLimits.{name} takes a pair of numbers (joint 1 = shoulder, joint 2 = elbow), "
+            f"e.g. {name}={example!r}; got {value!r} of type {type(value).__name__}"
+        )
+    if len(value) != 2 or not all(_real(v) and _finite(v) for v in value):
+        raise PelicanError(
+            f"JointLimits.{name} must be two finite numbers (shoulder, elbow), got {value!r}"
+        )
+    return float(value[0]), float(value[1])
 
 
 #: The limits shipped in ``urdf/pelican.urdf``.

@@ -1,6 +1,7 @@
 """Pinocchio loaders: structure, hand-computed dynamics under default gravity, variants, errors."""
 
 import math
+from pathlib import Path
 
 import numpy as np
 import pinocchio as pin
@@ -216,3 +217,68 @@ def test_bad_arguments():
         load_model(params=PELICAN, urdf="x.urdf")
     with pytest.raises(PelicanError, match="params must be a PelicanParams"):
         load_model(params={"m1": 1.0})
+
+
+@pytest.mark.parametrize("loader", [load_model, load])
+@pytest.mark.parametrize("path", ["my.urdf", Path("arms") / "my.urdf"], ids=str)
+def test_a_path_given_as_params_says_to_pass_urdf(loader, path):
+    with pytest.raises(PelicanError) as exc:
+        loader(path)
+    assert str(exc.value) == (
+        f"params must be a PelicanParams, got {type(path).__name__}; "
+        f"to load a URDF file pass urdf={str(path)!r}"
+    )
+
+
+@pytest.mark.parametrize(
+    ("text", "line", "reason"),
+    [
+        ("<robot name='x'>\n  <link name='a'/>\n", 3, "no element found"),  # never closed
+        ("<?xml version='1.0'?>\n<robot name='x'>\n<link name='a'></robot>", 3, "mismatched tag"),
+        ("not XML at all", 1, "syntax error"),
+        ("", 1, "no element found"),
+    ],
+    ids=["unclosed", "mismatched", "not-xml", "empty"],
+)
+@pytest.mark.parametrize("loader", [load_model, load])
+def test_malformed_xml_is_reported_without_parser_noise(
+    tmp_path, capfd, loader, text, line, reason
+):
+    bad = tmp_path / "bad.urdf"
+    bad.write_text(text, encoding="utf-8")
+    capfd.readouterr()
+    with pytest.raises(PelicanError) as exc:
+        loader(urdf=bad)
+    message = str(exc.value)
+    assert message.startswith(f"malformed URDF ({bad}): not well-formed XML at line {line}, ")
+    assert f"({reason});" in message and message.endswith("<robot name=...>...</robot>")
+    assert capfd.readouterr().err == ""  # Pinocchio's C++ parser never saw the text
+
+
+@pytest.mark.parametrize(
+    ("text", "found"),
+    [("<urdf name='x'/>", "<urdf>"), ("<robot/>", "<robot> without a name")],
+)
+def test_the_root_must_be_a_named_robot(tmp_path, capfd, text, found):
+    bad = tmp_path / "root.urdf"
+    bad.write_text(text, encoding="utf-8")
+    capfd.readouterr()
+    with pytest.raises(
+        PelicanError, match=rf"malformed URDF \(.*root\.urdf\): the root element is {found};"
+    ):
+        load_model(urdf=bad)
+    assert capfd.readouterr().err == ""
+
+
+def test_valid_urdfs_pass_the_xml_check(tmp_path, capfd, model):
+    capfd.readouterr()
+    assert load_model(urdf=pelican_pin.urdf_path()) == model
+    assert load(urdf=pelican_pin.urdf_path()).model == model
+    # a prefix without xmlns is well-formed XML that Pinocchio accepts (ElementTree would not)
+    tagged = tmp_path / "tagged.urdf"
+    tagged.write_text(
+        urdf_string().replace("</robot>", "<gazebo><sensor:camera name='c'/></gazebo></robot>"),
+        encoding="utf-8",
+    )
+    assert load_model(urdf=tagged) == model
+    assert capfd.readouterr().err == ""

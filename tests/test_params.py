@@ -3,6 +3,7 @@
 import dataclasses
 import math
 
+import numpy as np
 import pytest
 
 import book
@@ -179,3 +180,72 @@ def test_parse_params_rejects_a_name_given_twice(tmp_path):
 def test_parse_params_rejects_other_types(spec):
     with pytest.raises(PelicanError):
         parse_params(spec)
+
+
+# --- numbers from numpy, pairs given as scalars ---------------------------------------------------
+
+
+def test_numpy_real_scalars_are_stored_as_python_floats():
+    quarter = PelicanParams(l1=np.float32(0.25))
+    assert type(quarter.l1) is float
+    assert quarter == PelicanParams(l1=0.25) and hash(quarter) == hash(PelicanParams(l1=0.25))
+    # float32(0.3) is not 0.3: the stored float is the float32's value, so the arms differ
+    near = PelicanParams(l1=np.float32(0.3))
+    assert near.l1 == float(np.float32(0.3)) != 0.3
+    assert near != PelicanParams(l1=0.3)
+    heavy = PELICAN.replace(m2=np.int64(3))
+    assert type(heavy.m2) is float and heavy == PELICAN.replace(m2=3.0)
+    assert PelicanParams.from_mapping({"g": np.float64(1.62)}) == PELICAN.replace(g=1.62)
+
+
+@pytest.mark.parametrize(
+    ("value", "message"),
+    [
+        (np.bool_(True), "must be a real number"),
+        (np.complex128(1.0), "must be a real number"),
+        (np.float32("nan"), "must be finite"),
+        (np.float64("inf"), "must be finite"),
+        (10**400, "must be finite"),  # an int too large for a float
+        (np.float32(-0.1), "must be > 0"),
+    ],
+    ids=repr,
+)
+def test_numpy_scalars_are_checked_like_python_numbers(value, message):
+    with pytest.raises(PelicanError, match=rf"PelicanParams\.m1 {message}"):
+        PelicanParams(m1=value)
+
+
+@pytest.mark.parametrize("name", ["effort", "velocity", "lower", "upper"])
+@pytest.mark.parametrize(
+    "value", [150.0, None, 3, "ab", {1: 2, 3: 4}, {1.0, 2.0}, np.array(3.0), np.ones((2, 2))]
+)
+def test_joint_limits_need_a_pair(name, value):
+    with pytest.raises(PelicanError) as exc:
+        JointLimits(**{name: value})
+    default = getattr(PELICAN_LIMITS, name)
+    assert str(exc.value) == (
+        f"JointLimits.{name} takes a pair of numbers (joint 1 = shoulder, joint 2 = elbow), "
+        f"e.g. {name}={default!r}; got {value!r} of type {type(value).__name__}"
+    )
+
+
+def test_joint_limits_accept_integer_and_float32_arrays():
+    lim = JointLimits(effort=np.array([150, 15]), velocity=[6, 7], lower=np.array([-3, -2]))
+    assert lim == JointLimits(effort=(150.0, 15.0), velocity=(6.0, 7.0), lower=(-3.0, -2.0))
+    assert all(type(v) is float for v in (*lim.effort, *lim.velocity, *lim.lower))
+    assert JointLimits(upper=np.array([1.5, 2.5], dtype=np.float32)).upper == (1.5, 2.5)
+
+
+@pytest.mark.parametrize(
+    "value",
+    [[True, 15], np.array([True, False]), (150.0, "15"), [[1.0], [2.0]], (10**400, 1.0)],
+    ids=repr,
+)
+def test_joint_limits_reject_bools_and_non_numbers_in_a_pair(value):
+    with pytest.raises(PelicanError, match="effort must be two finite numbers"):
+        JointLimits(effort=value)
+
+
+def test_joint_limits_accept_any_positive_effort_and_speed():
+    small = JointLimits(effort=(0.5, 0.25), velocity=(0.5, 0.75))  # below 1 is still > 0
+    assert small.effort == (0.5, 0.25) and small.velocity == (0.5, 0.75)
