@@ -19,6 +19,7 @@ than 2.5; four times the noise gives three to five times the error.
 """
 
 import math
+import re
 
 import numpy as np
 import pytest
@@ -28,6 +29,8 @@ import states
 from pelican_pin import PELICAN, PelicanError, PelicanParams
 from pelican_pin import analytic as A
 from pelican_pin import identification as I
+from pelican_pin.identification import estimate
+from pelican_pin.identification.estimate import FORMS
 
 THETA = A.base_parameters()
 VARIANT = PelicanParams(**states.VARIANT)
@@ -184,3 +187,84 @@ def test_bad_input_raises_pelican_error():
     for args, kw, match in cases:
         with pytest.raises(PelicanError, match=match):
             I.identify(*args, **kw)
+
+
+def test_g_and_max_condition_are_checked_before_any_work():
+    t, q, _, tau = exact(1)
+    for g in ("9.81", -1, 0.0, True, math.nan, math.inf, None):
+        with pytest.raises(PelicanError, match=r"^g must be a finite number > 0 \(gravity, m/s²\)"):
+            I.identify(t, q, tau, period=EXC.period, g=g)
+    for bad in ("1e4", True, 0.5, 0, math.nan, -math.inf, None):
+        with pytest.raises(PelicanError, match=r"^max_condition must be a number >= 1 .*got"):
+            I.identify(t, q, tau, period=EXC.period, max_condition=bad)
+    # checked first: before the samples (here of the wrong shape) are even looked at
+    with pytest.raises(PelicanError, match=r"^g must be"):
+        I.identify(t, q[:, :1], tau, g="9.81")
+    # numpy scalars are numbers: the same estimate as with Python floats
+    ref = I.identify(t, q, tau, period=EXC.period, g=9.81, max_condition=1e4)
+    est = I.identify(t, q, tau, period=EXC.period, g=np.float64(9.81), max_condition=np.int64(9))
+    np.testing.assert_array_equal(est.theta, ref.theta)
+    with pytest.raises(PelicanError, match=r"max_condition = 1\.01"):  # the check still applies
+        I.identify(t, q, tau, period=EXC.period, max_condition=1.01)
+
+
+# --- a period the record does not repeat with ------------------------------------------------
+
+
+@pytest.fixture(scope="module")
+def sensed(clean):
+    """The 16 periods of ``clean`` as the sensors give them (seed 0)."""
+    return clean.with_noise(sigma=SIGMA, quantum=QUANTUM, seed=0)
+
+
+@pytest.mark.parametrize(
+    ("samples", "period", "match"),
+    [
+        # the reported case: one 4 s period called two 2 s periods (θ off by up to 330 times)
+        pytest.param(PER, 2.0, r"q\(t \+ period\) - q\(t\) is 1\.95 rad RMS, 200 %", id="half"),
+        pytest.param(8 * PER, 2.0, "repeats after about 4 s", id="half-8-periods"),
+        pytest.param(3 * PER, 6.0, "repeats after about 4 s", id="one-and-a-half"),
+        pytest.param(8 * 4040, 4.04, "repeats after about 4 s", id="1-percent-long"),
+        pytest.param(8 * 3960, 3.96, "repeats after about 4 s", id="1-percent-short"),
+        pytest.param(4040, 4.04, "the gap from its end to its start", id="1-percent-one-period"),
+        # 0.25 % long: a mismatch of 1.9 %, θ off by 1.5 % (more than the stated 1 %)
+        pytest.param(8 * 4010, 4.01, r"1\.86 % of the motion's RMS", id="quarter-percent"),
+    ],
+)
+def test_a_period_the_record_does_not_repeat_with_is_refused(
+    sensed, monkeypatch, samples, period, match
+):
+    def must_not_run(*args, **kwargs):
+        raise AssertionError("differentiated before checking the period")
+
+    rec = (sensed.t[:samples], sensed.q[:samples], sensed.tau[:samples])
+    monkeypatch.setattr(estimate, "_fourier", must_not_run)
+    for form in FORMS:
+        with pytest.raises(PelicanError, match="does not repeat with period") as info:
+            I.identify(*rec, period=period, form=form)
+        assert re.search(match, str(info.value)), str(info.value)
+        assert "period=None" in str(info.value)
+    monkeypatch.undo()
+    I.identify(*rec)  # the data are fine without a period: local differentiation
+
+
+def test_the_period_check_lets_sensor_noise_and_tiny_period_errors_through(sensed):
+    # the sensors' noise is far inside the tolerance (see PERIODIC_TOL): at most 3e-4 for one
+    # period, whose end jumps by about an encoder quantum
+    for samples in (PER, 2 * PER, 16 * PER):
+        q = sensed.q[:samples]
+        gap = q[PER:] - q[:-PER] if samples > PER else (2 * q[-1] - q[-2] - q[0])[None]
+        mismatch = np.sqrt(np.mean(gap**2)) / np.sqrt(np.mean((q - q.mean(0)) ** 2))
+        assert mismatch < estimate.PERIODIC_TOL / 30, (samples, mismatch)
+    # independent position noise of 1 mrad (an encoder whose readings do not repeat)
+    rng = np.random.default_rng(11)
+    q = sensed.q[: 4 * PER] + rng.normal(0.0, 1e-3, (4 * PER, 2))
+    est = I.identify(sensed.t[: 4 * PER], q, sensed.tau[: 4 * PER], period=EXC.period)
+    assert est.relative_error(THETA).max() < 0.01
+    # a period 0.1 % long (a 0.74 % mismatch) passes, and θ stays within the stated 1 %
+    n = 8 * 4004
+    est = I.identify(sensed.t[:n], sensed.q[:n], sensed.tau[:n], period=4.004)
+    assert est.relative_error(THETA).max() < 0.01
+    # a motion with a longer true period: 8 s is a period of the 4 s excitation too
+    est = I.identify(sensed.t, sensed.q, sensed.tau, period=2 * EXC.period)
+    assert est.relative_error(THETA).max() < 0.01

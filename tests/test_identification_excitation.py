@@ -65,3 +65,32 @@ def test_design_excitation_rejects_bad_options():
 @pytest.mark.slow
 def test_design_excitation_reproduces_the_shipped_one():
     assert I.design_excitation().condition() == pytest.approx(EXC.condition(), rel=1e-3)
+
+
+def test_per_period_must_be_a_whole_number_of_samples():
+    calls = [
+        (EXC.samples, 1),
+        (EXC.peaks, 1),
+        (EXC.condition, 3),  # 2 rows a sample: 5 rows for the 5 columns of Y
+        (lambda **kw: I.design_excitation(seeds=(), **kw), 3),
+    ]
+    for call, least in calls:
+        for bad in (0, -4, 2.5, 200.0, True, "200", None, least - 1):
+            with pytest.raises(PelicanError, match=rf"^per_period must be an integer >= {least}"):
+                call(per_period=bad)
+    with pytest.raises(PelicanError, match=r"per_period must be an integer >= 1.*got 2\.5$"):
+        EXC.samples(per_period=2.5)
+    # the smallest accepted counts work, and numpy integers are integers
+    assert EXC.samples(per_period=np.int64(4)).tolist() == [0.0, 1.0, 2.0, 3.0]
+    assert EXC.samples(per_period=1).tolist() == [0.0]
+    assert [a.shape for a in EXC.peaks(per_period=1)] == [(2,)] * 3
+    assert 1.0 <= EXC.condition(per_period=3) < math.inf
+    assert EXC.condition(per_period=np.int64(200)) == EXC.condition()
+
+
+def test_the_condition_number_checks_g():
+    for g in ("9.81", -1.0, 0, True, math.nan, None):
+        with pytest.raises(PelicanError, match=r"^g must be a finite number > 0 \(gravity, m/s²\)"):
+            EXC.condition(g=g)
+    assert EXC.condition(g=np.float64(9.81)) == EXC.condition(g=9.81) == EXC.condition()
+    assert EXC.condition(g=1.0) != EXC.condition()  # g scales the gravity columns of Y

@@ -88,3 +88,16 @@ def test_consistency_rejects_bad_input():
         I.consistency(THETA, l2=-1.0)
     with pytest.raises(TypeError):
         I.consistency(THETA, 0.26)  # l2 is keyword-only
+
+
+def test_witness_checks_g():
+    for g in ("9.81", -1.0, True, math.nan, math.inf, None):
+        with pytest.raises(
+            PelicanError, match=r"^g must be a finite number >= 0 \(0: no gravity\)"
+        ):
+            I.witness(THETA, g=g)
+    # θ holds no g: it only sets the witness arm's gravity, and 0 (no gravity) is an arm too
+    assert I.witness(THETA, g=0).g == 0.0
+    arm = I.witness(THETA, g=np.float64(3.7))
+    assert type(arm.g) is float and arm.g == 3.7
+    np.testing.assert_allclose(A.base_parameters(params=arm), THETA, rtol=1e-13)

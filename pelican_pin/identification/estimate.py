@@ -1,8 +1,9 @@
 """Least-squares estimation of θ from uniformly sampled ``t``, ``q``, ``τ`` (and optionally ``q̇``).
 
-- ``period`` given (a periodic excitation, whole periods recorded): the periods are averaged,
-  ``q`` is low-passed to ``harmonics`` multiples of ``1/period`` and differentiated exactly
-  in the Fourier domain (noise-free periodic data then give θ to rounding);
+- ``period`` given (a periodic excitation, whole periods recorded, ``q`` repeating with that
+  period within :data:`PERIODIC_TOL`): the periods are averaged, ``q`` is low-passed to
+  ``harmonics`` multiples of ``1/period`` and differentiated exactly in the Fourier domain
+  (noise-free periodic data then give θ to rounding);
 - otherwise: local polynomial (Savitzky-Golay) smoothing and differentiation over
   ``smoothing`` seconds; the edges are dropped.
 
@@ -15,6 +16,7 @@ rows by the inverse of its residual RMS (two steps).
 from __future__ import annotations
 
 import math
+import sys
 from dataclasses import dataclass
 from typing import Any
 
@@ -24,12 +26,30 @@ from .. import analytic
 from .._validate import as_float_array, count, positive_time
 from ..errors import PelicanError
 from ..params import STANDARD_GRAVITY, PelicanParams
-from .theta import THETA_NAMES, THETA_UNITS, Consistency, as_theta, consistency, gravity_arm
+from .theta import (
+    THETA_NAMES,
+    THETA_UNITS,
+    Consistency,
+    as_gravity,
+    as_theta,
+    consistency,
+    gravity_arm,
+)
 
 __all__ = ["FORMS", "Identification", "identify"]
 
 #: The two forms of the regression: ``τ = Y θ`` and the energy form.
 FORMS = ("direct", "energy")
+
+#: How far ``q`` may be from repeating with the given ``period``: the RMS of
+#: ``q(t + period) - q(t)`` (one period: of the end, extrapolated a sample, minus the start),
+#: relative to the RMS of ``q`` about its mean. Reason: θ comes out biased by about as much,
+#: relatively, as this mismatch (measured on the simulated excitation: a period 0.25 % too
+#: long gives a 1.9 % mismatch and θ 1.5-1.9 % off; 1 % too long, 7.5 % and 13-26 %), so 1 %
+#: holds the bias near the 1 % accuracy stated for 16 noisy periods. Sensor noise alone stays
+#: far below: the simulated records give at most 3e-4 (one period: the end's jump of about an
+#: encoder quantum), q noise of σ rad gives about 1.4 σ / 0.97 rad (0.7 % at σ = 5e-3).
+PERIODIC_TOL = 0.01
 
 
 @dataclass(frozen=True, eq=False)
@@ -151,18 +171,23 @@ def identify(
         interval: s, the integration windows of the energy form.
         g: gravity, m/s² (the only number ``Y`` reads). ``l2``: passed to
             :func:`~pelican_pin.identification.consistency`.
-        max_condition: larger condition numbers raise (``math.inf`` to accept any).
+        max_condition: larger condition numbers raise (a number >= 1, ``math.inf`` to accept
+            any).
 
     The result reports the regressor's condition number, the estimate, its standard errors
     from the residual, and its physical consistency.
 
     Raises:
         PelicanError: wrong shapes or lengths, NaN or inf, non-uniform or too few samples, a
-            record that is not whole periods, an unknown form, or an ill-conditioned regressor
-            (the data do not excite every parameter, e.g. a constant pose).
+            record that is not whole periods or does not repeat with ``period``
+            (:data:`PERIODIC_TOL`), an unknown form, a ``g`` that is not > 0, a
+            ``max_condition`` that is not a number >= 1, or an ill-conditioned regressor (the
+            data do not excite every parameter, e.g. a constant pose).
     """
     if form not in FORMS:
         raise PelicanError(f"form must be one of {FORMS}, got {form!r}")
+    arm = gravity_arm(as_gravity(g))
+    max_condition = _max_condition(max_condition)
     t, h = _uniform_times(t)
     n = t.size
     q, tau = _samples("q", q, n), _samples("tau", tau, n)
@@ -185,6 +210,7 @@ def identify(
         harmonics = count("harmonics", harmonics, 1)
         if 2 * harmonics + 1 > per:
             raise PelicanError(f"harmonics must be < {per // 2} for {per} samples per period")
+        _check_repeats(q, per, period, h)
 
         def mean(a: np.ndarray) -> np.ndarray:
             return a.reshape(-1, per, 2).mean(axis=0)
@@ -205,7 +231,6 @@ def identify(
         taus = tau[half : n - half]
         method = f"local quartic fits over {2 * half + 1} samples"
     rates = x[1:] if dq is None else x  # [q̇] or [q̇, q̈]
-    arm = gravity_arm(g)
     if form == "direct":
         a = analytic.regressor(qs, rates[0], rates[1], params=arm, backend="numpy")
         y, groups = taus, True
@@ -213,6 +238,60 @@ def identify(
         a, y = _energy_rows(qs, rates[0], taus, h, interval, arm, periodic=period is not None)
         groups = False
     return _solve(a, y, groups, form, method, max_condition, l2)
+
+
+def _max_condition(value: Any) -> float:
+    """``max_condition`` checked: a real number >= 1 (a condition number is) or inf."""
+    real = isinstance(value, (int, float, np.integer, np.floating)) and not isinstance(value, bool)
+    if not (real and value >= 1):  # NaN fails the comparison
+        raise PelicanError(
+            "max_condition must be a number >= 1 (the largest accepted condition number; "
+            f"math.inf accepts any), got {value!r}"
+        )
+    return float(value) if value <= sys.float_info.max else math.inf
+
+
+def _check_repeats(q: np.ndarray, per: int, period: float, h: float) -> None:
+    """Raise unless ``q`` repeats after ``per`` samples within :data:`PERIODIC_TOL`."""
+    if len(q) > per:
+        gap, what = q[per:] - q[:-per], "q(t + period) - q(t)"
+    else:  # one period: its end, extrapolated a sample, must meet its start
+        gap, what = (2 * q[-1] - q[-2] - q[0])[None], "the gap from its end to its start"
+    mismatch = float(np.sqrt(np.mean(gap**2)))
+    motion = float(np.sqrt(np.mean((q - q.mean(axis=0)) ** 2)))
+    if mismatch <= PERIODIC_TOL * motion:
+        return
+    lag = _repeats_after(q, motion)
+    hint = "" if lag is None else f"; it repeats after about {lag * h:.6g} s"
+    raise PelicanError(
+        f"the record does not repeat with period = {period:g} s: {what} is {mismatch:.3g} rad "
+        f"RMS, {100 * mismatch / motion:.3g} % of the motion's RMS {motion:.3g} rad (accepted: "
+        f"up to {100 * PERIODIC_TOL:g} %){hint}. Pass the period of the motion, with the "
+        "record cut to whole periods of it, or period=None (local differentiation)"
+    )
+
+
+def _repeats_after(q: np.ndarray, motion: float) -> int | None:
+    """The lag (samples) after which ``q`` best repeats within :data:`PERIODIC_TOL`, compared
+    over at least a quarter of the record, or None: the first such lag once ``q`` differs."""
+    n = len(q)
+    x = q - q.mean(axis=0)
+    size = 1 << (2 * n).bit_length()  # zero padding: the correlation does not wrap around
+    spec = np.fft.rfft(x, size, axis=0)
+    corr = np.fft.irfft(spec * spec.conj(), size, axis=0)[:n].sum(axis=1)  # Σ x[k+L]·x[k]
+    energy = np.concatenate([[0.0], np.cumsum((x**2).sum(axis=1))])  # Σ_{k<i} |x[k]|²
+    lags = np.arange(1, n - (n + 3) // 4 + 1)
+    sq = energy[n] - energy[lags] + energy[n - lags] - 2 * corr[lags]
+    ratio = np.sqrt(np.maximum(sq, 0.0) / (2 * (n - lags))) / motion
+    apart = np.flatnonzero(ratio > 10 * PERIODIC_TOL)
+    if not apart.size:
+        return None
+    close = np.flatnonzero(ratio[apart[0] :] <= PERIODIC_TOL)
+    if not close.size:
+        return None
+    start = apart[0] + close[0]
+    stop = start + np.argmax(np.r_[ratio[start:] > PERIODIC_TOL, True])  # the run's end
+    return int(lags[start + np.argmin(ratio[start:stop])])
 
 
 def _energy_rows(

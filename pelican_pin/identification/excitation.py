@@ -19,7 +19,7 @@ from .._validate import as_float_array, count, params_or_book, positive_time
 from ..errors import PelicanError
 from ..params import STANDARD_GRAVITY, PelicanParams
 from ..trajectory import Motion
-from .theta import gravity_arm
+from .theta import as_gravity, gravity_arm
 
 __all__ = ["EXCITATION", "Excitation", "ExcitationPeaks", "design_excitation"]
 
@@ -33,6 +33,10 @@ class ExcitationPeaks(NamedTuple):
 
 
 Amplitudes = tuple[tuple[float, ...], tuple[float, ...]]
+
+#: The fewest samples per period whose stacked ``Y`` (two rows each) has the five rows that a
+#: condition number of its five columns needs (with fewer, the SVD drops a singular value).
+MIN_SAMPLES = 3
 
 
 @dataclass(frozen=True)
@@ -72,13 +76,17 @@ class Excitation:
         return Motion(q, dq, ddq)
 
     def samples(self, *, per_period: int = 200) -> np.ndarray:
-        """``per_period`` uniform sample times over one period, s."""
+        """``per_period`` (an integer >= 1) uniform sample times over one period, s."""
+        per_period = count("per_period", per_period, 1)
         return np.arange(per_period) * (self.period / per_period)
 
     def condition(self, *, per_period: int = 200, g: float = STANDARD_GRAVITY) -> float:
-        """Condition number of ``Y`` stacked over one period of the motion (SI units)."""
+        """Condition number of ``Y`` stacked over one period of the motion (SI units), at
+        ``per_period`` samples (>= 3: two rows each, five columns); ``g`` > 0, m/s²."""
+        per_period = count("per_period", per_period, MIN_SAMPLES)
+        arm = gravity_arm(as_gravity(g))
         q, dq, ddq = self(self.samples(per_period=per_period))
-        y = analytic.regressor(q, dq, ddq, params=gravity_arm(g), backend="numpy")
+        y = analytic.regressor(q, dq, ddq, params=arm, backend="numpy")
         return float(np.linalg.cond(y.reshape(-1, 5)))
 
     def peaks(
@@ -87,7 +95,7 @@ class Excitation:
         """Largest ``|q|``, ``|q̇|``, ``|τ|`` per joint over a period (inverse dynamics of
         ``params``, None: Table 5.1)."""
         arm = params_or_book(params)
-        q, dq, ddq = self(self.samples(per_period=per_period))
+        q, dq, ddq = self(self.samples(per_period=per_period))  # checks per_period >= 1
         tau = analytic.torque(q, dq, ddq, params=arm, backend="numpy")
         return ExcitationPeaks(*(np.abs(v).max(axis=0) for v in (q, dq, tau)))
 
@@ -133,14 +141,15 @@ def design_excitation(
 ) -> Excitation:
     """Minimise ``log cond(Y)`` over the Fourier coefficients (SLSQP, scipy), from random
     starts ``seeds``, subject to ``|q| <= q_max``, ``|q̇| <= dq_max``, ``|τ| <= tau_max``
-    (inverse dynamics of ``params``, None: Table 5.1) at ``per_period`` samples; the best
-    feasible result.
+    (inverse dynamics of ``params``, None: Table 5.1) at ``per_period`` samples (>= 3); the
+    best feasible result.
     """
     from .._extras import require
 
     optimize = require("scipy.optimize", "design_excitation")
     arm = params_or_book(params)
     period, harmonics = positive_time("period", period), count("harmonics", harmonics, 1)
+    per_period = count("per_period", per_period, MIN_SAMPLES)
     n = 2 + 4 * harmonics
     t = np.arange(per_period) * (period / per_period)
     tau_lim = np.asarray(tau_max, dtype=float)

@@ -9,6 +9,7 @@ checks them; :func:`witness` builds one such arm.
 from __future__ import annotations
 
 import math
+import sys
 from dataclasses import dataclass
 from typing import Any
 
@@ -52,6 +53,17 @@ def as_theta(theta: Any) -> np.ndarray:
             f"theta must be the 5 base parameters {list(THETA_NAMES)}, got shape {th.shape}"
         )
     return th
+
+
+def as_gravity(g: Any, *, zero_ok: bool = False) -> float:
+    """``g`` checked: a finite real number of m/s², > 0 (>= 0 with ``zero_ok``); bools and
+    strings are refused, not converted."""
+    real = isinstance(g, (int, float, np.integer, np.floating)) and not isinstance(g, bool)
+    # finite as a float (an int too large for one is not), NaN fails every comparison
+    if not (real and abs(g) <= sys.float_info.max and (g >= 0 if zero_ok else g > 0)):
+        bound = ">= 0 (0: no gravity)" if zero_ok else "> 0"
+        raise PelicanError(f"g must be a finite number {bound} (gravity, m/s²), got {g!r}")
+    return float(g)
 
 
 def gravity_arm(g: float) -> PelicanParams:
@@ -99,8 +111,10 @@ def witness(theta: Any, *, g: float = STANDARD_GRAVITY, l2: float | None = None)
 
     ``m2`` is the geometric mean of its feasible interval, ``lc1`` half the largest value that
     keeps ``I1 > 0`` and ``lc1 <= l1``; ``l2`` defaults to ``max(l1, lc2)`` (it does not enter
-    the dynamics). Raises :class:`PelicanError` when θ is not physically consistent.
+    the dynamics); ``g`` (m/s², 0: none) is the arm's gravity, which θ does not hold. Raises
+    :class:`PelicanError` when θ is not physically consistent.
     """
+    g = as_gravity(g, zero_ok=True)
     check = consistency(theta, l2=l2)
     if not check.ok:
         raise PelicanError(f"no arm has these base parameters: theta is {check}")
