@@ -316,6 +316,10 @@ def test_options_are_keyword_only():
         ({"dq0": [0.0, math.nan]}, "dq0 contains NaN or inf"),
         ({"controller": lambda t, q, dq: np.zeros(3)}, r"controller must return real torques"),
         ({"controller": lambda t, q, dq: q * np.nan}, "returned NaN or inf"),
+        ({"saturate": "False"}, "saturate must be True or False, got 'False'"),
+        ({"saturate": 0}, "saturate must be True or False, got 0"),
+        ({"saturate": None}, "saturate must be True or False, got None"),
+        ({"progress": "yes"}, "progress must be True or False, got 'yes'"),
     ],
 )
 def test_bad_input(kwargs, match):
@@ -341,3 +345,13 @@ def test_bad_input(kwargs, match):
 def test_bad_control_periods(period, match):
     with pytest.raises(PelicanError, match=match):
         sim.simulate(PDGravity(KP, KV, QD), [0.0, 0.0], [0.0, 0.0], 0.1, control_period=period)
+
+
+def test_switches_take_numpy_bools_and_store_python_bools():
+    """``saturate=np.False_`` monitors only, like False; the result holds a real bool."""
+    ctrl = PDGravity(KP, KV, np.array([1.5, 1.0]))  # 30 N m > 15 N m at the elbow at t = 0
+    free = sim.simulate(ctrl, [0.0, 0.0], [0.0, 0.0], 0.05, saturate=np.False_)
+    assert free.saturation.applied is False and free.saturation.bit
+    assert np.array_equal(free.tau, free.tau_cmd) and np.abs(free.tau[:, 1]).max() > 15.0
+    clipped = sim.simulate(ctrl, [0.0, 0.0], [0.0, 0.0], 0.05, saturate=np.True_)
+    assert clipped.saturation.applied is True and np.abs(clipped.tau[:, 1]).max() == 15.0

@@ -11,7 +11,7 @@ can grow an ulp into a visible difference.
 import numpy as np
 import pytest
 
-from pelican_pin import PelicanError, _engine, sim
+from pelican_pin import PelicanError, _engine, analytic, sim
 from pelican_pin.control import PD, PID, ComputedTorque, PDDesiredGravity, PDGravity, PDPlus
 
 
@@ -33,6 +33,7 @@ FUSED_CONTROLLERS = [
         PDGravity([[30.0, 2.0], [2.0, 30.0]], [7.0, 3.0], [0.3, 0.1]), False, id="coupled"
     ),
     pytest.param(lambda t, q, dq: -5.0 * dq, True, id="a-plain-callable"),
+    pytest.param(lambda t, q, dq: np.array([0.5, -0.2]), True, id="one-torque-for-the-batch"),
     pytest.param(
         PDGravity(30.0, [7.0, 3.0], np.array([[0.3, 0.1], [0.2, -0.1], [0.0, 0.5]])),
         True,
@@ -82,6 +83,58 @@ def test_compiled_passes_report_divergence_and_saturation(monkeypatch):
     same_saturation(got.saturation, want.saturation)
     np.testing.assert_array_equal(got.tau, want.tau)
     assert np.abs(got.tau[..., 0]).max() == 150.0
+
+
+@pytest.mark.parametrize("period", [None, 5e-3], ids=["continuous", "sample-and-hold"])
+@pytest.mark.parametrize(
+    ("wrong", "when", "match"),
+    [
+        (np.zeros(3), 0.01, r"returned float64 torques of shape \(3,\) at t = 0\.01 s"),
+        (
+            np.zeros((4, 3, 2)),
+            0.01,
+            r"returned float64 torques of shape \(4, 3, 2\) at t = 0\.01 s",
+        ),
+        (np.full(2, np.nan), 0.01, r"returned NaN or inf torques at t = 0\.01 s, from a finite"),
+        # only at the middle stages of the step from 0.01 s (none under sample and hold)
+        (np.full(2, np.inf), 0.0105, r"returned NaN or inf torques at t = 0\.0105 s, from a"),
+    ],
+    ids=["three", "larger", "nan", "inf-mid-step"],
+)
+def test_compiled_passes_name_a_controller_going_wrong(wrong, when, match, period, monkeypatch):
+    """A Python controller between the passes: its wrong torques are its error, with the time
+    of the stage, as on the numpy step; the passes' numbers are unchanged (above)."""
+
+    def late(t, q, dq):
+        return wrong if abs(t - when) < 1e-9 or (when == 0.01 and t >= when) else np.zeros(2)
+
+    monkeypatch.setattr(sim, "FUSE_AT", 0)
+    run = (late, np.zeros((3, 2)), np.zeros((3, 2)), 0.05)
+    if period and when == 0.0105:  # never sampled there
+        assert np.array_equal(sim.simulate(*run, control_period=period).q, np.zeros((51, 3, 2)))
+        return
+    with pytest.raises(PelicanError, match=match):
+        sim.simulate(*run, control_period=period)
+
+
+@pytest.mark.parametrize("checks_its_input", [False, True], ids=["plain", "validating"])
+def test_compiled_passes_still_report_a_diverging_python_controller(checks_its_input, monkeypatch):
+    """NaN torques from a state that blew up, or a controller refusing that state, are
+    divergence at the time the numpy step gives, not the controller's fault nor bad input."""
+
+    def stiff(t, q, dq):
+        u = 1e6 * (0.3 - q) - 1e3 * dq
+        return u + analytic.gravity(q) if checks_its_input else u  # gravity() refuses NaN
+
+    times = []
+    for fuse in (0, 10**12):
+        monkeypatch.setattr(sim, "FUSE_AT", fuse)
+        with pytest.raises(PelicanError, match="the simulation diverged at t = ") as exc:
+            sim.simulate(stiff, [0.0, 0.0], [0.0, 0.0], 5.0, dt=0.2, saturate=False)
+        assert "controller returned" not in str(exc.value)
+        assert "contains NaN or inf" not in str(exc.value)
+        times.append(str(exc.value).split(" s ")[0])
+    assert times[0] == times[1] == "the simulation diverged at t = 0.4"
 
 
 def test_compiled_passes_with_sample_and_hold(monkeypatch):

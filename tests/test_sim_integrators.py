@@ -153,3 +153,58 @@ def test_a_long_control_period_destabilises_the_elbow(rng):
     with pytest.raises(PelicanError, match=r"the control period 0\.01 s") as exc:
         sim.simulate(ctrl, q0, dq0, 1.0, dt=1e-3, control_period=1e-2, saturate=False)
     assert "shorter control_period" in str(exc.value)
+
+
+# --- a controller that goes wrong mid-run: named, with the time -----------------------------------
+
+
+def blamed_at(message):
+    """The time in "the controller returned ... at t = ... s" (or "in the step from t = ... s"
+    when it was within a step), as a float."""
+    found = re.search(
+        r"the controller returned .*? (at|in the step from) t = ([0-9.e+-]+) s", message
+    )
+    assert found, message
+    return float(found.group(2)) + (1e-3 if found.group(1) != "at" else 0.0)
+
+
+@pytest.mark.parametrize("period", [None, 5e-3], ids=["continuous", "sample-and-hold"])
+@pytest.mark.parametrize("method", ["rk4", "euler", "dop853"])
+@pytest.mark.parametrize(
+    ("wrong", "match"),
+    [
+        (np.zeros(3), r"returned float64 torques of shape \(3,\) .*real torques of shape \(2,\)"),
+        (np.zeros((4, 2)), r"returned (float64 torques of shape \(4, 2\)|torques larger than)"),
+        (np.full(2, np.nan), "returned NaN or inf torques at t = .* from a finite state"),
+    ],
+    ids=["three", "larger", "nan"],
+)
+def test_a_controller_going_wrong_mid_run_is_named_with_its_time(wrong, match, method, period):
+    def late(t, q, dq):
+        return np.zeros(2) if t < 0.01 else wrong
+
+    with pytest.raises(PelicanError, match=match) as exc:
+        sim.simulate(late, [0.0, 0.0], [0.0, 0.0], 0.05, method=method, control_period=period)
+    # the first instant it was asked at from 0.01 s on (DOP853 picks its own); the end of the
+    # step (dt = 1 ms) in which an RK4 stage broadcast the state beyond the batch
+    assert 0.01 - 1e-9 <= blamed_at(str(exc.value)) < (0.02 if method == "dop853" else 0.01 + 1e-9)
+
+
+def test_a_torque_larger_than_the_batch_within_a_step_names_the_step():
+    """Only RK4's later stages see it (t = 0.0105 s): the state grows, the step is named."""
+
+    def mid(t, q, dq):
+        return np.zeros((3, 2, 2)) if abs(t - 0.0105) < 1e-9 else np.zeros(2)
+
+    with pytest.raises(PelicanError, match=r"larger than the batch in the step from t = 0\.01 s "
+                       r"\(they broadcast the state of shape \(2, 2\) to \(3, 2, 2\)\)"):  # fmt: skip
+        sim.simulate(mid, np.zeros((2, 2)), np.zeros((2, 2)), 0.05, dt=1e-3)
+
+
+@pytest.mark.parametrize("method", ["rk4", "euler", "dop853"])
+def test_nan_at_the_last_instant_is_not_recorded(method):
+    def last(t, q, dq):
+        return np.full(2, np.nan) if t > 0.05 - 1e-12 else np.zeros(2)
+
+    with pytest.raises(PelicanError, match=r"NaN or inf torques at t = 0\.05 s"):
+        sim.simulate(last, [0.0, 0.0], [0.0, 0.0], 0.05, method=method)

@@ -94,6 +94,44 @@ def test_load_npz_errors(tmp_path):
         sim.SimResult.load_npz(tmp_path / "missing.npz")
 
 
+def test_load_npz_names_what_a_file_that_is_not_a_run_lacks(tmp_path):
+    """An identification record (meta, t, q, tau) or a file of meta and t only is refused with
+    the entries it lacks, not a KeyError."""
+    from pelican_pin.identification import Record
+
+    meta = {"controller": "PD", "params": PELICAN.as_dict()}  # keys a run has too
+    t = np.linspace(0.0, 1.0, 5)
+    record = Record(t, np.zeros((5, 2)), np.zeros((5, 2)), meta=meta).save_npz(tmp_path / "id.npz")
+    with pytest.raises(PelicanError, match="is not a pelican-pin simulation file: it lacks") as exc:
+        sim.SimResult.load_npz(record)
+    message = str(exc.value)
+    assert "the arrays ['dq', 'tau_cmd', 'work', 'saturation_runs']" in message
+    assert "the meta keys ['method', 'dt', 'steps', 'limits', 'saturation'" in message
+    assert "'controller'" not in message.split("; a simulation file")[0]  # it has that one
+    np.savez(tmp_path / "meta_t.npz", meta=np.array(json.dumps({"dt": 0.1})), t=t)
+    with pytest.raises(PelicanError, match=r"lacks the arrays \['q', 'dq', 'tau_cmd'"):
+        sim.SimResult.load_npz(tmp_path / "meta_t.npz")
+    np.savez(tmp_path / "list.npz", meta=np.array("[1, 2]"), t=t)
+    with pytest.raises(PelicanError, match="its meta entry is a JSON list"):
+        sim.SimResult.load_npz(tmp_path / "list.npz")
+    np.savez(tmp_path / "text.npz", meta=np.array("not json"), t=t)
+    with pytest.raises(PelicanError, match="its meta entry is not JSON"):
+        sim.SimResult.load_npz(tmp_path / "text.npz")
+
+
+def test_load_npz_names_a_missing_saturation_entry(tmp_path, rng):
+    q0, dq0 = near_set_point(rng, 1)
+    path = sim.simulate(PDGravity(KP, KV, QD), q0, dq0, 0.02).save_npz(tmp_path / "run.npz")
+    with np.load(path) as data:
+        arrays = {k: data[k] for k in data.files}
+    meta = json.loads(str(arrays["meta"]))
+    del meta["saturation"]["applied"]
+    arrays["meta"] = np.array(json.dumps(meta))
+    np.savez(tmp_path / "cut.npz", **arrays)
+    with pytest.raises(PelicanError, match=r"lacks the meta keys \['saturation.applied'\]"):
+        sim.SimResult.load_npz(tmp_path / "cut.npz")
+
+
 def test_power_is_the_dot_product_of_velocity_and_applied_torque(rng):
     q0, dq0 = near_set_point(rng, 3)
     res = sim.simulate(PID(KP, KV, KI, QD), q0, dq0, 0.1, record_every=10)

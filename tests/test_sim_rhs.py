@@ -5,11 +5,12 @@ import math
 import numpy as np
 import pytest
 
-from pelican_pin import PELICAN_LIMITS, analytic
+from pelican_pin import PELICAN_LIMITS, PelicanError, analytic
 from pelican_pin.analytic import AnalyticFace
 from pelican_pin.control import PID, PDGravity
+from pelican_pin.control.controllers import as_controller
 from pelican_pin.pin_face import PinocchioFace
-from pelican_pin.sim.rhs import NonFiniteError, RightHandSide, diverged
+from pelican_pin.sim.rhs import NonFiniteError, RightHandSide, diverged, torque_error
 
 QD = np.array([math.pi / 10, math.pi / 30])
 EFFORT = np.array(PELICAN_LIMITS.effort)
@@ -56,3 +57,31 @@ def test_a_state_that_is_not_finite_raises_with_its_time():
     message = str(diverged(0.25, "rk4", 1e-3))
     assert message.startswith("the simulation diverged at t = 0.25 s")
     assert "smaller dt (e.g. 0.0001 s" in message
+
+
+def test_torques_of_the_wrong_shape_or_nan_at_a_finite_state_blame_the_controller():
+    """Not numpy's broadcasting error nor the face's "tau contains NaN": the controller, at t."""
+    q, dq = np.zeros((3, 2)), np.zeros((3, 2))
+    for effort in (EFFORT, None):  # clipped, or given to the face as it is
+        three = RightHandSide(as_controller(lambda t, q, dq: np.zeros(3)), AnalyticFace(), effort)
+        with pytest.raises(PelicanError, match=r"returned float64 torques of shape \(3,\) at t = "
+                           r"0\.25 s; it must return real torques of shape \(3, 2\)"):  # fmt: skip
+            three(0.25, q, dq, None)
+        nan = RightHandSide(as_controller(lambda t, q, dq: q * np.nan), AnalyticFace(), effort)
+        with pytest.raises(PelicanError, match=r"returned NaN or inf torques at t = 0\.25 s, from "
+                           "a finite state"):  # fmt: skip
+            nan(0.25, q, dq, None)
+        # at a state that is not finite the same NaN is divergence, for the integrator to report
+        with pytest.raises(NonFiniteError):
+            nan(0.25, np.full((3, 2), np.inf), dq, None)
+
+
+def test_torque_error_accepts_what_broadcasts_to_the_batch_only():
+    assert torque_error(0.1, np.zeros(2), (4, 2)) is None
+    assert torque_error(0.1, [[1, 2]], (4, 2)) is None  # ints and lists are torques too
+    too_big = torque_error(0.1, np.zeros((5, 4, 2)), (4, 2))
+    assert too_big is not None and "shape (5, 4, 2) at t = 0.1 s" in str(too_big)
+    ragged = torque_error(0.1, [[1.0], [1.0, 2.0]], (2,))
+    assert ragged is not None and "a list that is not an array" in str(ragged)
+    assert "complex128 torques" in str(torque_error(0.1, np.zeros(2, complex), (2,)))
+    assert "NaN or inf" in str(torque_error(0.1, [0.0, np.inf], (2,)))

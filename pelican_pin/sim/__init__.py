@@ -26,7 +26,8 @@ face take the compiled passes of :mod:`pelican_pin.sim.fused` (compiled once, ca
 a few seconds the first time), with the same numbers; smaller runs stay on numpy.
 
 Divergence: a state that becomes NaN or inf stops the run with a :class:`PelicanError` saying
-when, and suggesting a smaller ``dt``.
+when, and suggesting a smaller ``dt``. A controller whose torques go wrong at some instant (the
+wrong shape, or NaN at a finite state) stops it with an error naming the controller and the time.
 
 Energy: :func:`energy` gives ``E = K + U`` along a run; :func:`power_residual` the balance
 ``E(t) - E(0) - ∫₀ᵗ q̇ᵀ τ ds`` (zero for the exact solution, since ``dE/dt = q̇ᵀ τ``).

@@ -25,7 +25,7 @@ from ..face import Face, FaceName, as_face
 from ..params import JointLimits, PelicanParams
 from .integrators import Trajectory, run_dop853, run_fixed
 from .result import SaturationMonitor, SimResult, frozen
-from .rhs import RightHandSide
+from .rhs import RightHandSide, fits, torque_error
 
 if TYPE_CHECKING:
     import pinocchio as pin
@@ -75,17 +75,19 @@ def simulate(
             at every stage of the integrator. A number ``T`` (s, a whole number of steps
             ``dt``): digital control, the controller is sampled at ``t = 0, T, 2T, ...`` and
             its torque (and state derivative) held until the next sample (zero-order hold).
-        progress: show a tqdm progress bar (fixed-step methods).
+        progress: show a tqdm progress bar (fixed-step methods). ``saturate`` and ``progress``
+            are switches: True or False (a numpy bool too).
 
     Returns:
         A :class:`SimResult`; ``result.saturation`` reports the limits' exceedances.
 
     Raises:
         PelicanError: unknown method or face, ``dt`` or ``t_final`` not > 0, a
-            ``control_period`` that is not a positive multiple of ``dt``, bad shapes, a
-            controller returning the wrong shape, a run that diverged (its state became NaN
-            or inf: the message gives the time and suggests a smaller ``dt``), or scipy
-            missing for ``"dop853"``.
+            ``control_period`` that is not a positive multiple of ``dt``, a switch that is not
+            True or False, bad shapes, a controller returning the wrong shape or NaN (at
+            ``t = 0`` or later: the message gives the time), a run that diverged (its state
+            became NaN or inf: the message gives the time and suggests a smaller ``dt``), or
+            scipy missing for ``"dop853"``.
     """
     from . import FUSE_AT  # read at every run: the threshold may be changed at any time
     from .fused import FusedRK4, arm_vector, compiled_law
@@ -94,6 +96,7 @@ def simulate(
         raise PelicanError(f"unknown method {method!r}; known methods: {', '.join(METHODS)}")
     params_or_book(params)  # checked before any work; the face is built from it below
     limits = limits_or_book(limits)
+    saturate, progress = _flag("saturate", saturate), _flag("progress", progress)
     t_final = positive_time("t_final", t_final)
     dt = positive_time("dt", dt)
     record_every = count("record_every", record_every, 1)
@@ -172,7 +175,7 @@ def _face(
             raise PelicanError(
                 "model= is used by face='pinocchio' only; the analytic face takes params="
             )
-        return as_face(face, params=params_or_book(params), model=model)
+        return as_face(face, params=params, model=model)
     if params is not None or model is not None:
         raise PelicanError(
             "params= and model= go with face='analytic' or face='pinocchio'; "
@@ -206,10 +209,21 @@ def _on_record(
             u = evaluate(
                 float(grid[k]), full.q[k], full.dq[k], None if full.z is None else full.z[k]
             )
-        monitor.see(float(grid[k]), u)
-        if rec[i] == k:
-            tau_cmd[i] = np.broadcast_to(u, (*batch, 2))
-            i += 1
+        try:
+            monitor.see(float(grid[k]), u)
+            if rec[i] == k:
+                tau_cmd[i] = np.broadcast_to(u, (*batch, 2))
+                i += 1
+        except ValueError:  # numpy's, for torques of the wrong shape
+            bad = torque_error(float(grid[k]), u, (*batch, 2))
+            if bad is None:
+                raise
+            raise bad from None
+    if not np.isfinite(tau_cmd).all():  # once, over the records (the state there is finite)
+        i = int(np.flatnonzero(~np.isfinite(tau_cmd).reshape(len(rec), -1).all(axis=1))[0])
+        bad = torque_error(float(grid[rec[i]]), tau_cmd[i], (*batch, 2))
+        assert bad is not None
+        raise bad
     z = None if full.z is None else full.z[rec]
     return Trajectory(full.q[rec], full.dq[rec], z, full.work[rec], tau_cmd)
 
@@ -224,11 +238,7 @@ def _check_controller_output(
     except Exception as exc:
         raise PelicanError(f"the controller failed at t = 0: {type(exc).__name__}: {exc}") from exc
     want = q0.shape
-    try:
-        ok = np.broadcast_shapes(u.shape, want) == want
-    except ValueError:
-        ok = False
-    if not ok or u.dtype.kind not in "iuf":
+    if not fits(u, want):
         raise PelicanError(
             f"the controller must return real torques of shape {want} (or broadcastable to "
             f"it), got {u.dtype} shape {u.shape}"
@@ -243,6 +253,13 @@ def _check_controller_output(
             raise PelicanError(
                 f"the controller's state_derivative must have shape {z0.shape}, got {dz.shape}"
             ) from None
+
+
+def _flag(name: str, value: Any) -> bool:
+    """``value`` checked as a switch: True or False (a numpy bool too)."""
+    if not isinstance(value, (bool, np.bool_)):
+        raise PelicanError(f"{name} must be True or False, got {value!r}")
+    return bool(value)
 
 
 def _desired_at(ctrl: Controller, times: np.ndarray, batch: tuple[int, ...]) -> np.ndarray | None:

@@ -18,7 +18,7 @@ import numpy as np
 
 from ..control import Controller
 from ..face import Face
-from .rhs import Held, NonFiniteError, RightHandSide
+from .rhs import Held, NonFiniteError, RightHandSide, finite, torque_error
 
 __all__ = ["CompiledLaw", "FusedRK4", "arm_vector", "compiled_law"]
 
@@ -89,10 +89,30 @@ class FusedRK4:
         self.nogains = np.zeros(12)
         self.u1 = np.empty(n)
 
-    def _u(self, u: Any) -> np.ndarray:
+    def _u(self, u: Any, t: float) -> np.ndarray:
+        """The torque ``u`` given at ``t`` as a flat float64 array (NaN is the passes' to find:
+        :meth:`_blame`)."""
         if type(u) is np.ndarray and u.shape == self.shape and u.dtype == np.float64:
             return u.reshape(-1)  # a view when contiguous (the usual controller output)
-        return np.ascontiguousarray(np.broadcast_to(u, self.shape), dtype=float).reshape(-1)
+        try:
+            return np.ascontiguousarray(np.broadcast_to(u, self.shape), dtype=float).reshape(-1)
+        except (ValueError, TypeError):  # only now: no cost while all is well
+            bad = torque_error(t, u, self.shape)
+            if bad is None:
+                raise
+            raise bad from None
+
+    def _blame(self, stages: tuple[tuple[float, np.ndarray, int], ...]) -> None:
+        """After a pass found NaN or inf: the controller's error if a torque it gave is not
+        finite while every earlier pass was (so its state was finite); else divergence."""
+        for ts, u, bad in stages:
+            if not np.isfinite(u).all():
+                err = torque_error(ts, u.reshape(self.shape), self.shape)
+                assert err is not None
+                raise err
+            if bad:
+                break
+        raise NonFiniteError
 
     def _ref(self, t: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         desired = self.ctrl.desired(t)
@@ -151,25 +171,34 @@ class FusedRK4:
         ) -> tuple[np.ndarray, np.ndarray | None]:
             if law:
                 return self.zero, None
+            if held is not None:
+                return self._u(held[0], ts), held[1]
             zz = (z + c * dz_prev) if nz and z is not None and dz_prev is not None else None
-            u, dz = sample(ts, qs.reshape(shape), dqs.reshape(shape), zz) if held is None else held
-            return self._u(u), dz
+            try:
+                u, dz = sample(ts, qs.reshape(shape), dqs.reshape(shape), zz)
+            except Exception:  # on a state that is not finite: divergence, as in rhs
+                if finite(qs, dqs, zz):
+                    raise
+                raise NonFiniteError from None
+            return self._u(u, ts), dz
 
-        u, dz = (self.zero, None) if law else (self._u(u1), dz1)
-        bad = run(first, q0, dq0, z0, u, ref, hh, 1.0, (qa, dqa, wn, za))
-        u, dz2 = torque(t + hh, qa, dqa, za, dz, hh)
-        bad |= run(middle, qa, dqa, za, u, mid, hh, 2.0, (qb, dqb, wn, zb))
-        u, dz3 = torque(t + hh, qb, dqb, zb, dz2, hh)
-        bad |= run(middle, qb, dqb, zb, u, mid, h, 2.0, (qa, dqa, wn, za))
-        u, dz4 = torque(t + h, qa, dqa, za, dz3, h)
-        bad |= run(last, qa, dqa, za, u, end, h6, 1.0, (qn, dqn, wn, zn))
+        ua, dz = (self.zero, None) if law else (self._u(u1, t), dz1)
+        b1 = run(first, q0, dq0, z0, ua, ref, hh, 1.0, (qa, dqa, wn, za))
+        ub, dz2 = torque(t + hh, qa, dqa, za, dz, hh)
+        b2 = run(middle, qa, dqa, za, ub, mid, hh, 2.0, (qb, dqb, wn, zb))
+        uc, dz3 = torque(t + hh, qb, dqb, zb, dz2, hh)
+        b3 = run(middle, qb, dqb, zb, uc, mid, h, 2.0, (qa, dqa, wn, za))
+        ud, dz4 = torque(t + h, qa, dqa, za, dz3, h)
+        b4 = run(last, qa, dqa, za, ud, end, h6, 1.0, (qn, dqn, wn, zn))
         if nz and not law and z is not None:
             assert dz1 is not None and dz2 is not None and dz3 is not None and dz4 is not None
             z = z + h6 * (dz1 + 2.0 * dz2 + 2.0 * dz3 + dz4)
         elif nz and z is not None:
             z = zn.reshape(z.shape).copy()
-        if bad:
-            raise NonFiniteError
+        if b1 | b2 | b3 | b4:
+            if law:  # the package's laws: a NaN torque comes from a NaN state
+                raise NonFiniteError
+            self._blame(((t, ua, b1), (t + hh, ub, b2), (t + hh, uc, b3), (t + h, ud, b4)))
         self.next = [q0, dq0, w0, zn if z0 is self.zero else z0]
         u_cmd = self.u1.reshape(shape).copy() if law else u1
         assert u_cmd is not None

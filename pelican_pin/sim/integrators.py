@@ -8,14 +8,14 @@ next sample (a zero-order hold); None evaluates it at every stage (continuous co
 
 from __future__ import annotations
 
-from typing import NamedTuple
+from typing import Any, NamedTuple
 
 import numpy as np
 
 from ..errors import PelicanError
 from .fused import FusedRK4
 from .result import SaturationMonitor
-from .rhs import Held, NonFiniteError, RightHandSide, diverged, finite
+from .rhs import Held, NonFiniteError, RightHandSide, diverged, torque_error
 
 __all__ = ["Trajectory", "run_dop853", "run_fixed"]
 
@@ -59,6 +59,7 @@ def run_fixed(
     whose stages are compiled passes (:mod:`pelican_pin.sim.fused`), with the same numbers.
     """
     batch = q.shape[:-1]
+    shape = q.shape
     nz = rhs.nz
     n_rec = len(rec)
     out_q = np.empty((n_rec, *batch, 2))
@@ -79,6 +80,7 @@ def run_fixed(
     j = 0  # next record slot
     k = 0
     held: Held | None = None
+    u1: Any = None
     # a diverging run overflows on its way to inf: it is detected and reported, not warned about
     with np.errstate(over="ignore", invalid="ignore"):
         try:
@@ -110,8 +112,14 @@ def run_fixed(
                         z = z + h * w1
                 else:
                     q, dq, z, w = _rk4_step(f, t, h, q, dq, z, w, held, a1, w1, p1)
-                if rk4 is None and not finite(q, dq):  # every step (the fused passes check
-                    # their own): the report gives the time of the blow-up
+                # every step (the fused passes check their own): the report gives the time of
+                # the blow-up, or of torques that broadcast the state beyond the batch (finite()
+                # inlined: that saves more than the shape test costs, ~0.3 us against 0.08 us)
+                if rk4 is None and (
+                    dq.shape != shape or not (np.isfinite(q).all() and np.isfinite(dq).all())
+                ):
+                    if dq.shape != shape:
+                        raise _grown(float(grid[k]), shape, dq.shape)
                     raise NonFiniteError
                 if bar is not None and (k + 1) % chunk == 0:
                     bar.update(chunk)
@@ -121,10 +129,21 @@ def run_fixed(
                 u_end = held[0]
             else:
                 u_end = rhs.controller.evaluate(t_end, q, dq, z)
+                bad = torque_error(t_end, u_end, shape)  # once: no stage checks this one
+                if bad is not None:
+                    raise bad
             monitor.see(t_end, u_end)
         except NonFiniteError:
             # the step from grid[k] (whose state was finite) produced the NaN or inf
             raise diverged(float(grid[k + 1]), method, dt, _period(hold, dt)) from None
+        except PelicanError:
+            raise
+        except ValueError:
+            # numpy's, recording or monitoring a torque larger than the batch (no stage fails)
+            bad = None if u1 is None else torque_error(float(grid[k]), u1, shape)
+            if bad is None:
+                raise
+            raise bad from None
         finally:
             if bar is not None:
                 bar.close()
@@ -132,6 +151,15 @@ def run_fixed(
     if out_z is not None:
         out_z[j] = z
     return Trajectory(out_q, out_dq, out_z, out_w, out_u)
+
+
+def _grown(t: float, shape: tuple[int, ...], grown: tuple[int, ...]) -> PelicanError:
+    """The error for a step from ``t`` whose torques broadcast the state beyond its shape."""
+    return PelicanError(
+        f"the controller returned torques larger than the batch in the step from t = {t:.6g} s "
+        f"(they broadcast the state of shape {shape} to {grown}); it must return real torques "
+        f"of shape {shape} (or broadcastable to it) at every instant, as it did at t = 0"
+    )
 
 
 def _rk4_step(
@@ -199,12 +227,26 @@ def run_dop853(
         if not np.isfinite(y).all():
             raise NonFiniteError(t)
         q, dq, z = unpack(y)
-        ddq, dz, _, pw = rhs(t, q, dq, z, held)
-        parts = [dq, np.broadcast_to(ddq, (*batch, 2))]
-        if dz is not None:
-            parts.append(np.broadcast_to(dz, (*batch, nz)))
-        parts.append(np.broadcast_to(pw, batch)[..., None])
+        ddq, dz, u, pw = rhs(t, q, dq, z, held)
+        try:
+            parts = [dq, np.broadcast_to(ddq, (*batch, 2))]
+            if dz is not None:
+                parts.append(np.broadcast_to(dz, (*batch, nz)))
+            parts.append(np.broadcast_to(pw, batch)[..., None])
+        except ValueError:  # a torque larger than the batch broadcast q̈ beyond it
+            bad = torque_error(t, u, (*batch, 2))
+            if bad is None:
+                raise
+            raise bad from None
         return np.concatenate(parts, axis=-1).reshape(-1)
+
+    def sample(k: int, y: np.ndarray) -> Held:
+        """The held torque and ``ż`` sampled at ``grid[k]`` (a finite state), checked."""
+        tau_cmd, dz = rhs.sample(float(grid[k]), *unpack(y))
+        bad = torque_error(float(grid[k]), tau_cmd, (*batch, 2))  # once per control period
+        if bad is not None:
+            raise bad
+        return np.broadcast_to(tau_cmd, (*batch, 2)), dz
 
     w0 = np.zeros((*batch, 1))
     y = np.concatenate([q0, dq0] + ([z0] if z0 is not None else []) + [w0], axis=-1).reshape(-1)
@@ -217,8 +259,7 @@ def run_dop853(
             e = min(s + period, steps)
             held = None
             if held_u is not None:
-                tau_cmd, dz = rhs.sample(float(grid[s]), *unpack(y))
-                held = (np.broadcast_to(tau_cmd, (*batch, 2)), dz)
+                held = sample(s, y)
                 held_u[s:e] = held[0]
             try:
                 sol = solve_ivp(
@@ -244,8 +285,7 @@ def run_dop853(
         if steps % hold:
             held_u[steps] = held_u[steps - 1]  # the last sample's torque is still held
         else:
-            u_end = rhs.sample(float(grid[steps]), *unpack(y))[0]
-            held_u[steps] = np.broadcast_to(u_end, (*batch, 2))
+            held_u[steps] = sample(steps, y)[0]
     x = x.reshape(len(grid), *batch, width)
     z = x[..., 4 : 4 + nz] if nz else None
     return Trajectory(x[..., :2], x[..., 2:4], z, x[..., -1], held_u)

@@ -205,7 +205,11 @@ class SimResult:
         arrays = read_npz(path, "simulation file")
         if "meta" not in arrays:
             raise PelicanError(f"{path} is not a pelican-pin simulation file (no meta entry)")
-        meta = json.loads(str(arrays["meta"]))
+        try:
+            meta = json.loads(str(arrays["meta"]))
+        except ValueError as exc:
+            raise PelicanError(f"{path}: its meta entry is not JSON: {exc}") from exc
+        _check_entries(path, arrays, meta)
         sat = meta["saturation"]
         known = {
             *("method", "face", "backend", "dt", "steps"),
@@ -235,6 +239,32 @@ class SimResult:
             limits=JointLimits(**{k: tuple(v) for k, v in meta["limits"].items()}),
             controller=meta["controller"],
             meta={k: v for k, v in meta.items() if k not in known},
+        )
+
+
+#: What :meth:`SimResult.save_npz` always writes: arrays, and keys of the ``meta`` JSON.
+_ARRAYS = ("t", "q", "dq", "tau_cmd", "tau", "work", "saturation_runs")
+_META = ("method", "dt", "steps", "params", "limits", "controller", "saturation")
+_SATURATION = ("limits", "applied", "count", "first_time")
+
+
+def _check_entries(path: str | Path, arrays: dict[str, np.ndarray], meta: Any) -> None:
+    """Raise unless the file has every entry of a simulation file, saying which it lacks."""
+    if not isinstance(meta, dict):
+        raise PelicanError(
+            f"{path} is not a pelican-pin simulation file: its meta entry is a JSON "
+            f"{type(meta).__name__}, not an object of the run's settings"
+        )
+    sat = meta.get("saturation", {})
+    keys = [k for k in _META if k not in meta]
+    keys += [f"saturation.{k}" for k in _SATURATION if not isinstance(sat, dict) or k not in sat]
+    missing = {"arrays": [k for k in _ARRAYS if k not in arrays], "meta keys": keys}
+    lacks = " and ".join(f"the {what} {names}" for what, names in missing.items() if names)
+    if lacks:
+        raise PelicanError(
+            f"{path} is not a pelican-pin simulation file: it lacks {lacks}; a "
+            "simulation file (SimResult.save_npz, pelican-pin simulate --out) holds the arrays "
+            f"{', '.join(_ARRAYS)} and a meta entry (JSON) with {', '.join(_META)}"
         )
 
 

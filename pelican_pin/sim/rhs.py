@@ -10,12 +10,14 @@ closed around it::
 
 Under sample and hold (digital control) the controller's torque and ``ż`` are given, held from
 the last sample, instead of evaluated. A state that is not finite ends the run: the integrators
-turn :class:`NonFiniteError` into the :class:`PelicanError` of :func:`diverged`.
+turn :class:`NonFiniteError` into the :class:`PelicanError` of :func:`diverged`. A controller
+whose torques are of the wrong shape, or NaN or inf at a finite state, is reported by
+:func:`torque_error` with the time; both are looked for only once something failed.
 """
 
 from __future__ import annotations
 
-from typing import NamedTuple
+from typing import Any, NamedTuple
 
 import numpy as np
 
@@ -23,7 +25,16 @@ from ..control import Controller
 from ..errors import PelicanError
 from ..face import Face
 
-__all__ = ["Held", "NonFiniteError", "RightHandSide", "Stage", "diverged", "finite"]
+__all__ = [
+    "Held",
+    "NonFiniteError",
+    "RightHandSide",
+    "Stage",
+    "diverged",
+    "finite",
+    "fits",
+    "torque_error",
+]
 
 #: A held sample: the controller's torque and state derivative (None when stateless).
 Held = tuple[np.ndarray, np.ndarray | None]
@@ -46,6 +57,38 @@ class NonFiniteError(Exception):
 def finite(*arrays: np.ndarray | None) -> bool:
     """True when every entry of every array (None skipped) is finite."""
     return all(a is None or bool(np.isfinite(a).all()) for a in arrays)
+
+
+def fits(u: np.ndarray, want: tuple[int, ...]) -> bool:
+    """True when ``u`` holds real numbers and broadcasts to the shape ``want`` (not beyond)."""
+    if u.dtype.kind not in "iuf":
+        return False
+    try:
+        return np.broadcast_shapes(u.shape, want) == want
+    except ValueError:
+        return False
+
+
+def torque_error(t: float, u: Any, want: tuple[int, ...]) -> PelicanError | None:
+    """The error for torques ``u`` that the controller returned at ``t`` (at a finite state)
+    and that are not real, finite and broadcastable to ``want``; None when they are."""
+    try:
+        arr = np.asarray(u)
+        what = f"{arr.dtype} torques of shape {arr.shape}"
+    except (ValueError, TypeError):  # ragged lists and the like
+        arr, what = np.asarray(None), f"a {type(u).__name__} that is not an array"
+    if not fits(arr, want):
+        return PelicanError(
+            f"the controller returned {what} at t = {t:.6g} s; it must return real torques of "
+            f"shape {want} (or broadcastable to it) at every instant, as it did at t = 0"
+        )
+    if not np.isfinite(arr).all():
+        return PelicanError(
+            f"the controller returned NaN or inf torques at t = {t:.6g} s, from a finite state; "
+            "it must return finite torques, N m (if it overflowed on a state grown huge, the run "
+            "diverged: try a smaller dt)"
+        )
+    return None
 
 
 class RightHandSide:
@@ -83,16 +126,25 @@ class RightHandSide:
         """The derivative at ``(t, q, q̇, z)``; ``held``: the sampled torque and ``ż`` to use.
 
         Raises :class:`NonFiniteError` (with ``t``) when the controller or the dynamics fail
-        on a state that is not finite: that is divergence, whoever noticed it.
+        on a state that is not finite: that is divergence, whoever noticed it. At a finite
+        state, torques of the wrong shape or NaN raise :func:`torque_error`'s error.
         """
         try:
             tau_cmd, dz = self.sample(t, q, dq, z) if held is None else held
-            tau = self.clip(tau_cmd)
-            ddq = self._forward_dynamics(q, dq, tau)
         except Exception:
             if finite(q, dq, z):
                 raise
             raise NonFiniteError(t) from None
+        try:
+            tau = self.clip(tau_cmd)
+            ddq = self._forward_dynamics(q, dq, tau)
+        except Exception:
+            if not finite(q, dq, z):
+                raise NonFiniteError(t) from None
+            bad = torque_error(t, tau_cmd, q.shape)  # only now: no cost while all is well
+            if bad is None:
+                raise
+            raise bad from None
         pw = dq[..., 0] * tau[..., 0] + dq[..., 1] * tau[..., 1]  # q̇ᵀτ, cheaper than a reduce
         return Stage(ddq, dz, tau_cmd, pw)
 
