@@ -14,6 +14,7 @@ from typing import Any
 
 import numpy as np
 
+from ._validate import shape_error
 from .errors import PelicanError
 from .quantities import Quantity
 
@@ -38,10 +39,7 @@ def evaluate_lazily(
     arrays = [da.asarray(v) for v in values]
     for name, size, a in zip(qty.args, qty.sizes, arrays):
         if a.ndim == 0 or a.shape[-1] != size:
-            raise PelicanError(
-                f"{name} must have shape (..., {size}) (last axis: {size} joint values), "
-                f"got shape {a.shape}"
-            )
+            raise shape_error(name, size, a.shape)
         if a.dtype.kind not in "iuf":
             raise PelicanError(f"{name} must hold real numbers (int or float), got {a.dtype}")
     try:

@@ -127,9 +127,11 @@ def _rows(values: Sequence[Any]) -> bool:
 def _general(qty, values, params, out, workers, backend):
     if backend not in BACKENDS:
         raise PelicanError(f"backend must be one of {BACKENDS}, got {backend!r}")
-    if isinstance(workers, (bool, np.bool_)) or not isinstance(workers, (int, np.integer)):
-        workers = 0
-    if workers < 1:
+    if (
+        isinstance(workers, (bool, np.bool_))
+        or not isinstance(workers, (int, np.integer))
+        or workers < 1
+    ):
         raise PelicanError(
             f"workers must be an integer >= 1 (threads sharing the batch), got {workers!r}"
         )

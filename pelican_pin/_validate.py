@@ -20,6 +20,7 @@ __all__ = [
     "params_or_book",
     "positive",
     "positive_time",
+    "shape_error",
     "tolerance",
 ]
 
@@ -52,14 +53,22 @@ def as_float_array(name: str, value: Any) -> np.ndarray:
     return arr
 
 
+def shape_error(name: str, size: int, shape: tuple[int, ...]) -> PelicanError:
+    """The error for an argument ``name`` whose last axis is not ``size`` long, saying what the
+    last axis holds: the state ``x = [q, q̇]``, a tip target ``p``, or one value per joint."""
+    holds = {"x": "the state [q1, q2, q̇1, q̇2]", "p": "the tip's x, y"}.get(name)
+    if holds is None:
+        holds = "joint 1, joint 2" if size == 2 else f"{size} values"
+    return PelicanError(
+        f"{name} must have shape (..., {size}) (last axis: {holds}), got shape {shape}"
+    )
+
+
 def as_vectors(name: str, value: Any, size: int = 2) -> np.ndarray:
     """``value`` as a float64 array of shape ``(..., size)``."""
     arr = as_float_array(name, value)
     if arr.ndim == 0 or arr.shape[-1] != size:
-        raise PelicanError(
-            f"{name} must have shape (..., {size}) (last axis: {size} joint values), "
-            f"got shape {arr.shape}"
-        )
+        raise shape_error(name, size, arr.shape)
     return arr
 
 

@@ -40,7 +40,11 @@ class Face(Protocol):
     """The quantities of the Pelican, by their names in the book (eqs. 5.1-5.4, Sect. 5.2)."""
 
     name: str
-    params: PelicanParams
+
+    @property
+    def params(self) -> PelicanParams:
+        """The arm's parameters (Table 5.1's symbols); a Pinocchio face measures its model's."""
+        ...
 
     # kinematics (5.1), (5.2), Sect. 5.2
     def fk(self, q: ArrayLike) -> Array: ...
@@ -104,27 +108,81 @@ def as_face(
     - ``"pinocchio"``: the Pinocchio face of ``model`` (None: the default model of ``params``);
     - a face object (anything with every method of :class:`Face`): itself.
 
-    Anything else raises :class:`PelicanError` saying what is accepted.
+    A face object or a :class:`PelicanParams` already says which arm: ``params`` and ``model``
+    may then only repeat it (the same parameters, the face's own model), so that no caller
+    reads one arm's constants for another arm's face. Anything else raises
+    :class:`PelicanError` saying what is accepted.
     """
     from .analytic import AnalyticFace
+    from .pin_face import PinocchioFace
 
     if isinstance(face, PelicanParams):
+        _check_same_arm(face, params, "face=PelicanParams(...)")
+        if model is not None:
+            raise PelicanError(_MODEL_WITHOUT_PINOCCHIO)
         return AnalyticFace(face)
     if face is None or isinstance(face, str):
         if face in (None, "analytic"):
+            if model is not None:
+                raise PelicanError(_MODEL_WITHOUT_PINOCCHIO)
             return AnalyticFace(params)
         if face == "pinocchio":
-            from .pin_face import PinocchioFace
-
             return PinocchioFace(model, params=params)
         raise PelicanError(f"face must be 'analytic' or 'pinocchio' when a name, got {face!r}")
-    if isinstance(face, Face):
+    # The package's faces first: the protocol check reads every member, and a Pinocchio face
+    # measures its ``params`` only when they are read (a model not of the book's form has none).
+    if isinstance(face, (AnalyticFace, PinocchioFace, Face)):  # in this order
+        if params is not None:  # (a face's params may be measured, so read only if needed)
+            _check_same_arm(face.params, params, f"face={type(face).__name__}(...)")
+        if model is not None and getattr(face, "model", None) is not model:
+            raise PelicanError(
+                f"model= and face={type(face).__name__}(...) describe two arms: give the model "
+                "to the face (PinocchioFace(model)) or pass face='pinocchio' with model="
+            )
         return face
     missing = _missing_methods(face)
     raise PelicanError(
         "face must be None, 'analytic', 'pinocchio', a PelicanParams, or a face object "
         f"(AnalyticFace, PinocchioFace); {type(face).__name__} lacks {', '.join(missing)}"
     )
+
+
+#: Relative agreement of two parameter sets taken as the same arm: a URDF written from
+#: ``params`` and read by Pinocchio gives them back within a few ulps (Pinocchio merges the
+#: massless ``tip`` body into link 2, rounding its centre of mass), far below any real change.
+SAME_ARM_RTOL = 1e-12
+
+
+def differences(a: PelicanParams, b: PelicanParams) -> list[str]:
+    """The parameters in which ``a`` and ``b`` differ by more than :data:`SAME_ARM_RTOL`."""
+    ad, bd = a.as_dict(), b.as_dict()
+    return [
+        f"{k} = {ad[k]!r} vs {bd[k]!r}"
+        for k in ad
+        if abs(ad[k] - bd[k]) > SAME_ARM_RTOL * max(abs(ad[k]), abs(bd[k]))
+    ]
+
+
+def same_arm(a: PelicanParams, b: PelicanParams) -> bool:
+    """Whether ``a`` and ``b`` are one arm, every parameter within :data:`SAME_ARM_RTOL`."""
+    return not differences(a, b)
+
+
+_MODEL_WITHOUT_PINOCCHIO = (
+    "model= is used by the Pinocchio face only (face='pinocchio'); the analytic face takes params="
+)
+
+
+def _check_same_arm(arm: PelicanParams, params: Any, what: str) -> None:
+    if params is None:
+        return
+    if not isinstance(params, PelicanParams):
+        raise PelicanError(f"params must be a PelicanParams, got {type(params).__name__}")
+    if not same_arm(arm, params):
+        raise PelicanError(
+            f"params= and {what} describe two arms (face vs params: "
+            f"{', '.join(differences(arm, params))}); give one of them"
+        )
 
 
 def _missing_methods(obj: Any) -> list[str]:
@@ -140,7 +198,7 @@ def document_methods(cls: type, *modules: ModuleType) -> None:
     A face's methods bind the functions of the same name in ``modules``, so ``help()`` and a
     notebook's tooltip show the function's docstring (its equation and result shape) on either.
     """
-    for name in [n for n in Face.__dict__ if not n.startswith("_")]:
+    for name in [n for n, v in vars(Face).items() if callable(v) and not n.startswith("_")]:
         method = getattr(cls, name, None)
         source = next((getattr(m, name) for m in modules if hasattr(m, name)), None)
         if method is None or source is None:

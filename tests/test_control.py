@@ -259,3 +259,54 @@ def test_the_pid_repr_names_its_three_gains():
         "PID(kp=[[40.0, 5.0], [5.0, 30.0]], kv=[[7.0, 1.0], [1.0, 3.0]], "
         "ki=[[70.0, 0.0], [0.0, 100.0]], regulation)"
     )
+
+
+# --- the controller's arm, time and batches ----------------------------------------------------
+
+
+def test_tuning_checks_the_arm_of_the_controller_s_face():
+    heavy = PELICAN.replace(m2=20.0, lc2=0.2)  # kg = 193 N m/rad, far above λmin(Kp) = 30
+    for ctrl in (PD(30.0, 7.0, QD, face=heavy), PDDesiredGravity(30.0, 7.0, QD, face=heavy)):
+        assert PD(30.0, 7.0, QD).tuning().holds  # the book's arm: kg = 23.94 < 30
+        assert not ctrl.tuning().holds
+        assert ctrl.tuning().rhs > 190.0
+        assert ctrl.tuning(params=PELICAN).rhs == pytest.approx(book.K_G, rel=1e-3)
+    pid = PID(30.0, 7.0, 70.0, QD, face=heavy)
+    assert pid.tuning() == PID(30.0, 7.0, 70.0, QD).tuning(params=heavy)
+    assert pid.tuning() != PID(30.0, 7.0, 70.0, QD).tuning()
+
+
+def test_the_face_is_keyword_only():
+    with pytest.raises(TypeError):
+        PD(30.0, 7.0, QD, "analytic")
+    with pytest.raises(TypeError):
+        ComputedTorque(100.0, 20.0, None, "analytic")
+
+
+def test_the_reference_trajectory_starts_at_t_0():
+    ctrl = ComputedTorque(100.0, 20.0)
+    with pytest.raises(PelicanError, match=r"t must be >= 0 s \(eq\. \(5\.7\) starts at t = 0\)"):
+        ctrl(-1.0, [0.0, 0.0], [0.0, 0.0])
+    with pytest.raises(PelicanError, match="t must be >= 0 s"):
+        ctrl.desired(-1e-9)
+    assert np.all(ctrl(0.0, [0.0, 0.0], [0.0, 0.0]) == ctrl(0.0, [0.0, 0.0], [0.0, 0.0]))
+    np.testing.assert_array_equal(PD(30.0, 7.0, QD)(-1.0, QD, [0.0, 0.0]), [0.0, 0.0])
+
+
+def test_batches_that_do_not_broadcast_are_named():
+    with pytest.raises(
+        PelicanError, match=r"the desired motion qd has batch \(3,\), q and dq \(4,\)"
+    ):
+        PD(30.0, 7.0, np.zeros((3, 2)))(0.0, np.zeros((4, 2)), [0.0, 0.0])
+    with pytest.raises(
+        PelicanError, match=r"the controller state z has batch \(4,\), q and dq \(3,\)"
+    ):
+        PID(30.0, 7.0, 50.0, QD)(0.0, np.zeros((3, 2)), [0.0, 0.0], z=np.zeros((4, 2)))
+    assert PD(30.0, 7.0, np.zeros((3, 1, 2)))(0.0, np.zeros((4, 2)), [0.0, 0.0]).shape == (3, 4, 2)
+    assert PD(30.0, 7.0, np.zeros((3, 2)))(0.0, np.zeros((2, 3, 2)), [0.0, 0.0]).shape == (2, 3, 2)
+
+    def batched(t):  # the positions batched, their derivatives one pair for all
+        return np.zeros((3, 2)), np.zeros(2), np.zeros(2)
+
+    with pytest.raises(PelicanError, match=r"the desired motion qd has batch \(3,\)"):
+        PD(30.0, 7.0, batched)(0.0, np.zeros((4, 2)), [0.0, 0.0])

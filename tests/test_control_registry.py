@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 
 from pelican_pin import PelicanError, control
-from pelican_pin.control import PID, registry
+from pelican_pin.control import PID, Passive, registry
 
 QD = np.array([math.pi / 10, math.pi / 30])
 
@@ -24,3 +24,10 @@ def test_make_controller():
         control.make_controller("lqr")
     with pytest.raises(PelicanError, match="takes no ki gain"):
         control.make_controller("pd", ki=1.0, qd=QD)
+
+
+def test_passive_takes_no_gains():
+    for gain in ("kp", "kv", "ki"):
+        with pytest.raises(PelicanError, match=f"controller 'passive' takes no {gain} gain"):
+            control.make_controller("passive", **{gain: 3.0})
+    assert isinstance(control.make_controller("passive", qd=QD), Passive)

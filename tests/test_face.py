@@ -66,7 +66,7 @@ def test_a_partial_face_is_rejected_naming_what_it_lacks():
 
 
 def test_both_faces_have_one_method_per_registry_entry():
-    members = {n for n in vars(Face) if not n.startswith("_")}
+    members = {n for n, v in vars(Face).items() if callable(v) and not n.startswith("_")}
     assert members == set(FACE_QUANTITIES)
     for cls in (AnalyticFace, PinocchioFace):
         assert set(FACE_QUANTITIES) <= set(vars(cls)), cls  # real methods, not __getattr__
@@ -121,3 +121,46 @@ def test_the_methods_default_tolerances_are_the_functions(face):
         else:
             with pytest.raises(PelicanError, match="unreachable"):
                 face.ik([r, 0.0])
+
+
+# --- one arm per call: a face object or PelicanParams already names it ------------------------
+
+
+def test_params_may_only_repeat_the_arm_of_a_face_object():
+    face = AnalyticFace(HEAVY)
+    assert as_face(face, params=HEAVY) is face
+    assert as_face(face, params=PelicanParams(m2=3.0 * (1 + 1e-14))) is face  # rounding only
+    with pytest.raises(
+        PelicanError, match=r"describe two arms \(face vs params: m2 = 2\.0458 vs 3\.0\)"
+    ):
+        as_face(AnalyticFace(), params=HEAVY)
+    with pytest.raises(
+        PelicanError, match=r"describe two arms \(face vs params: m2 = 3\.0 vs 2\.0458\)"
+    ):
+        as_face(HEAVY, params=PELICAN)
+    assert as_face(HEAVY, params=HEAVY).params == HEAVY
+    with pytest.raises(PelicanError, match="params must be a PelicanParams"):
+        as_face(face, params={"m2": 3.0})
+
+
+def test_a_model_goes_with_the_pinocchio_face_only():
+    model = PinocchioFace().model
+    for face in (None, "analytic", PELICAN):
+        with pytest.raises(PelicanError, match="model= is used by the Pinocchio face only"):
+            as_face(face, model=model)
+    with pytest.raises(PelicanError, match=r"model= and face=AnalyticFace\(\.\.\.\) describe two"):
+        as_face(AnalyticFace(), model=model)
+    pino = PinocchioFace(model)
+    assert as_face(pino, model=model) is pino
+    with pytest.raises(PelicanError, match="describe two arms"):
+        as_face(pino, model=PinocchioFace(params=HEAVY).model)
+
+
+def test_same_arm_allows_rounding_and_nothing_more():
+    from pelican_pin.face import SAME_ARM_RTOL, same_arm
+
+    assert SAME_ARM_RTOL == 1e-12
+    assert same_arm(PELICAN, PelicanParams(lc2=book.LC2 * (1 + 0.5e-12)))
+    assert not same_arm(PELICAN, PelicanParams(lc2=book.LC2 * (1 + 2e-12)))
+    assert same_arm(PelicanParams(g=0.0), PelicanParams(g=0.0))
+    assert not same_arm(PelicanParams(g=0.0), PelicanParams(g=1e-300))

@@ -519,10 +519,11 @@ def test_threads_with_different_arms_do_not_mix_their_constants(rng):
     assert not bad
 
 
-@pytest.mark.parametrize("workers", [0, -1, 1.5, True, "2", None])
+@pytest.mark.parametrize("workers", [0, -1, 1.5, 2.0, True, "2", None])
 def test_bad_workers(workers, rng):
-    with pytest.raises(PelicanError, match="workers must be an integer >= 1"):
+    with pytest.raises(PelicanError, match=r"workers must be an integer >= 1 .*, got (.*)$") as err:
         A.fk(make("q", (4,), rng), workers=workers)
+    assert str(err.value).endswith(f"got {workers!r}")  # the value given, not a stand-in
 
 
 def test_bad_backend(rng):

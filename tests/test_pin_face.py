@@ -12,6 +12,7 @@ import numpy as np
 import pinocchio as pin
 import pytest
 
+import book
 import pelican_pin
 import states
 from pelican_pin import PELICAN, PelicanError, PelicanParams, pin_face
@@ -309,3 +310,124 @@ def test_pinocchio_face_binds_its_model(rng):
         face.no_such_quantity
     with pytest.raises(PelicanError, match="model must be"):
         pin_face.PinocchioFace("model.urdf")
+
+
+# --- the face's params: the model's own ------------------------------------------------------
+
+
+def test_the_parameters_measured_on_the_shipped_model_are_table_5_1():
+    measured = pin_face.PinocchioFace(pelican_pin.load_model()).params
+    assert measured.as_dict() == book.TABLE_5_1  # exactly: the URDF's numbers come back
+
+
+def test_the_parameters_of_a_variant_model_come_back_within_rounding(rng):
+    from pelican_pin.face import SAME_ARM_RTOL
+
+    for _ in range(20):
+        l1, l2 = rng.uniform(0.1, 1.0, 2)
+        v = PelicanParams(
+            l1=l1, l2=l2, lc1=l1 * rng.uniform(0.05, 1.0), lc2=l2 * rng.uniform(0.05, 1.0),
+            m1=rng.uniform(0.1, 10.0), m2=rng.uniform(0.1, 10.0), I1=rng.uniform(1e-3, 1.0),
+            I2=rng.uniform(1e-3, 1.0), g=rng.uniform(0.0, 20.0),
+        )  # fmt: skip
+        measured = pin_face.PinocchioFace(pelican_pin.load_model(params=v)).params.as_dict()
+        for name, want in v.as_dict().items():
+            assert abs(measured[name] - want) <= SAME_ARM_RTOL * abs(want), name
+
+
+def test_params_given_with_a_model_must_be_the_model_s(rng):
+    q = make_arg("q", (3,), rng)
+    variant = pelican_pin.load_model(params=VARIANT)
+    face = pin_face.PinocchioFace(variant, params=VARIANT)  # repeating them is fine
+    assert face.params == VARIANT
+    assert pin_face.PinocchioFace(variant).params.m2 == pytest.approx(VARIANT.m2, rel=1e-12)
+    with pytest.raises(
+        PelicanError,
+        match=r"params= and model= describe two arms \(model vs params: .*m2 = [\d.]+ vs 2\.0458",
+    ):
+        pin_face.PinocchioFace(variant, params=PELICAN)
+    with pytest.raises(PelicanError, match="params= and model= describe two arms"):
+        P.gravity(q, model=variant, params=PELICAN)
+    np.testing.assert_array_equal(P.gravity(q, model=variant, params=VARIANT), face.gravity(q))
+
+
+def test_a_model_not_of_the_book_s_form_has_a_face_but_no_params():
+    # Gravity along +y of the book frame: kinematics work, the book's parameters do not exist.
+    text = pelican_pin.urdf_string().replace(
+        'rpy="1.5707963267948966 0 0"', 'rpy="-1.5707963267948966 0 0"', 1
+    )
+    face = pin_face.PinocchioFace(pin.buildModelFromXML(text))
+    np.testing.assert_allclose(face.fk([0.0, 0.0]), A.fk([0.0, 0.0]), atol=1e-15)
+    with pytest.raises(PelicanError, match=r"not a Pelican arm of the book's form: .*g must be"):
+        face.params
+
+
+def test_parameters_given_for_the_model_are_pointed_to_params():
+    with pytest.raises(PelicanError, match=r"got PelicanParams; parameters go in params=$"):
+        pin_face.PinocchioFace(VARIANT)
+    assert pin_face.PinocchioFace(params=VARIANT).params == VARIANT
+
+
+def regauged(model, rng):
+    """The same arm in other frames: moved in the world, and each joint's frame turned by a
+    random rotation, so that its axis is no longer a coordinate axis (a CAD export's frames)."""
+    out = pin.Model()
+    out.gravity = model.gravity
+    move = pin.SE3(np.eye(3), np.array([0.3, -0.2, 0.5]))
+    turn = {0: move}
+    out.addFrame(pin.Frame("base_link", 0, 0, move * model.frames[model.getFrameId("base_link")].placement, pin.FrameType.OP_FRAME))  # fmt: skip
+    for j in (1, 2):
+        assert model.joints[j].shortname() == "JointModelRZ"  # the shipped axes: local z
+        turn[j] = pin.SE3(pin.exp3(rng.normal(size=3)), np.zeros(3))
+        parent = model.parents[j]
+        before = move if parent == 0 else turn[parent].inverse()
+        axis = turn[j].rotation.T @ np.array([0.0, 0.0, 1.0])
+        jid = out.addJoint(
+            parent,
+            pin.JointModelRevoluteUnaligned(axis),
+            before * model.jointPlacements[j] * turn[j],
+            model.names[j],
+        )
+        out.appendBodyToJoint(jid, turn[j].actInv(model.inertias[j]), pin.SE3.Identity())
+    tip = model.frames[model.getFrameId("tip")]
+    out.addFrame(pin.Frame("tip", 2, 0, turn[2].inverse() * tip.placement, pin.FrameType.OP_FRAME))
+    return out
+
+
+def test_the_face_does_not_depend_on_the_model_s_frames(rng):
+    model = regauged(pelican_pin.load_model(), rng)
+    face = pin_face.PinocchioFace(model)
+    s = states(rng, 200)
+    for name, q in FACE_QUANTITIES.items():  # the registry's tolerances: float64 rounding
+        if name in ("ik", "is_singular"):
+            continue
+        args = [s[k] for k in q.args]
+        want = getattr(A, name)(*args)
+        np.testing.assert_allclose(
+            getattr(face, name)(*args), want, rtol=0, atol=q.tol, err_msg=name
+        )
+    p = A.fk(s["q"])
+    for got, want in zip(face.ik(p), A.ik(p)):
+        np.testing.assert_allclose(got, want, atol=1e-12)  # l1, l2 of the turned frames: ulps
+    singular = np.array([[0.3, 0.0], [0.3, math.pi], [0.3, 0.5]])
+    np.testing.assert_array_equal(face.is_singular(singular), [True, True, False])
+    measured = face.params.as_dict()
+    for name, want in book.TABLE_5_1.items():  # rotations round: a few ulps of each number
+        assert measured[name] == pytest.approx(want, rel=1e-13, abs=1e-15), name
+
+
+def test_a_model_without_gravity_measures_g_as_plus_zero():
+    measured = pin_face.PinocchioFace(pelican_pin.load_model(params=PELICAN.replace(g=0.0))).params
+    assert measured.g == 0.0 and math.copysign(1.0, measured.g) == 1.0  # not -0.0
+
+
+def test_the_elbow_must_hang_from_the_shoulder_and_the_tip_from_the_elbow():
+    model = pin.Model(pelican_pin.load_model())
+    tip = model.getFrameId("tip")
+    frame = model.frames[tip]
+    frame.parentJoint = 1
+    model.frames[tip] = frame
+    with pytest.raises(
+        PelicanError, match=r"not a Pelican arm: its frame 'tip' is on joint 'shoulder'"
+    ):
+        pin_face.PinocchioFace(model)

@@ -106,3 +106,18 @@ def test_limits_or_book_none_is_the_shipped_urdfs():
     assert limits_or_book(mine) is mine
     with pytest.raises(PelicanError, match="limits must be a JointLimits, got dict"):
         limits_or_book({"effort": (10.0, 1.0)})
+
+
+def test_shape_errors_say_what_the_last_axis_holds():
+    from pelican_pin._validate import shape_error
+
+    assert str(shape_error("x", 4, (2,))) == (
+        "x must have shape (..., 4) (last axis: the state [q1, q2, q̇1, q̇2]), got shape (2,)"
+    )
+    assert "(last axis: the tip's x, y)" in str(shape_error("p", 2, (3,)))
+    assert "(last axis: joint 1, joint 2)" in str(shape_error("q", 2, ()))
+    assert "(last axis: 3 values)" in str(shape_error("z", 3, (1,)))
+    with pytest.raises(
+        PelicanError, match=r"^dq must have shape \(\.\.\., 2\) \(last axis: joint 1"
+    ):
+        as_vectors("dq", [1.0, 2.0, 3.0])

@@ -13,7 +13,10 @@ Each mutant is the repository with one small change:
   every numeric literal changed (``0 -> 1``, ``2.0 -> 3.0``, ``0.5 -> 1.0``: ``+1`` from 1 up,
   ``x2`` below), ``sin <-> cos``, and every index ``0 <-> 1`` in a subscript (``q[..., 0]``).
   Error messages (``raise`` statements, f-strings), annotations and decorators are left alone.
-- ``pelican_pin/params.py``: each Table 5.1 default (and the standard gravity) times 1.01.
+- ``pelican_pin/params.py``: each Table 5.1 default (and the standard gravity) times 1.01; and,
+  by its syntax tree like the modules above, its input checks (target ``params-checks``).
+- ``pelican_pin/pin_face/context.py`` (the Pinocchio face's model context: link lengths, the
+  regressor's directions, the parameters measured on a model), by its syntax tree.
 - ``urdf/pelican.urdf``: each number of an ``<inertial>`` (mass, origin, inertia) or of a
   joint's ``<origin>``/``<axis>``: times 1.01 and sign-flipped; zeros shifted by 0.01.
 
@@ -342,6 +345,23 @@ EQUIVALENT: list[tuple[str, str, str]] = [
         r"^return gains\[b\] \* x\[0\] \+ gains\[b \+ 1\] \* x\[1\], .* \| `1`: 1 -> 2$",
         "the gain matrices are symmetric (control.gains.gain_matrix checks it): K12 == K21",
     ),
+    # params.py: get_close_matches' n caps how many suggestions come back; only the first is read.
+    (
+        "pelican_pin/params.py",
+        r"^close = difflib\.get_close_matches\(.*n=1, .*\| `1`: 1 -> 2$",
+        "n caps the number of suggestions; _did_you_mean reads only the best one",
+    ),
+    # pin_face/context.py: sizes that change no number.
+    (
+        "pelican_pin/pin_face/context.py",
+        r"^first, axial = np\.zeros\(\(2, 10\)\), np\.zeros\(\(2, 10\)\) \| `2`: 2 -> 3$",
+        "a third row of zeros is never read: _to_theta reads the rows of the two bodies",
+    ),
+    (
+        "pelican_pin/pin_face/context.py",
+        r"^_CACHE_SIZE = 32 \| `32`: 32 -> 33$",
+        "the cache's size bounds memory only: an evicted model's context is rebuilt the same",
+    ),
     # formulas.py: constants whose exact value cannot change a number.
     (
         "pelican_pin/formulas.py",
@@ -519,6 +539,19 @@ TARGETS = [
         _NO_NUMBA,
     ),
     Target("params", "pelican_pin/params.py", params_mutants, _EXISTING("tests/test_analytic.py")),
+    Target(
+        "params-checks",
+        "pelican_pin/params.py",
+        python_mutants,
+        _EXISTING("tests/test_params.py"),
+        _NO_NUMBA,
+    ),
+    Target(
+        "pin-context",
+        "pelican_pin/pin_face/context.py",
+        python_mutants,
+        _EXISTING("tests/test_pin_face.py", "tests/test_derivatives.py"),
+    ),
     Target(
         "urdf",
         "urdf/pelican.urdf",

@@ -72,6 +72,17 @@ def _terms(
 _NO_TERMS = _terms()
 
 
+def _broadcast(what: str, batch: tuple[int, ...], q_batch: tuple[int, ...]) -> tuple[int, ...]:
+    """The common batch shape of ``what`` and of the state, or a :class:`PelicanError`."""
+    try:
+        return np.broadcast_shapes(batch, q_batch)
+    except ValueError:
+        raise PelicanError(
+            f"batch shapes do not match: {what} has batch {batch}, q and dq {q_batch}; "
+            "they must broadcast together"
+        ) from None
+
+
 def gain_vector(kp: np.ndarray, kv: np.ndarray, ki: np.ndarray | None = None) -> np.ndarray:
     """The 12 gains a law reads, ``(Kp11, Kp12, Kp21, Kp22, Kv11, ..., Ki22)`` (read-only)."""
     gains = np.zeros(12)
@@ -98,7 +109,11 @@ class Controller:
     ) -> np.ndarray:
         time = check_time(t)
         qa, dqa = broadcast_vectors({"q": q, "dq": dq})
-        return self.evaluate(time, qa, dqa, self._check_state(z, qa.shape[:-1]))
+        zs = self._check_state(z, qa.shape[:-1])
+        goal = self.desired(time)
+        if goal is not None:
+            _broadcast("the desired motion qd", goal[0].shape[:-1], qa.shape[:-1])
+        return self.evaluate(time, qa, dqa, zs)
 
     def evaluate(
         self, t: float, q: np.ndarray, dq: np.ndarray, z: np.ndarray | None = None
@@ -126,7 +141,8 @@ class Controller:
         if z is None:
             return self.initial_state(batch)
         za = as_vectors("z", z, size=self.state_dim)
-        return np.broadcast_to(za, (*np.broadcast_shapes(batch, za.shape[:-1]), self.state_dim))
+        shape = _broadcast("the controller state z", za.shape[:-1], batch)
+        return np.broadcast_to(za, (*shape, self.state_dim))
 
     def __add__(self, other: Controller | Callable[..., Any]) -> Sum:
         return Sum(self, as_controller(other))
@@ -247,7 +263,7 @@ class GravityCompensation(Controller):
 
 
 class _PDBase(Controller):
-    def __init__(self, kp: ArrayLike, kv: ArrayLike, qd: Goal, face: FaceLike = None) -> None:
+    def __init__(self, kp: ArrayLike, kv: ArrayLike, qd: Goal, *, face: FaceLike = None) -> None:
         self.kp = gain_matrix("kp", kp)
         self.kv = gain_matrix("kv", kv)
         self._desired, self.regulation = desired_motion(qd)
@@ -297,12 +313,15 @@ class PD(_PDBase):
     name = "pd"
     law = staticmethod(laws.pd)  # the same law, compiled in simulations
 
-    def __init__(self, kp: ArrayLike, kv: ArrayLike, qd: Goal, face: FaceLike = None) -> None:
-        super().__init__(kp, kv, qd, face)
+    def __init__(self, kp: ArrayLike, kv: ArrayLike, qd: Goal, *, face: FaceLike = None) -> None:
+        super().__init__(kp, kv, qd, face=face)
 
     def tuning(self, *, params: PelicanParams | None = None, tight: bool = False) -> TuningCheck:
-        """The chapter 6 condition ``λmin(Kp) > kg`` (unique equilibrium)."""
-        return pd_tuning(self.kp, params=params, tight=tight)
+        """The chapter 6 condition ``λmin(Kp) > kg`` (unique equilibrium) for ``params``' arm
+        (None: the controller's face's)."""
+        return pd_tuning(
+            self.kp, params=self.face.params if params is None else params, tight=tight
+        )
 
 
 class PDGravity(_PDBase):
@@ -315,8 +334,8 @@ class PDGravity(_PDBase):
     name = "pd-gravity"
     law = staticmethod(laws.pd_gravity)  # the same law, compiled in simulations
 
-    def __init__(self, kp: ArrayLike, kv: ArrayLike, qd: Goal, face: FaceLike = None) -> None:
-        super().__init__(kp, kv, qd, face)
+    def __init__(self, kp: ArrayLike, kv: ArrayLike, qd: Goal, *, face: FaceLike = None) -> None:
+        super().__init__(kp, kv, qd, face=face)
         self._gravity = self.face.gravity
 
     def _model_terms(
@@ -344,8 +363,8 @@ class PDDesiredGravity(_PDBase):
     name = "pd-desired-gravity"
     law = staticmethod(laws.pd_desired_gravity)  # the same law, compiled in simulations
 
-    def __init__(self, kp: ArrayLike, kv: ArrayLike, qd: Goal, face: FaceLike = None) -> None:
-        super().__init__(kp, kv, qd, face)
+    def __init__(self, kp: ArrayLike, kv: ArrayLike, qd: Goal, *, face: FaceLike = None) -> None:
+        super().__init__(kp, kv, qd, face=face)
         self._gravity = self.face.gravity
 
     def _model_terms(
@@ -354,8 +373,10 @@ class PDDesiredGravity(_PDBase):
         return _terms(gd=self._gravity(qd))
 
     def tuning(self, *, params: PelicanParams | None = None, tight: bool = False) -> TuningCheck:
-        """The chapter 8 condition ``λmin(Kp) > kg``."""
-        return pd_desired_gravity_tuning(self.kp, params=params, tight=tight)
+        """The chapter 8 condition ``λmin(Kp) > kg`` for ``params``' arm (None: the face's)."""
+        return pd_desired_gravity_tuning(
+            self.kp, params=self.face.params if params is None else params, tight=tight
+        )
 
 
 class PID(_PDBase):
@@ -372,9 +393,9 @@ class PID(_PDBase):
     state_dim = 2
 
     def __init__(
-        self, kp: ArrayLike, kv: ArrayLike, ki: ArrayLike, qd: Goal, face: FaceLike = None
+        self, kp: ArrayLike, kv: ArrayLike, ki: ArrayLike, qd: Goal, *, face: FaceLike = None
     ) -> None:
-        super().__init__(kp, kv, qd, face)
+        super().__init__(kp, kv, qd, face=face)
         self.ki = gain_matrix("ki", ki)
         self.gains = gain_vector(self.kp, self.kv, self.ki)
         self._gains = tuple(self.gains.tolist())
@@ -385,8 +406,10 @@ class PID(_PDBase):
         return self._desired(t)[0] - q
 
     def tuning(self, *, params: PelicanParams | None = None, tight: bool = False) -> PIDTuning:
-        """The chapter 9 conditions (:func:`pelican_pin.control.tuning.pid_tuning`)."""
-        return pid_tuning(self.kp, self.kv, self.ki, params=params, tight=tight)
+        """The chapter 9 conditions (:func:`pelican_pin.control.tuning.pid_tuning`) for
+        ``params``' arm (None: the controller's face's)."""
+        p = self.face.params if params is None else params
+        return pid_tuning(self.kp, self.kv, self.ki, params=p, tight=tight)
 
 
 # --- tracking -----------------------------------------------------------------------------------
@@ -404,9 +427,9 @@ class PDPlus(_PDBase):
     law = staticmethod(laws.pd_plus)  # the same law, compiled in simulations
 
     def __init__(
-        self, kp: ArrayLike, kv: ArrayLike, qd: Goal = None, face: FaceLike = None
+        self, kp: ArrayLike, kv: ArrayLike, qd: Goal = None, *, face: FaceLike = None
     ) -> None:
-        super().__init__(kp, kv, qd, face)
+        super().__init__(kp, kv, qd, face=face)
         self._inertia, self._coriolis, self._gravity = (
             self.face.inertia,
             self.face.coriolis,
@@ -431,9 +454,9 @@ class ComputedTorque(_PDBase):
     law = staticmethod(laws.computed_torque)  # the same law, compiled in simulations
 
     def __init__(
-        self, kp: ArrayLike, kv: ArrayLike, qd: Goal = None, face: FaceLike = None
+        self, kp: ArrayLike, kv: ArrayLike, qd: Goal = None, *, face: FaceLike = None
     ) -> None:
-        super().__init__(kp, kv, qd, face)
+        super().__init__(kp, kv, qd, face=face)
         self._inertia, self._nle = self.face.inertia, self.face.nonlinear_effects
 
     def _model_terms(

@@ -70,7 +70,9 @@ def desired_motion(qd: ArrayLike | Desired | None = None) -> tuple[Desired, bool
         from ..trajectory import book_reference
 
         def fn(t: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-            return book_reference(t)  # the controllers check t
+            if t < 0.0:  # (the controllers have checked that t is one finite number)
+                raise PelicanError(f"t must be >= 0 s (eq. (5.7) starts at t = 0), got {t:.6g}")
+            return book_reference(t)
 
         _check_desired(fn, "the reference trajectory (5.7)")
         return fn, False

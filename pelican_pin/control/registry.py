@@ -65,6 +65,11 @@ def make_controller(
         )
     cls, _ = CONTROLLERS[name]
     if cls is Passive:
+        given = [k for k, v in (("kp", kp), ("kv", kv), ("ki", ki)) if v is not None]
+        if given:  # (a desired motion is accepted and unused, as for every name)
+            raise PelicanError(
+                f"controller 'passive' takes no {given[0]} gain (it applies no torque)"
+            )
         return Passive()
     gains: dict[str, ArrayLike] = dict(DEFAULT_GAINS[name])
     for key, value in (("kp", kp), ("kv", kv), ("ki", ki)):

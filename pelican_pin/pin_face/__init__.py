@@ -1,12 +1,17 @@
 """Face 2: the Pelican's model quantities computed by Pinocchio on the URDF, in the book frame.
 
-Every function has the name and signature of its twin in :mod:`pelican_pin.analytic` (one per
-entry of :data:`pelican_pin.quantities.FACE_QUANTITIES`) plus the keyword-only ``model``: a ``pinocchio.Model`` of the Pelican (e.g. from :func:`pelican_pin.load_model`
-on another URDF). With ``model=None`` the model is the cached shipped file
+Every function has the name and state arguments of its twin in :mod:`pelican_pin.analytic`
+(one per entry of :data:`pelican_pin.quantities.FACE_QUANTITIES`) and the keyword-only
+``params`` and ``model``, but not the analytic face's evaluation options (``out=``,
+``workers=``, ``backend=``); code written against :class:`pelican_pin.face.Face` passes none.
+``model`` is a ``pinocchio.Model`` of the Pelican (e.g. from :func:`pelican_pin.load_model` on
+another URDF). With ``model=None`` the model is the cached shipped file
 (:func:`pelican_pin.default_model`) when ``params`` equals :data:`PELICAN`, else the cached
-in-memory variant ``default_model(params)`` (``params=None`` is Table 5.1). When a model is
-given, ``params`` is only validated: every number comes from the model. :class:`PinocchioFace`
-binds ``model`` and has every function as a method (a :class:`pelican_pin.face.Face`).
+in-memory variant ``default_model(params)`` (``params=None`` is Table 5.1). With a model,
+every number comes from the model, and ``params``, if given, must be the model's own (else
+:class:`PelicanError`: the two would describe two arms). :class:`PinocchioFace` binds
+``model`` and has every function as a method (a :class:`pelican_pin.face.Face`); its
+``params`` are the model's, measured on it.
 
 Batches follow the analytic face: arguments of shape ``(..., 2)`` broadcast together, results
 have the same batch shape, a single state gives ``(2,)`` / ``(2, 2)`` arrays and numpy scalars,

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import math
 from collections import OrderedDict
 from collections.abc import Callable
 from typing import TYPE_CHECKING, Any
@@ -10,6 +11,7 @@ import numpy as np
 
 from .._validate import params_or_book
 from ..errors import PelicanError
+from ..face import differences, same_arm
 from ..model import _check_structure, default_model
 from ..params import PELICAN, PelicanParams
 
@@ -39,38 +41,54 @@ class Context:
         # base_link hangs from the universe: its placement in the world is a constant.
         self.world_base = model.frames[self.base].placement
         self.rot_t = np.array(self.world_base.rotation).T  # world -> book frame
-        # Link lengths, from the placements themselves when the chain is the usual one (exact:
-        # no rotation rounding enters, which matters for IK targets on the workspace boundary).
+        # Pinocchio's potential energy is zero at the world's origin, the book's (5.2) at the
+        # shoulder's height: U_book = U_pin + (m1 + m2) gᵀ p_base (zero for the shipped file).
+        mass = sum(float(model.inertias[j].mass) for j in range(1, model.njoints))
+        self.u_base = mass * float(np.dot(model.gravity.linear, self.world_base.translation))
         tip_frame = model.frames[self.tip]
-        if model.parents[2] == 1 and tip_frame.parentJoint == 2:
-            self.l1 = float(np.linalg.norm(model.jointPlacements[2].translation))
-            self.l2 = float(np.linalg.norm(tip_frame.placement.translation))
-        else:
-            pin.framesForwardKinematics(model, self.data, np.zeros(model.nq))
-            shoulder, elbow = (np.array(self.data.oMi[j].translation) for j in (1, 2))
-            tip = np.array(self.data.oMf[self.tip].translation)
-            self.l1 = float(np.linalg.norm(elbow - shoulder))
-            self.l2 = float(np.linalg.norm(tip - elbow))
+        if model.parents[2] != 1 or tip_frame.parentJoint != 2:
+            raise PelicanError(
+                "model is not a Pelican arm: its frame 'tip' is on joint "
+                f"'{model.names[tip_frame.parentJoint]}' and joint 'elbow' hangs from "
+                f"'{model.names[model.parents[2]]}'; the elbow must hang from the shoulder and "
+                "the tip from the elbow"
+            )
+        # Link lengths, from the placements themselves (exact: no rotation rounding enters,
+        # which matters for IK targets on the workspace boundary).
+        self.l1 = float(np.linalg.norm(model.jointPlacements[2].translation))
+        self.l2 = float(np.linalg.norm(tip_frame.placement.translation))
         self._kin_params: PelicanParams | None = None
         self._directions: tuple[np.ndarray, np.ndarray] | None = None
+        self._link_axes: tuple[list[np.ndarray], list[np.ndarray]] | None = None
+        self._params: PelicanParams | None = None
+
+    def _axes(self) -> tuple[list[np.ndarray], list[np.ndarray]]:
+        """Per body, in its joint's frame: the unit vector ``u`` along the link (to the next
+        joint, to ``tip`` for link 2) and the unit joint axis ``z``."""
+        if self._link_axes is None:
+            pin, model = self.pin, self.model
+            q0 = np.zeros(model.nq)
+            pin.framesForwardKinematics(model, self.data, q0)
+            ends = [self.data.oMi[2].translation, self.data.oMf[self.tip].translation]
+            us, zs = [], []
+            for i, joint in enumerate((1, 2)):
+                placement = self.data.oMi[joint]
+                u = placement.rotation.T @ (ends[i] - placement.translation)
+                column = model.joints[joint].idx_v
+                z = pin.computeJointJacobian(model, self.data, q0, joint)[3:, column]
+                us.append(u / np.linalg.norm(u))
+                zs.append(z)  # a revolute joint's column of the Jacobian: its unit axis
+            self._link_axes = (us, zs)
+        return self._link_axes
 
     def directions(self) -> tuple[np.ndarray, np.ndarray]:
         """Per body (rows), the directions ``e = ∂π/∂p`` in the ten dynamic parameters ``π``
         of the book's first moment ``p = m c·u`` (``u`` along the link) and axial moment
         ``p = zᵀ I z`` (``z`` the joint axis): ``Y_pin[:, body] @ e`` is ``p``'s column."""
         if self._directions is None:
-            pin, model = self.pin, self.model
-            q0 = np.zeros(model.nq)
-            pin.framesForwardKinematics(model, self.data, q0)
-            ends = [self.data.oMi[2].translation, self.data.oMf[self.tip].translation]
             first, axial = np.zeros((2, 10)), np.zeros((2, 10))
-            for i, joint in enumerate((1, 2)):
-                placement = self.data.oMi[joint]
-                u = placement.rotation.T @ (ends[i] - placement.translation)
-                first[i, 1:4] = u / np.linalg.norm(u)
-                column = model.joints[joint].idx_v
-                z = pin.computeJointJacobian(model, self.data, q0, joint)[3:, column]
-                z = z / np.linalg.norm(z)
+            for i, (u, z) in enumerate(zip(*self._axes())):
+                first[i, 1:4] = u
                 # [Ixx, Ixy, Iyy, Ixz, Iyz, Izz]: the entries of z zᵀ, so that π · e = zᵀ I z.
                 axial[i, 4:] = [
                     z[0] ** 2,
@@ -82,6 +100,32 @@ class Context:
                 ]
             self._directions = (first, axial)
         return self._directions
+
+    def params(self) -> PelicanParams:
+        """The book's parameters (Table 5.1's symbols) measured on this model.
+
+        Per body: the mass, ``lc`` the centre of mass's distance along the link, ``I`` the
+        moment about the joint axis through the centre of mass; ``l1``, ``l2`` the joint
+        distances; ``g`` the gravity against the book frame's ``y``. Exact for an arm of the
+        book's form (the URDF's numbers come back as written); a centre of mass off its link
+        line is not represented, as in the book's model.
+        """
+        if self._params is None:
+            values: dict[str, float] = {"l1": self.l1, "l2": self.l2}
+            for i, (u, z) in enumerate(zip(*self._axes()), start=1):
+                body = self.model.inertias[i]
+                values[f"m{i}"] = float(body.mass)
+                values[f"lc{i}"] = float(np.dot(body.lever, u))
+                values[f"I{i}"] = float(z @ body.inertia @ z)
+            up = np.asarray(self.world_base.rotation)[:, 1]  # the book's y axis in the world
+            values["g"] = float(-np.dot(self.model.gravity.linear, up)) + 0.0
+            try:
+                self._params = PelicanParams(**values)
+            except PelicanError as exc:
+                raise PelicanError(
+                    f"model is not a Pelican arm of the book's form: {exc}"
+                ) from None
+        return self._params
 
     def kin_params(self) -> PelicanParams:
         """Parameters carrying this model's link lengths, for the closed-form IK (5.2)."""
@@ -99,27 +143,40 @@ _CACHE_SIZE = 32
 
 
 def context(params: Any, model: Any) -> Context:
-    """The cached context of ``model``, or of the default model for ``params`` (None: Table 5.1)."""
+    """The cached context of ``model``, or of the default model for ``params`` (None: Table 5.1).
+
+    With both, ``params`` must be the model's own (:meth:`Context.params`, within
+    :data:`pelican_pin.face.SAME_ARM_RTOL`): they would otherwise describe two arms.
+    """
+    given = params
     params = params_or_book(params)
     if model is None:
         model = default_model() if params == PELICAN else default_model(params)
+        given = None  # the default model of params is params' own arm
     else:
         import pinocchio as pin
 
         if not isinstance(model, pin.Model):
+            hint = "; parameters go in params=" if isinstance(model, PelicanParams) else ""
             raise PelicanError(
                 f"model must be a pinocchio.Model (e.g. pelican_pin.load_model()) or None, "
-                f"got {type(model).__name__}"
+                f"got {type(model).__name__}{hint}"
             )
     ctx = _CACHE.get(id(model))
     if ctx is not None and ctx.model is model:
         _CACHE.move_to_end(id(model))
-        return ctx
-    _check_structure(model, "model")
-    ctx = Context(model)
-    _CACHE[id(model)] = ctx
-    if len(_CACHE) > _CACHE_SIZE:
-        _CACHE.popitem(last=False)
+    else:
+        _check_structure(model, "model")
+        ctx = Context(model)
+        _CACHE[id(model)] = ctx
+        if len(_CACHE) > _CACHE_SIZE:
+            _CACHE.popitem(last=False)
+    if given is not None and not same_arm(ctx.params(), params):
+        raise PelicanError(
+            "params= and model= describe two arms (model vs params: "
+            f"{', '.join(differences(ctx.params(), params))}); give one of them: a model's parameters are measured on it (PinocchioFace(model)"
+            ".params)"
+        )
     return ctx
 
 
@@ -129,8 +186,8 @@ def per_state(
     """``one`` applied to every state of the broadcast ``arrays`` (a Python loop: Pinocchio's
     algorithms take one state), stacked into shape ``batch + tail``. The face's one loop."""
     batch = arrays[0].shape[:-1]
-    flat = [np.ascontiguousarray(a.reshape(-1, a.shape[-1])) for a in arrays]
-    n = flat[0].shape[0]
+    n = math.prod(batch)  # (the arrays are broadcast: one batch shape)
+    flat = [np.ascontiguousarray(a.reshape(n, a.shape[-1])) for a in arrays]
     out = np.empty((n, *tail))
     for i in range(n):
         out[i] = one(*(f[i] for f in flat))

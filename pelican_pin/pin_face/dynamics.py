@@ -215,10 +215,13 @@ def potential_energy(
     params: PelicanParams | None = None,
     model: pin.Model | None = None,
 ) -> Array:
-    """Potential energy (5.2) from ``computePotentialEnergy`` (zero at ``y = 0``), J; (...)."""
+    """Potential energy (5.2) from ``computePotentialEnergy``, zero at ``y = 0`` of
+    ``base_link`` wherever the model places it in the world, J; shape (...)."""
     ctx = context(params, model)
     q = as_vectors("q", q)
-    return per_state(lambda qi: ctx.pin.computePotentialEnergy(ctx.model, ctx.data, qi), [q], ())
+    return per_state(
+        lambda qi: ctx.pin.computePotentialEnergy(ctx.model, ctx.data, qi) + ctx.u_base, [q], ()
+    )
 
 
 def total_energy(
@@ -232,7 +235,9 @@ def total_energy(
     ctx = context(params, model)
     q, dq = broadcast_vectors({"q": q, "dq": dq})
     return per_state(
-        lambda qi, dqi: ctx.pin.computeMechanicalEnergy(ctx.model, ctx.data, qi, dqi), [q, dq], ()
+        lambda qi, dqi: ctx.pin.computeMechanicalEnergy(ctx.model, ctx.data, qi, dqi) + ctx.u_base,
+        [q, dq],
+        (),
     )
 
 
@@ -250,6 +255,6 @@ def lagrangian(
 
     def one(qi: np.ndarray, dqi: np.ndarray) -> float:
         kinetic = pin.computeKineticEnergy(ctx.model, ctx.data, qi, dqi)
-        return kinetic - pin.computePotentialEnergy(ctx.model, ctx.data, qi)
+        return kinetic - (pin.computePotentialEnergy(ctx.model, ctx.data, qi) + ctx.u_base)
 
     return per_state(one, [q, dq], ())

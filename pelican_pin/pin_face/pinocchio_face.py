@@ -22,122 +22,132 @@ __all__ = ["PinocchioFace"]
 class PinocchioFace:
     """The Pinocchio face of one model: ``PinocchioFace(model).inertia(q)``, a :class:`Face`.
 
-    Each method is the module function of the same name with ``model`` and ``params`` bound.
+    Each method is the module function of the same name with ``model`` bound.
 
     Args:
         model: a ``pinocchio.Model`` of the Pelican; None for the default model of ``params``.
-        params: selects the default model when ``model`` is None (None: Table 5.1); otherwise
-            only validated, every number comes from the model.
+        params: selects the default model when ``model`` is None (None: Table 5.1). With a
+            model it may only repeat the model's own parameters (else :class:`PelicanError`).
+
+    ``params`` is the arm's parameters: the given ones, or, for a model given alone, the ones
+    measured on it (masses, centres of mass, inertias, link lengths and gravity, see
+    :func:`pelican_pin.pin_face.context.Context.params`), which whatever reads a face's
+    parameters (energies of a simulation, the Table 5.2 constants, tuning) then uses.
     """
 
     name = "pinocchio"
 
     def __init__(self, model: pin.Model | None = None, *, params: PelicanParams | None = None):
-        self.params: PelicanParams = params_or_book(params)
-        self.model: pin.Model = context(self.params, model).model
+        self.model: pin.Model = context(params, model).model
+        self._params = params_or_book(params) if model is None or params is not None else None
+
+    @property
+    def params(self) -> PelicanParams:
+        """The arm's parameters: as given, or measured on the model (read on first use)."""
+        if self._params is None:
+            self._params = context(None, self.model).params()
+        return self._params
 
     def __repr__(self) -> str:
         return f"PinocchioFace(model with nq={self.model.nq}, params={self.params!r})"
 
     def fk(self, q: ArrayLike) -> Array:
-        return kinematics.fk(q, params=self.params, model=self.model)
+        return kinematics.fk(q, model=self.model)
 
     def jacobian(self, q: ArrayLike) -> Array:
-        return kinematics.jacobian(q, params=self.params, model=self.model)
+        return kinematics.jacobian(q, model=self.model)
 
     def jacobian_dot(self, q: ArrayLike, dq: ArrayLike) -> Array:
-        return kinematics.jacobian_dot(q, dq, params=self.params, model=self.model)
+        return kinematics.jacobian_dot(q, dq, model=self.model)
 
     def det_jacobian(self, q: ArrayLike) -> Array:
-        return kinematics.det_jacobian(q, params=self.params, model=self.model)
+        return kinematics.det_jacobian(q, model=self.model)
 
     def is_singular(self, q: ArrayLike, *, tol: float = 1e-9) -> np.ndarray:
-        return kinematics.is_singular(q, tol=tol, params=self.params, model=self.model)
+        return kinematics.is_singular(q, tol=tol, model=self.model)
 
     def ik(
         self, p: ArrayLike, *, on_unreachable: Literal["raise", "nan"] = "raise", tol: float = 1e-9
     ) -> IKSolutions:
-        return kinematics.ik(
-            p, params=self.params, model=self.model, on_unreachable=on_unreachable, tol=tol
-        )
+        return kinematics.ik(p, model=self.model, on_unreachable=on_unreachable, tol=tol)
 
     def inertia(self, q: ArrayLike) -> Array:
-        return dynamics.inertia(q, params=self.params, model=self.model)
+        return dynamics.inertia(q, model=self.model)
 
     def inertia_dot(self, q: ArrayLike, dq: ArrayLike) -> Array:
-        return dynamics.inertia_dot(q, dq, params=self.params, model=self.model)
+        return dynamics.inertia_dot(q, dq, model=self.model)
 
     def coriolis(self, q: ArrayLike, dq: ArrayLike) -> Array:
-        return dynamics.coriolis(q, dq, params=self.params, model=self.model)
+        return dynamics.coriolis(q, dq, model=self.model)
 
     def coriolis_exercise(self, q: ArrayLike, dq: ArrayLike) -> Array:
-        return dynamics.coriolis_exercise(q, dq, params=self.params, model=self.model)
+        return dynamics.coriolis_exercise(q, dq, model=self.model)
 
     def gravity(self, q: ArrayLike) -> Array:
-        return dynamics.gravity(q, params=self.params, model=self.model)
+        return dynamics.gravity(q, model=self.model)
 
     def nonlinear_effects(self, q: ArrayLike, dq: ArrayLike) -> Array:
-        return dynamics.nonlinear_effects(q, dq, params=self.params, model=self.model)
+        return dynamics.nonlinear_effects(q, dq, model=self.model)
 
     def torque(self, q: ArrayLike, dq: ArrayLike, ddq: ArrayLike) -> Array:
-        return dynamics.torque(q, dq, ddq, params=self.params, model=self.model)
+        return dynamics.torque(q, dq, ddq, model=self.model)
 
     def forward_dynamics(self, q: ArrayLike, dq: ArrayLike, tau: ArrayLike) -> Array:
-        return dynamics.forward_dynamics(q, dq, tau, params=self.params, model=self.model)
+        return dynamics.forward_dynamics(q, dq, tau, model=self.model)
 
     def state_derivative(self, x: ArrayLike, tau: ArrayLike) -> Array:
-        return dynamics.state_derivative(x, tau, params=self.params, model=self.model)
+        return dynamics.state_derivative(x, tau, model=self.model)
 
     def kinetic_energy(self, q: ArrayLike, dq: ArrayLike) -> Array:
-        return dynamics.kinetic_energy(q, dq, params=self.params, model=self.model)
+        return dynamics.kinetic_energy(q, dq, model=self.model)
 
     def potential_energy(self, q: ArrayLike) -> Array:
-        return dynamics.potential_energy(q, params=self.params, model=self.model)
+        return dynamics.potential_energy(q, model=self.model)
 
     def total_energy(self, q: ArrayLike, dq: ArrayLike) -> Array:
-        return dynamics.total_energy(q, dq, params=self.params, model=self.model)
+        return dynamics.total_energy(q, dq, model=self.model)
 
     def lagrangian(self, q: ArrayLike, dq: ArrayLike) -> Array:
-        return dynamics.lagrangian(q, dq, params=self.params, model=self.model)
+        return dynamics.lagrangian(q, dq, model=self.model)
 
     def torque_dq(self, q: ArrayLike, dq: ArrayLike, ddq: ArrayLike) -> Array:
-        return derivatives.torque_dq(q, dq, ddq, params=self.params, model=self.model)
+        return derivatives.torque_dq(q, dq, ddq, model=self.model)
 
     def torque_dv(self, q: ArrayLike, dq: ArrayLike) -> Array:
-        return derivatives.torque_dv(q, dq, params=self.params, model=self.model)
+        return derivatives.torque_dv(q, dq, model=self.model)
 
     def gravity_dq(self, q: ArrayLike) -> Array:
-        return derivatives.gravity_dq(q, params=self.params, model=self.model)
+        return derivatives.gravity_dq(q, model=self.model)
 
     def coriolis_torque_dq(self, q: ArrayLike, dq: ArrayLike) -> Array:
-        return derivatives.coriolis_torque_dq(q, dq, params=self.params, model=self.model)
+        return derivatives.coriolis_torque_dq(q, dq, model=self.model)
 
     def coriolis_torque_dv(self, q: ArrayLike, dq: ArrayLike) -> Array:
-        return derivatives.coriolis_torque_dv(q, dq, params=self.params, model=self.model)
+        return derivatives.coriolis_torque_dv(q, dq, model=self.model)
 
     def inertia_inverse(self, q: ArrayLike) -> Array:
-        return derivatives.inertia_inverse(q, params=self.params, model=self.model)
+        return derivatives.inertia_inverse(q, model=self.model)
 
     def forward_dynamics_dq(self, q: ArrayLike, dq: ArrayLike, tau: ArrayLike) -> Array:
-        return derivatives.forward_dynamics_dq(q, dq, tau, params=self.params, model=self.model)
+        return derivatives.forward_dynamics_dq(q, dq, tau, model=self.model)
 
     def forward_dynamics_dv(self, q: ArrayLike, dq: ArrayLike) -> Array:
-        return derivatives.forward_dynamics_dv(q, dq, params=self.params, model=self.model)
+        return derivatives.forward_dynamics_dv(q, dq, model=self.model)
 
     def state_derivative_dx(self, x: ArrayLike, tau: ArrayLike) -> Array:
-        return derivatives.state_derivative_dx(x, tau, params=self.params, model=self.model)
+        return derivatives.state_derivative_dx(x, tau, model=self.model)
 
     def state_derivative_dtau(self, x: ArrayLike, tau: ArrayLike) -> Array:
-        return derivatives.state_derivative_dtau(x, tau, params=self.params, model=self.model)
+        return derivatives.state_derivative_dtau(x, tau, model=self.model)
 
     def regressor(self, q: ArrayLike, dq: ArrayLike, ddq: ArrayLike) -> Array:
-        return derivatives.regressor(q, dq, ddq, params=self.params, model=self.model)
+        return derivatives.regressor(q, dq, ddq, model=self.model)
 
     def energy_regressor(self, q: ArrayLike, dq: ArrayLike) -> Array:
-        return derivatives.energy_regressor(q, dq, params=self.params, model=self.model)
+        return derivatives.energy_regressor(q, dq, model=self.model)
 
     def base_parameters(self) -> Array:
-        return derivatives.base_parameters(params=self.params, model=self.model)
+        return derivatives.base_parameters(model=self.model)
 
 
 document_methods(PinocchioFace, kinematics, dynamics, derivatives)

@@ -289,7 +289,7 @@ def search_bounds(
     """
     from scipy.optimize import minimize, minimize_scalar
 
-    f = as_face(face, params=params_or_book(params))
+    f = as_face(face, params=params)
     grid = count("grid (points per searched axis)", grid, 16)
     h = 1e-5
 

@@ -17,7 +17,7 @@ from dataclasses import dataclass
 import numpy as np
 from numpy.typing import ArrayLike
 
-from .._validate import broadcast_vectors, params_or_book
+from .._validate import broadcast_vectors
 from ..face import Array, Face, FaceName, as_face
 from ..params import PelicanParams
 
@@ -107,7 +107,7 @@ def exercise_witness(
     with ``b = m2 l1 lc2``, symmetric part ``diag(b, 0)``, and ``x = (1, 0)`` gives ``xᵀ(½Ṁ - C)x = b``.
     ``face`` defaults to the analytic face of ``params`` (None: Table 5.1).
     """
-    f = as_face(face, params=params_or_book(params))
+    f = as_face(face, params=params)
     q = np.array([0.0, math.pi / 2])
     dq = np.array([0.0, 1.0])
     mat = 0.5 * f.inertia_dot(q, dq) - f.coriolis_exercise(q, dq)

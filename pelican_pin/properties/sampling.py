@@ -17,7 +17,7 @@ from dataclasses import dataclass
 import numpy as np
 from numpy.typing import ArrayLike
 
-from .._validate import broadcast_vectors, count, params_or_book
+from .._validate import broadcast_vectors, count
 from ..errors import PelicanError
 from ..face import Array, Face, FaceName, as_face
 from ..params import PelicanParams
@@ -217,7 +217,8 @@ def check_bounds_many(
     """:func:`check_bounds` for several constant sets on the same pairs (the model evaluated
     once): ``check_bounds_many(["book", "tight"])`` compares the book with the tight constants.
     """
-    p = params_or_book(params)
+    f = as_face(face, params=params)
+    p = f.params  # the constants and the sampled pairs are those of the face's arm
     samples = count("samples", samples, 1)
     seed = count("seed", seed, 0)
     if constants is None or isinstance(constants, (str, Bounds, TightBounds)):
@@ -226,7 +227,6 @@ def check_bounds_many(
             f"got {constants!r}"
         )
     sets = [_constants(k, p) for k in constants]
-    f = as_face(face, params=p)
     arrays = _sample_pairs(samples, seed, p)
     terms = _lhs_terms(f, *arrays)
     return [_worst(_ratios(terms, k), arrays, k, samples, seed) for k in sets]

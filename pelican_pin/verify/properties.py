@@ -78,7 +78,7 @@ def _exercise(faces: dict[str, Face], q: Array, dq: Array, params: PelicanParams
     checks: list[Check] = []
     exercise: dict[str, Any] = {"skew_symmetric": False, "states": samples}
     for name, f in faces.items():
-        wit = exercise_witness(params=params, face=f)
+        wit = exercise_witness(face=f)
         qf = float(np.abs(exercise_quadratic_form(q, dq, face=f)).max())
         prod = float(np.abs(exercise_product_residual(q, dq, face=f)).max())
         checks.append(
@@ -219,7 +219,13 @@ def verify_section(
     rng = np.random.default_rng(seed)
     q = rng.uniform(-math.pi, math.pi, (samples, 2))
     dq = rng.uniform(-2 * math.pi, 2 * math.pi, (samples, 2))
-    faces = {"analytic": as_face(p), "pinocchio": as_face("pinocchio", params=p, model=model)}
+    # The Pinocchio face of a given model is that model's arm: where it is not ``params``, the
+    # identities still hold on it and the checks against ``params``' numbers show the difference.
+    pin_params = p if model is None else None
+    faces = {
+        "analytic": as_face(p),
+        "pinocchio": as_face("pinocchio", params=pin_params, model=model),
+    }
     skew = _skew(faces, q, dq)
     exercise = _exercise(faces, q, dq, p)
     table = _table(faces["analytic"], pairs, seed, p)
