@@ -194,6 +194,9 @@ def test_g_and_max_condition_are_checked_before_any_work():
     for g in ("9.81", -1, 0.0, True, math.nan, math.inf, None):
         with pytest.raises(PelicanError, match=r"^g must be a finite number > 0 \(gravity, m/s²\)"):
             I.identify(t, q, tau, period=EXC.period, g=g)
+    for bad in (True, "0.26", -1.0):  # l2 too: before the estimation, not after it
+        with pytest.raises(PelicanError, match=r"^l2 must be a length > 0"):
+            I.identify(t, q[:, :1], tau, period=EXC.period, l2=bad)
     for bad in ("1e4", True, 0.5, 0, math.nan, -math.inf, None):
         with pytest.raises(PelicanError, match=r"^max_condition must be a number >= 1 .*got"):
             I.identify(t, q, tau, period=EXC.period, max_condition=bad)

@@ -84,8 +84,12 @@ def test_consistency_rejects_bad_input():
         I.consistency([1.0, 2.0])
     with pytest.raises(PelicanError, match="theta contains NaN"):
         I.consistency([1.0, np.nan, 1.0, 1.0, 1.0])
-    with pytest.raises(PelicanError, match="l2 must be a length > 0"):
-        I.consistency(THETA, l2=-1.0)
+    for bad in (-1.0, 0.0, True, "0.26", math.nan, math.inf, 10**400):
+        with pytest.raises(PelicanError, match="l2 must be a length > 0"):
+            I.consistency(THETA, l2=bad)
+    assert I.consistency(THETA, l2=np.float32(0.26)) == I.consistency(
+        THETA, l2=float(np.float32(0.26))
+    )
     with pytest.raises(TypeError):
         I.consistency(THETA, 0.26)  # l2 is keyword-only
 

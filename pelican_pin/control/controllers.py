@@ -110,10 +110,13 @@ class Controller:
         time = check_time(t)
         qa, dqa = broadcast_vectors({"q": q, "dq": dq})
         zs = self._check_state(z, qa.shape[:-1])
-        goal = self.desired(time)
-        if goal is not None:
-            _broadcast("the desired motion qd", goal[0].shape[:-1], qa.shape[:-1])
-        return self.evaluate(time, qa, dqa, zs)
+        try:
+            return self.evaluate(time, qa, dqa, zs)
+        except ValueError:  # numpy's: say which batches do not broadcast (no cost otherwise)
+            goal = self.desired(time)
+            if goal is not None:
+                _broadcast("the desired motion qd", goal[0].shape[:-1], qa.shape[:-1])
+            raise
 
     def evaluate(
         self, t: float, q: np.ndarray, dq: np.ndarray, z: np.ndarray | None = None

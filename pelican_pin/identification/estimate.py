@@ -31,6 +31,7 @@ from .theta import (
     THETA_UNITS,
     Consistency,
     as_gravity,
+    as_length,
     as_theta,
     consistency,
     gravity_arm,
@@ -187,6 +188,7 @@ def identify(
     if form not in FORMS:
         raise PelicanError(f"form must be one of {FORMS}, got {form!r}")
     arm = gravity_arm(as_gravity(g))
+    l2 = as_length(l2)
     max_condition = _max_condition(max_condition)
     t, h = _uniform_times(t)
     n = t.size

@@ -66,6 +66,20 @@ def as_gravity(g: Any, *, zero_ok: bool = False) -> float:
     return float(g)
 
 
+def as_length(l2: Any) -> float | None:
+    """``l2`` checked: None or a finite real length > 0 (m); bools and strings refused."""
+    if l2 is None:
+        return None
+    real = isinstance(l2, (int, float, np.integer, np.floating)) and not isinstance(l2, bool)
+    try:
+        value = float(l2) if real else math.nan
+    except OverflowError:  # an int too large for a float
+        value = math.inf
+    if not 0 < value < math.inf:  # NaN fails the comparison
+        raise PelicanError(f"l2 must be a length > 0 (m) or None, got {l2!r}")
+    return value
+
+
 def gravity_arm(g: float) -> PelicanParams:
     """An arm with gravity ``g``: the regressor reads nothing else of its parameters."""
     return PelicanParams(g=float(g))
@@ -88,8 +102,7 @@ def consistency(theta: Any, *, l2: float | None = None) -> Consistency:
     ``l2`` (m), if given, adds ``lc2 <= l2`` (the centre of mass on link 2).
     """
     th = as_theta(theta)
-    if l2 is not None and not (isinstance(l2, (int, float)) and math.isfinite(l2) and l2 > 0):
-        raise PelicanError(f"l2 must be a length > 0 (m) or None, got {l2!r}")
+    l2 = as_length(l2)
     a, b, d, t4, t5 = th
     with np.errstate(divide="ignore", invalid="ignore"):
         margins = {
