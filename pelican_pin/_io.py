@@ -102,8 +102,19 @@ def read_npz(path: Any, what: str) -> dict[str, np.ndarray]:
     """Every array of the ``.npz`` file ``path`` (no pickles), or :class:`PelicanError`."""
     import numpy as np
 
+    path = Path(path)
     try:
-        with np.load(Path(path), allow_pickle=False) as data:
+        with path.open("rb") as f:
+            zipped = f.read(4) == b"PK\x03\x04"  # an .npz is a zip archive of .npy files
+    except OSError as exc:
+        raise PelicanError(f"cannot read {what} {str(path)!r}: {exc}") from exc
+    if not zipped:
+        raise PelicanError(
+            f"{what} {str(path)!r} is not an .npz archive (numpy.savez's zip of arrays); "
+            "a single .npy array or a text file is not one"
+        )
+    try:
+        with np.load(path, allow_pickle=False) as data:
             return {k: data[k] for k in data.files}
     except (OSError, ValueError) as exc:
         raise PelicanError(f"cannot read {what} {str(path)!r}: {exc}") from exc

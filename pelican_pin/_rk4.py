@@ -25,10 +25,15 @@ from ._numba import _unpack
 if TYPE_CHECKING:
     from numpy import ndarray as A  # the flat float64 arrays a stage reads and writes
 
-__all__ = ["stage"]
+__all__ = ["MAX_SPEED", "stage"]
 
 _KERNELS: dict[tuple[str, int, int], Any] = {}
 _BIG = 1.7976931348623157e308
+#: A joint speed (rad/s) beyond any motion of the arm: 1e6 rad/s is 160,000 turns a second,
+#: where an RK4 step of 1 ms turns a joint 1,000 rad. A state past it has blown up (a step far
+#: too large for the controller) as surely as a NaN or inf, which it often reaches only much
+#: later or never (the magnitudes then grow as a power of themselves each step).
+MAX_SPEED = 1.0e6
 
 
 def _make(stamp: str, mode: int, law: Callable[..., Any], rs: int) -> Any:
@@ -97,7 +102,7 @@ def _make(stamp: str, mode: int, law: Callable[..., Any], rs: int) -> Any:
             if mode == 2:
                 w_out[i] = w0[i] + c * p
             bad |= (not abs(n1) <= _BIG) | (not abs(n2) <= _BIG) | (not abs(u1) <= _BIG)
-            bad |= (not abs(m1) <= _BIG) | (not abs(m2) <= _BIG) | (not abs(u2) <= _BIG)
+            bad |= (not abs(m1) <= MAX_SPEED) | (not abs(m2) <= MAX_SPEED) | (not abs(u2) <= _BIG)
         return 1 if bad else 0
 
     return _stage

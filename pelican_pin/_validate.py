@@ -16,6 +16,7 @@ __all__ = [
     "broadcast_vectors",
     "check_params",
     "count",
+    "flag",
     "limits_or_book",
     "params_or_book",
     "positive",
@@ -110,11 +111,21 @@ def _real(value: Any) -> bool:
     return not isinstance(value, bool) and isinstance(value, (int, float, np.integer, np.floating))
 
 
-def count(name: str, value: Any, minimum: int) -> int:
-    """``value`` as an int, which must be an integer (not a bool) ``>= minimum``."""
+def count(name: str, value: Any, minimum: int, maximum: int | None = None) -> int:
+    """``value`` as an int, which must be an integer (not a bool) ``>= minimum`` (and
+    ``<= maximum`` when given, a size the machine can hold)."""
     if isinstance(value, bool) or not isinstance(value, (int, np.integer)) or value < minimum:
         raise PelicanError(f"{name} must be an integer >= {minimum}, got {value!r}")
+    if maximum is not None and value > maximum:
+        raise PelicanError(f"{name} must be an integer <= {maximum:,}, got {value!r}")
     return int(value)
+
+
+def flag(name: str, value: Any) -> bool:
+    """``value`` checked as a switch: True or False (a numpy bool too), never a truthy other."""
+    if not isinstance(value, (bool, np.bool_)):
+        raise PelicanError(f"{name} must be True or False, got {value!r}")
+    return bool(value)
 
 
 def positive(name: str, value: Any, unit: str = "") -> float:

@@ -80,3 +80,10 @@ def test_bad_noise_and_runs(clean):
         I.simulate_excitation(periods=1, dt=0.0007)
     with pytest.raises(PelicanError, match="params must be a PelicanParams"):
         I.simulate_excitation(periods=1, params="table 5.1")
+
+
+def test_load_npz_refuses_a_single_npy_array(tmp_path):
+    path = tmp_path / "q.npy"
+    np.save(path, np.zeros((3, 2)))
+    with pytest.raises(PelicanError, match=r"identification record .* is not an \.npz archive"):
+        I.Record.load_npz(path)

@@ -313,3 +313,117 @@ def test_missing_mujoco_names_the_extra_before_any_work(monkeypatch, call):
     # the missing extra is reported first, before the arguments or the file are looked at
     with pytest.raises(PelicanError, match=re.escape("pip install 'pelican-pin[sim]'")):
         call()
+
+
+# A variant arm: every parameter of Table 5.1 changed, gravity the Moon's.
+VARIANT = dict(l1=0.3, l2=0.2, lc1=0.12, lc2=0.05, m1=5.0, m2=3.0, I1=0.09, I2=0.02, g=1.62)
+
+
+def _assert_measures(params, expected):
+    got = params.as_dict()
+    assert set(got) == set(expected)
+    for k, v in expected.items():
+        assert got[k] == pytest.approx(v, rel=1e-12, abs=0), k
+
+
+def test_the_shipped_model_measures_table_5_1(mj, raw):
+    _assert_measures(mujoco_sim.mujoco_simulate(*STATE, 0.01, model=mj).params, book.TABLE_5_1)
+    # the sites mujoco_model adds: the tip at the end of link 2, the book frame on the world
+    assert mj.site("tip").bodyid[0] == 2 and np.allclose(mj.site("tip").pos, [0, -book.L2, 0])
+    assert mj.site("base_link").bodyid[0] == 0
+    # MuJoCo's own reading has no site (l2 then Table 5.1's); the rest is measured all the same
+    assert raw.nsite == 0
+    _assert_measures(mujoco_sim.mujoco_simulate(*STATE, 0.01, model=raw).params, book.TABLE_5_1)
+
+
+def test_a_variant_urdf_measures_its_own_arm(tmp_path):
+    from pelican_pin import PelicanError, PelicanParams, urdf_string
+
+    path = tmp_path / "variant.urdf"
+    path.write_text(urdf_string(PelicanParams(**VARIANT)), encoding="utf-8")
+    m = mujoco_sim.mujoco_model(path)
+    m.opt.gravity[:] = (0.0, 0.0, -VARIANT["g"])  # a URDF carries no gravity
+    run = mujoco_sim.mujoco_simulate([1.0, 0.5], [0.0, 0.0], 0.3, model=m)
+    _assert_measures(run.params, VARIANT)
+    # the energy is the variant's: RK4's energy error over 0.3 s at 1 ms (measured 4e-11 J);
+    # with Table 5.1's masses or 9.81 m/s² it is 0.09 J and more
+    assert np.abs(sim.power_residual(run)).max() < 1e-9
+    # params may repeat the model's arm, not describe another
+    same = mujoco_sim.mujoco_simulate([1.0, 0.5], [0, 0], 0.01, model=m, params=run.params)
+    assert same.params == run.params
+    with pytest.raises(PelicanError, match=r"params= and model= describe two arms.*m2 = 3.0 vs"):
+        mujoco_sim.mujoco_simulate([1.0, 0.5], [0, 0], 0.01, model=m, params=PelicanParams())
+
+
+def test_params_without_a_model_build_their_arm():
+    from pelican_pin import PELICAN
+
+    moon = PELICAN.replace(g=1.62)
+    run = mujoco_sim.mujoco_simulate([1.0, 0.5], [0.0, 0.0], 0.3, params=moon)
+    assert run.params == moon
+    # MuJoCo applied 1.62 m/s², as the result says: the power residual is RK4's energy error
+    # (measured 6e-14 J over 0.3 s; with 9.81 m/s² applied it was 4.70 J)
+    assert np.abs(sim.power_residual(run)).max() < 1e-9
+    ours = sim.simulate(control.Passive(), [1.0, 0.5], [0.0, 0.0], 0.3, params=moon)
+    assert np.abs(run.q - ours.q).max() < 1e-10
+    variant = mujoco_sim.mujoco_simulate([1.0, 0.5], [0, 0], 0.3, params=PELICAN.replace(m2=3.0))
+    assert variant.params.m2 == 3.0 and np.abs(sim.power_residual(variant)).max() < 1e-9
+
+
+def test_a_model_off_the_books_form_is_refused():
+    from pelican_pin import PelicanError
+
+    text = urdf_path().read_text(encoding="utf-8")
+    damped = mujoco.MjModel.from_xml_string(text.replace('damping="0"', 'damping="0.1"', 1))
+    one = mujoco.MjModel.from_xml_string(
+        '<mujoco><worldbody><body><joint/><geom size=".1"/></body></worldbody></mujoco>'
+    )
+    tilted = mujoco_sim.mujoco_model()
+    tilted.opt.gravity[:] = (1.0, 0.0, -9.81)
+    for m, what in [(damped, "it has damping"), (one, "nq must be 2"), (tilted, "not along")]:
+        with pytest.raises(PelicanError, match=f"model is not a Pelican arm: .*{what}"):
+            mujoco_sim.mujoco_simulate([0, 0], [0, 0], 0.01, model=m)
+    tilted.opt.disableflags |= mujoco.mjtDisableBit.mjDSBL_GRAVITY  # no gravity: g = 0
+    assert mujoco_sim.mujoco_simulate([0, 0], [0, 0], 0.01, model=tilted).params.g == 0.0
+
+
+@pytest.mark.parametrize("name", ["contacts", "joint_limits", "inertia_from_geometry"])
+@pytest.mark.parametrize("value", ["False", None, 0, 1])
+def test_switches_are_true_or_false(name, value):
+    from pelican_pin import PelicanError
+
+    with pytest.raises(PelicanError, match=f"{name} must be True or False"):
+        mujoco_sim.mujoco_model(**{name: value})
+
+
+def test_numpy_bools_are_switches():
+    flags = mujoco_sim.mujoco_model(contacts=np.False_, joint_limits=np.True_).opt.disableflags
+    assert flags & mujoco.mjtDisableBit.mjDSBL_CONTACT
+    assert not flags & mujoco.mjtDisableBit.mjDSBL_LIMIT
+
+
+def test_bad_urdf_model_and_batched_arguments_are_named():
+    from pelican_pin import PELICAN, PelicanError
+
+    with pytest.raises(PelicanError, match=r"urdf must be the path of a URDF file .* got int"):
+        mujoco_sim.mujoco_model(urdf=123)
+    assert mujoco_sim.mujoco_model(urdf=str(urdf_path())).nq == 2  # a str path is accepted
+    for model, hint in [("x", "pass model=mujoco_model"), (PELICAN, "parameters go in params")]:
+        with pytest.raises(PelicanError, match=f"model must be a mujoco.MjModel from .*{hint}"):
+            mujoco_sim.mujoco_simulate([0, 0], [0, 0], 0.01, model=model)
+    for name in ("dq0", "tau"):
+        args = {"q0": [0, 0], "dq0": [0, 0], "tau": [0, 0], name: [[1, 1], [2, 2]]}
+        with pytest.raises(PelicanError, match=rf"{name} must have shape \(2,\), got \(2, 2\)"):
+            mujoco_sim.mujoco_simulate(args["q0"], args["dq0"], 0.01, tau=args["tau"])
+
+
+@pytest.mark.parametrize("t_final, grid", [(0.0004, [0.0, 0.0004]), (0.0016, [0.0, 0.001, 0.0016])])
+def test_a_run_ends_on_t_final(mj, t_final, grid):
+    run = mujoco_sim.mujoco_simulate(*STATE, t_final, model=mj)
+    np.testing.assert_allclose(run.t, grid, rtol=0, atol=1e-15)
+    assert run.t[-1] == t_final and run.steps == len(grid) - 1 and run.dt == 1e-3
+    # the short last step was integrated (q̇ ~ 2 rad/s: a 1 ms step would be 1e-3 rad off)
+    ours = sim.simulate(control.Passive(), *STATE, t_final, dt=1e-3, method="rk4")
+    np.testing.assert_array_equal(ours.t, run.t)
+    assert np.abs(run.q - ours.q).max() < 1e-12 and np.abs(run.dq - ours.dq).max() < 1e-10
+    assert mj.opt.timestep == 1e-3  # the model given is left as it was

@@ -181,6 +181,64 @@ def test_tight_constants_are_attained():
         assert 1 - 2e-9 <= r <= 1 + 1e-12, (name, r)
 
 
+@pytest.mark.parametrize("delta", [1e-4, 1e-2, 0.1])
+def test_attaining_pairs_meet_their_documented_bound(delta):
+    # The documented ratios (attaining_pairs' docstring), up to rounding 1e-15 / δ: 1 for the
+    # maxima, sin δ / δ for kM and kC2, >= sin(m δ) / (m δ) for kg, m = |e1 + e2| <= √2 with e
+    # the top eigenvector of ∂g/∂q at q = 0, written out from Table 5.1 here.
+    t, tol = P.tight_bounds(), 1e-15 / delta
+    alpha = (book.M1 * book.LC1 + book.M2 * book.L1) * book.G
+    beta = book.M2 * book.LC2 * book.G
+    e = np.linalg.eigh(np.array([[alpha + beta, beta], [beta, beta]]))[1][:, 1]
+    m = abs(e[0] + e[1])
+    assert m == pytest.approx(1.039, abs=5e-4) and abs(e[0]) <= m <= math.sqrt(2)
+    sinc = math.sin(delta) / delta
+    floor = {"kg": math.sin(m * delta) / (m * delta), "kM": sinc, "kC2": sinc}
+    pairs = P.attaining_pairs(delta=delta)
+    assert set(pairs) == set(NAMES)
+    for name, args in pairs.items():
+        r = float(P.inequality_ratios(t, **args)[name])
+        low = floor.get(name, 1.0)
+        assert low - tol <= r <= 1 + tol, (name, r, low)
+        assert r >= math.sin(math.sqrt(2) * delta) / (math.sqrt(2) * delta) - tol, name
+        if name in ("kM", "kC2"):  # exactly sin δ / δ: the pair is 2δ apart, not more
+            assert r <= sinc + tol, (name, r)
+    # The bound once documented, 1 - δ²/6 for all, is false for kg (m > 1).
+    if delta >= 1e-2:
+        assert P.inequality_ratios(t, **pairs["kg"])["kg"] < 1 - delta**2 / 6
+
+
+def test_attaining_pairs_take_numpy_scalars():
+    ref = P.attaining_pairs(delta=float(np.float32(1e-4)))
+    for delta, same in ((np.float32(1e-4), ref), (np.float64(0.1), P.attaining_pairs(delta=0.1))):
+        got = P.attaining_pairs(delta=delta)
+        for name, args in got.items():
+            for key, a in args.items():
+                assert a.dtype == np.float64 and np.array_equal(a, same[name][key]), (name, key)
+    assert P.attaining_pairs(delta=np.float64(0.1))["kM"]["x"][1] == pytest.approx(
+        math.pi / 2 + 0.1
+    )
+
+
+def test_bounds_refuse_fewer_than_two_joints():
+    # n = 1 gives constants below the tight ones (kg 11.967 < 11.986): not bounds for the arm.
+    for n in (1, np.int64(1), 0):
+        with pytest.raises(PelicanError, match=r"must be an integer >= 2.*Pelican has 2 joints"):
+            P.bounds(n=n)
+
+
+def test_bounds_with_more_joints_are_valid_and_looser():
+    two = P.bounds()
+    for n in (3, np.int64(4)):
+        k = P.bounds(n=n)
+        assert all(
+            getattr(k, f) > getattr(two, f) for f in ("lambda_max", "kM", "kC1", "kC2", "kg")
+        )
+        res = P.check_bounds(samples=20_000, seed=0, constants=k)
+        assert res.ok and res.worst < 0.35, res.ratios()
+    assert P.bounds(n=np.int64(3)) == P.bounds(n=3)
+
+
 def test_lowering_any_tight_constant_breaks_its_inequality():
     t = P.tight_bounds()
     for name in ("lambda_max", "kM", "kC1", "kC2", "kg"):
@@ -198,12 +256,20 @@ def test_lowering_any_tight_constant_breaks_its_inequality():
     "call",
     [
         lambda: P.bounds(n=0),
+        lambda: P.bounds(n=1),
+        lambda: P.bounds(n=2.0),
         lambda: P.bounds(n=2.5),
         lambda: P.bounds(n=True),
         lambda: P.bounds(params={"l1": 1}),
         lambda: P.tight_bounds(params="PELICAN"),
         lambda: P.attaining_pairs(delta=0),
         lambda: P.attaining_pairs(delta=0.2),
+        lambda: P.attaining_pairs(delta=np.float64(0.2)),
+        lambda: P.attaining_pairs(delta=np.bool_(True)),
+        lambda: P.attaining_pairs(delta=True),
+        lambda: P.attaining_pairs(delta="0.01"),
+        lambda: P.attaining_pairs(delta=math.nan),
+        lambda: P.attaining_pairs(delta=None),
         lambda: P.attaining_pairs(params=1.0),
         lambda: P.search_bounds(grid=4),
         lambda: P.search_bounds(face="urdf"),

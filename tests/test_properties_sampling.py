@@ -53,6 +53,19 @@ def test_inequalities_on_independent_uniform_pairs(rng):
             assert r.max() <= 1 + 1e-9, (type(k).__name__, name, r.max())
 
 
+def test_single_state_ratios_are_numpy_scalars(rng):
+    # One set of vectors gives numpy scalars (as the faces return), a batch arrays, same values.
+    args = [rng.standard_normal(2) for _ in range(5)]
+    for k in (P.bounds(), P.tight_bounds()):
+        one = P.inequality_ratios(k, *args)
+        batch = P.inequality_ratios(k, *(a[None, :] for a in args))
+        assert set(one) == set(batch)
+        for name, r in one.items():
+            assert isinstance(r, np.float64) and not isinstance(r, np.ndarray), (name, type(r))
+            assert isinstance(batch[name], np.ndarray) and batch[name].shape == (1,), name
+            assert r == batch[name][0], name
+
+
 def test_check_bounds_is_seeded_and_reports_the_worst_pair():
     a = P.check_bounds(samples=5000, seed=5, constants="tight")
     b = P.check_bounds(samples=5000, seed=5, constants="tight")

@@ -13,7 +13,7 @@ from scipy.linalg import expm
 from scipy.optimize import fsolve
 
 import book
-from pelican_pin import PELICAN, PelicanError, analytic, control, sim
+from pelican_pin import PELICAN, PelicanError, analytic, control, sim, trajectory
 from pelican_pin.control import PD, PID, ComputedTorque, PDDesiredGravity, PDGravity, PDPlus
 
 KP = np.diag([30.0, 30.0])  # λmin(Kp) = 30 > kg = 23.94 (Table 5.2)
@@ -320,6 +320,7 @@ def test_options_are_keyword_only():
         ({"saturate": 0}, "saturate must be True or False, got 0"),
         ({"saturate": None}, "saturate must be True or False, got None"),
         ({"progress": "yes"}, "progress must be True or False, got 'yes'"),
+        ({"t_final": 1e9}, r"t_final / dt = 1e\+12 time steps is too many \(max 1e8\)"),
     ],
 )
 def test_bad_input(kwargs, match):
@@ -355,3 +356,26 @@ def test_switches_take_numpy_bools_and_store_python_bools():
     assert np.array_equal(free.tau, free.tau_cmd) and np.abs(free.tau[:, 1]).max() > 15.0
     clipped = sim.simulate(ctrl, [0.0, 0.0], [0.0, 0.0], 0.05, saturate=np.True_)
     assert clipped.saturation.applied is True and np.abs(clipped.tau[:, 1]).max() == 15.0
+
+
+@pytest.mark.parametrize("method", ["rk4", "dop853"])
+def test_a_run_too_large_for_memory_says_what_it_needs(monkeypatch, method):
+    from pelican_pin.sim import closed_loop
+
+    def no_memory(*args, **kwargs):
+        raise MemoryError  # as numpy allocating the records of a huge run
+
+    monkeypatch.setattr(closed_loop, "run_fixed", no_memory)
+    monkeypatch.setattr(closed_loop, "run_dop853", no_memory)
+    with pytest.raises(
+        PelicanError,
+        match=r"does not fit in memory: 11 records of 3 states need about 2\.[0-9]+e-06 GB; record fewer",
+    ):
+        sim.simulate(PDGravity(KP, KV, QD), np.zeros((3, 2)), [0.0, 0.0], 0.01, method=method)
+
+
+def test_the_grid_is_the_trajectory_s_time_grid():
+    for t_final, dt in ((0.3, 0.1), (0.7, 0.1), (0.05, 1e-3), (0.0105, 1e-3), (1e-4, 1e-3)):
+        res = sim.simulate(PDGravity(KP, KV, QD), [0.0, 0.0], [0.0, 0.0], t_final, dt=dt)
+        np.testing.assert_array_equal(res.t, trajectory.time_grid(t_final=t_final, dt=dt))
+        assert res.t[-1] == t_final and res.steps == len(res.t) - 1

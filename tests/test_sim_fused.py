@@ -134,7 +134,8 @@ def test_compiled_passes_still_report_a_diverging_python_controller(checks_its_i
         assert "controller returned" not in str(exc.value)
         assert "contains NaN or inf" not in str(exc.value)
         times.append(str(exc.value).split(" s ")[0])
-    assert times[0] == times[1] == "the simulation diverged at t = 0.4"
+    # the first step already throws |q̇| past MAX_SPEED (1e6 rad/s); the NaN came a step later
+    assert times[0] == times[1] == "the simulation diverged at t = 0.2"
 
 
 def test_compiled_passes_with_sample_and_hold(monkeypatch):
@@ -158,3 +159,16 @@ def test_the_pinocchio_face_and_euler_never_take_the_compiled_passes(monkeypatch
         ]
     for a, b in zip(runs[0], runs[10**12]):
         np.testing.assert_array_equal(a, b)
+
+
+@pytest.mark.parametrize("fuse", [0, 10**12], ids=["compiled", "numpy"])
+def test_a_run_blowing_up_while_finite_is_reported_as_diverged(monkeypatch, fuse):
+    # dt = 0.05 s against a closed loop of 100 rad/s: |q̇| reaches ~1e11 rad/s, still finite
+    monkeypatch.setattr(sim, "FUSE_AT", fuse)
+    ctrl = ComputedTorque(kp=1e4, kv=200.0)
+    with pytest.raises(
+        PelicanError, match=r"diverged at t = 0\.3 s .*joint speed passed 1e\+06 rad/s"
+    ):
+        sim.simulate(ctrl, np.zeros((2, 2)), [0.0, 0.0], 0.5, dt=0.05, saturate=False)
+    fine = sim.simulate(ctrl, np.zeros((2, 2)), [0.0, 0.0], 0.5, dt=1e-3, saturate=False)
+    assert np.abs(fine.dq).max() < 10.0  # the same loop at a step it can take

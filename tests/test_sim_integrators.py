@@ -208,3 +208,14 @@ def test_nan_at_the_last_instant_is_not_recorded(method):
 
     with pytest.raises(PelicanError, match=r"NaN or inf torques at t = 0\.05 s"):
         sim.simulate(last, [0.0, 0.0], [0.0, 0.0], 0.05, method=method)
+
+
+@pytest.mark.parametrize("method", ["rk4", "dop853"])
+def test_a_step_too_large_is_reported_before_the_state_overflows(method):
+    ctrl = PDGravity(kp=30.0, kv=[7.0, 3.0], qd=[math.pi / 10, math.pi / 30])
+    if method == "rk4":  # dt = 0.25 s: |q̇| ~ 1e19 rad/s after two steps, no NaN yet
+        with pytest.raises(PelicanError, match=r"diverged at t = 0\.5 s .*1e\+06 rad/s"):
+            sim.simulate(ctrl, [0.0, 0.0], [0.0, 0.0], 0.5, dt=0.25)
+    else:  # DOP853 adapts its step: the same request is a stable run
+        res = sim.simulate(ctrl, [0.0, 0.0], [0.0, 0.0], 0.5, dt=0.25, method=method)
+        np.testing.assert_allclose(res.q[-1], [0.2897, 0.1054], atol=1e-3)

@@ -138,3 +138,15 @@ def test_power_is_the_dot_product_of_velocity_and_applied_torque(rng):
     want = res.dq[..., 0] * res.tau[..., 0] + res.dq[..., 1] * res.tau[..., 1]
     np.testing.assert_allclose(sim.power(res), want, rtol=1e-15, atol=1e-15)
     assert sim.power(res).shape == sim.energy(res).shape == (11, 3)
+
+
+def test_load_npz_refuses_what_is_not_an_npz_archive(tmp_path):
+    single = tmp_path / "q.npy"
+    np.save(single, np.zeros((3, 2)))  # np.load gives an array, not an archive
+    text = tmp_path / "run.npz"
+    text.write_text("t,q1,q2\n0,0,0\n")  # np.load would call it pickled data
+    for path in (single, text):
+        with pytest.raises(PelicanError, match=r"is not an \.npz archive \(numpy\.savez's zip"):
+            sim.SimResult.load_npz(path)
+    with pytest.raises(PelicanError, match="cannot read simulation"):
+        sim.SimResult.load_npz(tmp_path / "missing.npz")

@@ -18,3 +18,22 @@ def test_latex():
     assert symbolic.latex(symbolic.derive().M[1, 1]) == r"I_{2} + l_{c2}^{2} m_{2}"
     with pytest.raises(PelicanError, match="unknown"):
         symbolic.latex("Q")
+
+
+def test_latex_takes_names_and_sympy_objects_in_a_list_or_tuple():
+    d = symbolic.derive()
+    lines = symbolic.latex(["g", d.M[1, 1], sp.Matrix(d.M)]).splitlines()
+    assert lines[0].startswith("g(q) = ")
+    assert lines[1] == r"I_{2} + l_{c2}^{2} m_{2}"
+    assert lines[2] == symbolic.latex(d.M) == symbolic.latex("M").split(" = ", 1)[1]
+
+
+@pytest.mark.parametrize(
+    "what",
+    [["M", 3], ("M", None), {"M"}, None, 3, 2.5, [], (), ["M", ["C"]], {"M": 1}, ["M", "Q"]],
+    ids=repr,
+)
+def test_latex_refuses_what_it_does_not_document(what):
+    # Before: ["M", 3] wrote a line "3", {"M"} a LaTeX set, None "\text{None}".
+    with pytest.raises(PelicanError, match=r"latex: .*'Mdot'.*a sympy expression or matrix"):
+        symbolic.latex(what)

@@ -169,3 +169,16 @@ def test_optional_formulas_are_proven_when_present(monkeypatch):
 def test_unknown_proof_name():
     with pytest.raises(PelicanError, match="no proof named"):
         symbolic.prove(["nonsense"])
+
+
+def test_one_name_is_a_list_of_one():
+    # Before: "torque" was split into "t", "o", ... and refused.
+    [pr] = symbolic.prove("torque")
+    assert pr.name == "torque" and pr.ok
+    assert [p.name for p in symbolic.prove(("inertia", "gravity"))] == ["inertia", "gravity"]
+
+
+@pytest.mark.parametrize("names", [[1], ["torque", None], [b"torque"], b"torque", 3, [["torque"]]])
+def test_names_that_are_not_strings_are_refused(names):
+    with pytest.raises(PelicanError, match=r"names must be a proof name or an iterable"):
+        symbolic.prove(names)

@@ -13,6 +13,7 @@ from pelican_pin._validate import (
     broadcast_vectors,
     check_params,
     count,
+    flag,
     params_or_book,
     positive,
     positive_time,
@@ -121,3 +122,19 @@ def test_shape_errors_say_what_the_last_axis_holds():
         PelicanError, match=r"^dq must have shape \(\.\.\., 2\) \(last axis: joint 1"
     ):
         as_vectors("dq", [1.0, 2.0, 3.0])
+
+
+def test_count_with_a_maximum():
+    assert count("n", 5, 1, 5) == 5
+    with pytest.raises(PelicanError, match=r"^n must be an integer <= 5, got 6$"):
+        count("n", 6, 1, 5)
+    with pytest.raises(PelicanError, match=r"^n must be an integer <= 10,000,000, got 10000001$"):
+        count("n", 10_000_001, 1, 10_000_000)
+    assert count("n", 10**12, 1) == 10**12  # no maximum unless one is given
+
+
+def test_switches_are_true_or_false_only():
+    assert flag("x", np.bool_(True)) is True and flag("x", False) is False
+    for bad in (1, 0, "False", None, np.int64(1)):
+        with pytest.raises(PelicanError, match=r"^x must be True or False, got "):
+            flag("x", bad)

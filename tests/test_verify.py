@@ -314,6 +314,21 @@ def test_run_with_params_in_python(tmp_path):
         verify.run(params={"M2": 3.0})
 
 
+def test_samples_beyond_what_a_run_can_hold_are_refused_before_any_work():
+    assert verify.MAX_SAMPLES == 10_000_000
+    with pytest.raises(PelicanError, match=r"samples must be an integer <= 10,000,000"):
+        verify.run(samples=10**12)
+
+
+def test_an_arm_without_gravity_verifies():
+    report = verify.run(samples=20, params={"g": 0.0})  # PelicanParams allows it: no gravity
+    assert report.ok
+    checks = {c.name: c for c in report.checks}
+    assert checks["gravity = -g y"].max_error == 0.0
+    attained = checks["kg tight constant attained: 1 - worst LHS/RHS"]
+    assert attained.max_error == 0.0 and "the constant is 0" in attained.detail
+
+
 def test_params_from_a_file(tmp_path):
     arm = tmp_path / "arm.json"
     arm.write_text(json.dumps({"m2": 3.0, "I2": 0.02}), encoding="utf-8")

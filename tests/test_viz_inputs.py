@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 
 from pelican_pin import PelicanError, viz
-from pelican_pin.viz.inputs import MAX_FRAMES, decimate, flag, pose, resample, trajectory
+from pelican_pin.viz.inputs import MAX_FRAMES, decimate, pose, resample, trajectory
 
 
 def test_pose_at_a_time_is_linear_between_samples():
@@ -32,9 +32,6 @@ def test_a_pose_and_a_trajectory_are_checked():
         trajectory(np.arange(MAX_FRAMES + 1.0), np.zeros((MAX_FRAMES + 1, 2)))
     long = trajectory(np.arange(MAX_FRAMES + 1.0), np.zeros((MAX_FRAMES + 1, 2)), limit=False)
     assert len(long.t) == MAX_FRAMES + 1
-    assert flag("x", np.bool_(True)) is True
-    with pytest.raises(PelicanError, match="x must be True or False"):
-        flag("x", 1)
 
 
 def test_decimate_keeps_the_ends_and_at_most_n_rows():

@@ -18,7 +18,7 @@ from typing import NamedTuple
 import numpy as np
 from numpy.typing import ArrayLike
 
-from .._validate import count, params_or_book
+from .._validate import count, params_or_book, positive
 from ..errors import PelicanError
 from ..face import Array, Face, FaceName, as_face
 from ..params import PelicanParams
@@ -101,9 +101,11 @@ def bounds(*, params: PelicanParams | None = None, n: int = 2) -> Bounds:
     * ``kg = n · max_ij,q |∂gi/∂qj| = n (m1 lc1 + m2 l1 + m2 lc2) g``
 
     For Table 5.1 (``params`` None) and ``n = 2``: 0.71931, 0.097446, 0.048723, 0.097446, 23.935.
+    ``n`` is the number of joints: the Pelican has 2; ``n > 2`` gives valid, looser constants,
+    ``n < 2`` is refused (below the tight constants: not bounds for the 2-joint arm).
     """
     p = params_or_book(params)
-    n = count("n (number of joints in the Table 4.1 formulas)", n, 1)
+    n = _joints(n)
     b = p.m2 * p.l1 * p.lc2
     return Bounds(
         lambda_max=n
@@ -113,6 +115,31 @@ def bounds(*, params: PelicanParams | None = None, n: int = 2) -> Bounds:
         kC2=n**3 * b,
         kg=n * (p.m1 * p.lc1 + p.m2 * p.l1 + p.m2 * p.lc2) * p.g,
     )
+
+
+def _joints(n: object) -> int:
+    """``n`` of the Table 4.1 formulas: an integer >= 2 (the Pelican's joints)."""
+    try:
+        return count("n (number of joints in the Table 4.1 formulas)", n, 2)
+    except PelicanError as exc:
+        raise PelicanError(
+            f"{exc}: the Pelican has 2 joints, and with n < 2 the formulas fall below the tight "
+            f"constants (they are not bounds for it); n > 2 gives valid, looser bounds"
+        ) from None
+
+
+def _delta(delta: object) -> float:
+    """``delta`` as a float in (0, 0.1] (Python or numpy real scalar)."""
+    try:
+        value = positive("delta", delta)
+    except PelicanError:
+        value = math.nan
+    if not value <= 0.1:
+        raise PelicanError(
+            f"delta must be a number in (0, 0.1] (rad, half the separation of the pairs; "
+            f"int, float or numpy real scalar), got {delta!r}"
+        )
+    return value
 
 
 # --- closed-form helpers ---------------------------------------------------------------------------
@@ -220,16 +247,22 @@ def tight_bounds(*, params: PelicanParams | None = None) -> TightBounds:
 def attaining_pairs(
     *, params: PelicanParams | None = None, delta: float = 1e-4
 ) -> dict[str, dict[str, Array]]:
-    """For each tight constant, arguments ``x, y, z, v, w`` where its ratio is ``>= 1 - δ²/6``.
+    """For each tight constant, arguments ``x, y, z, v, w`` where its ratio is close to 1.
 
-    These show that :func:`tight_bounds` cannot be lowered: the ratio is 1 up to rounding for
-    ``lambda_max``, ``lambda_min`` and ``kC1`` (maxima attained), and ``sin δ / δ`` or
-    ``1 - O(δ²)`` for ``kM``, ``kC2``, ``kg`` (suprema approached as ``y → x``, with
-    ``‖x - y‖ = 2δ``).
+    These show that :func:`tight_bounds` cannot be lowered. The ratio
+    (:func:`~pelican_pin.properties.inequality_ratios`) is, up to rounding (below ``1e-15 / δ``):
+
+    * 1 for ``lambda_max``, ``lambda_min`` and ``kC1`` (maxima, attained);
+    * ``sin δ / δ`` for ``kM`` and ``kC2`` (``x, y = x0 ± δ e2``);
+    * ``>= sin(m δ) / (m δ)`` for ``kg`` (``x, y = ∓δ e``, ``e`` the top eigenvector of
+      ``∂g/∂q`` at ``q = 0``, ``m = |e1 + e2| <= √2``; 1.039 for Table 5.1), when ``g > 0``
+      (with ``g = 0``, ``kg = 0`` and its ratio is 0).
+
+    So every ratio (kg's when ``g > 0``) is ``>= sin(√2 δ) / (√2 δ) >= 1 - δ²/3``; the suprema
+    are approached as ``y → x`` (``‖x - y‖ = 2δ``). ``delta``: a number in (0, 0.1], numpy real scalars accepted.
     """
     p = params_or_book(params)
-    if not (isinstance(delta, (int, float)) and not isinstance(delta, bool) and 0 < delta <= 0.1):
-        raise PelicanError(f"delta must be a number in (0, 0.1], got {delta!r}")
+    delta = _delta(delta)
     b1 = np.array([[0.0, 0.0], [0.0, math.pi]])
     m = as_face(p).inertia(b1)
     lo, hi = _sym_eig2(m)

@@ -114,7 +114,8 @@ def inequality_ratios(
 
     Keys ``lambda_max``, ``kM``, ``kC1``, ``kC2``, ``kg`` and, for :class:`TightBounds`,
     ``lambda_min`` (its ratio is ``λMin ‖z‖² / zᵀM(x)z``). A ratio ``<= 1`` means the inequality
-    holds there. Arrays of the broadcast batch shape. ``face``: None for Table 5.1's analytic face.
+    holds there. Arrays of the broadcast batch shape; numpy scalars for one set of vectors (as
+    the faces return). ``face``: None for Table 5.1's analytic face.
     """
     if not isinstance(constants, (Bounds, TightBounds)):
         raise PelicanError(
@@ -122,7 +123,8 @@ def inequality_ratios(
         )
     f = as_face(face)
     arrays = broadcast_vectors({"x": x, "y": y, "z": z, "v": v, "w": w})
-    return _ratios(_lhs_terms(f, *arrays), constants)
+    ratios = _ratios(_lhs_terms(f, *arrays), constants)
+    return {k: r[()] if r.ndim == 0 else r for k, r in ratios.items()}
 
 
 @dataclass(frozen=True)

@@ -13,6 +13,7 @@ from .._extras import require
 from .._validate import (
     broadcast_vectors,
     count,
+    flag,
     limits_or_book,
     params_or_book,
     positive,
@@ -23,6 +24,7 @@ from ..control.controllers import as_controller
 from ..errors import PelicanError
 from ..face import Face, FaceName, as_face
 from ..params import JointLimits, PelicanParams
+from ..trajectory import time_grid
 from .integrators import Trajectory, run_dop853, run_fixed
 from .result import SaturationMonitor, SimResult, frozen
 from .rhs import RightHandSide, fits, torque_error
@@ -96,7 +98,7 @@ def simulate(
         raise PelicanError(f"unknown method {method!r}; known methods: {', '.join(METHODS)}")
     params_or_book(params)  # checked before any work; the face is built from it below
     limits = limits_or_book(limits)
-    saturate, progress = _flag("saturate", saturate), _flag("progress", progress)
+    saturate, progress = flag("saturate", saturate), flag("progress", progress)
     t_final = positive_time("t_final", t_final)
     dt = positive_time("dt", dt)
     record_every = count("record_every", record_every, 1)
@@ -109,9 +111,8 @@ def simulate(
     batch = q0a.shape[:-1]
     q0a, dq0a = np.array(q0a, dtype=float), np.array(dq0a, dtype=float)
 
-    steps = max(1, math.ceil(t_final / dt - 1e-9))
-    grid = np.minimum(np.arange(steps + 1) * dt, t_final)
-    grid[-1] = t_final
+    grid = time_grid(t_final=t_final, dt=dt)  # ends on t_final; at most 1e8 steps
+    steps = len(grid) - 1
     rec = np.unique(np.append(np.arange(0, steps + 1, record_every), steps))
 
     arm = _face(face, params, model)
@@ -126,16 +127,27 @@ def simulate(
     rhs = RightHandSide(ctrl, arm, effort if saturate else None)
     monitor = SaturationMonitor(limits, batch)
 
-    if method == "dop853":
-        full = run_dop853(rhs, q0a, dq0a, z0, grid, rtol, atol, hold, dt)
-        run = _on_record(full, rec, rhs, monitor, grid)
-    else:
-        fused = None
-        if method == "rk4" and _is_analytic(arm) and math.prod(batch) * steps >= FUSE_AT:
-            lim = effort if saturate else np.full(2, np.inf)
-            law = compiled_law(ctrl, batch) if hold is None else None
-            fused = FusedRK4(arm_vector(arm), np.ascontiguousarray(lim, float), q0a.shape, rhs, law)
-        run = run_fixed(rhs, monitor, q0a, dq0a, z0, grid, rec, method, hold, dt, fused, progress)
+    try:
+        if method == "dop853":
+            full = run_dop853(rhs, q0a, dq0a, z0, grid, rtol, atol, hold, dt)
+            run = _on_record(full, rec, rhs, monitor, grid)
+        else:
+            fused = None
+            if method == "rk4" and _is_analytic(arm) and math.prod(batch) * steps >= FUSE_AT:
+                lim = effort if saturate else np.full(2, np.inf)
+                law = compiled_law(ctrl, batch) if hold is None else None
+                shape, arm_v = q0a.shape, arm_vector(arm)
+                fused = FusedRK4(arm_v, np.ascontiguousarray(lim, float), shape, rhs, law)
+            run = run_fixed(
+                rhs, monitor, q0a, dq0a, z0, grid, rec, method, hold, dt, fused, progress
+            )
+    except MemoryError:  # numpy's, allocating the records: before the integration starts
+        size = (len(grid) if method == "dop853" else len(rec)) * math.prod(batch) * (9 + nz) * 8
+        raise PelicanError(
+            f"the run does not fit in memory: {len(rec):,} records of {math.prod(batch):,} "
+            f"states need about {size / 1e9:.3g} GB; record fewer (record_every=), shorten "
+            "t_final or use a larger dt"
+        ) from None
     assert run.tau_cmd is not None  # both paths give the commanded torque at the records
     tau = rhs.clip(run.tau_cmd)
     qd = _desired_at(ctrl, grid[rec], batch)
@@ -253,13 +265,6 @@ def _check_controller_output(
             raise PelicanError(
                 f"the controller's state_derivative must have shape {z0.shape}, got {dz.shape}"
             ) from None
-
-
-def _flag(name: str, value: Any) -> bool:
-    """``value`` checked as a switch: True or False (a numpy bool too)."""
-    if not isinstance(value, (bool, np.bool_)):
-        raise PelicanError(f"{name} must be True or False, got {value!r}")
-    return bool(value)
 
 
 def _desired_at(ctrl: Controller, times: np.ndarray, batch: tuple[int, ...]) -> np.ndarray | None:

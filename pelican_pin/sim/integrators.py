@@ -12,6 +12,7 @@ from typing import Any, NamedTuple
 
 import numpy as np
 
+from .._rk4 import MAX_SPEED
 from ..errors import PelicanError
 from .fused import FusedRK4
 from .result import SaturationMonitor
@@ -116,7 +117,8 @@ def run_fixed(
                 # the blow-up, or of torques that broadcast the state beyond the batch (finite()
                 # inlined: that saves more than the shape test costs, ~0.3 us against 0.08 us)
                 if rk4 is None and (
-                    dq.shape != shape or not (np.isfinite(q).all() and np.isfinite(dq).all())
+                    dq.shape != shape
+                    or not (np.isfinite(q).all() and (np.abs(dq) <= MAX_SPEED).all())
                 ):
                     if dq.shape != shape:
                         raise _grown(float(grid[k]), shape, dq.shape)
@@ -227,6 +229,8 @@ def run_dop853(
         if not np.isfinite(y).all():
             raise NonFiniteError(t)
         q, dq, z = unpack(y)
+        if not (np.abs(dq) <= MAX_SPEED).all():  # blown up, though still finite
+            raise NonFiniteError(t)
         ddq, dz, u, pw = rhs(t, q, dq, z, held)
         try:
             parts = [dq, np.broadcast_to(ddq, (*batch, 2))]
@@ -278,8 +282,12 @@ def run_dop853(
                 raise PelicanError(f"the DOP853 reference run failed: {sol.message}")
             x[s : e + 1] = sol.y.T
             y = sol.y[:, -1]
-            if not np.isfinite(y).all():
-                bad = np.flatnonzero(~np.isfinite(sol.y).all(axis=0))[0]
+            cols = sol.y.reshape(-1, width, sol.y.shape[1])
+            fine = np.isfinite(cols).all(axis=(0, 1)) & (np.abs(cols[:, 2:4]) <= MAX_SPEED).all(
+                axis=(0, 1)
+            )
+            if not fine[-1]:
+                bad = np.flatnonzero(~fine)[0]
                 raise diverged(float(grid[s + bad]), "dop853", dt, _period(hold, dt))
     if held_u is not None and hold is not None:
         if steps % hold:

@@ -21,6 +21,7 @@ from typing import Any, NamedTuple
 
 import numpy as np
 
+from .._rk4 import MAX_SPEED
 from ..control import Controller
 from ..errors import PelicanError
 from ..face import Face
@@ -150,7 +151,8 @@ class RightHandSide:
 
 
 def diverged(t: float, method: str, dt: float, period: float | None = None) -> PelicanError:
-    """The error for a run whose state became NaN or inf near ``t``."""
+    """The error for a run whose state became NaN or inf, or a joint speed passed
+    :data:`pelican_pin._rk4.MAX_SPEED`, near ``t``."""
     if period is not None:
         advice = (
             f"the control period {period:g} s (sample and hold) or the step dt = {dt:g} s is "
@@ -172,6 +174,6 @@ def diverged(t: float, method: str, dt: float, period: float | None = None) -> P
             + ", or lower the controller's gains"
         )
     return PelicanError(
-        f"the simulation diverged at t = {t:.6g} s (the state became NaN or inf; method "
-        f"{method!r}): {advice}"
+        f"the simulation diverged at t = {t:.6g} s (the state became NaN or inf, or a joint "
+        f"speed passed {MAX_SPEED:g} rad/s; method {method!r}): {advice}"
     )

@@ -29,6 +29,28 @@ _LATEX = {
 }  # fmt: skip
 
 
+def _items(sp: Any, what: Any) -> list[Any]:
+    """``what`` as a list of known names and sympy objects, or :class:`PelicanError`."""
+    items = list(what) if isinstance(what, (list, tuple)) else [what]
+    accepted = (
+        f"a name from {list(_LATEX)}, a sympy expression or matrix, or a non-empty list or "
+        f"tuple of them"
+    )
+    if not items:
+        raise PelicanError(
+            f"latex: nothing to write (empty {type(what).__name__}); give {accepted}"
+        )
+    unknown = [n for n in items if isinstance(n, str) and n not in _LATEX]
+    if unknown:
+        raise PelicanError(
+            f"latex: unknown {unknown}; choose {accepted.replace('a name', 'names')}"
+        )
+    for n in items:
+        if not isinstance(n, (str, sp.Basic, sp.MatrixBase)):
+            raise PelicanError(f"latex: cannot write {n!r} ({type(n).__name__}); give {accepted}")
+    return items
+
+
 def latex(what: str | Any | Sequence[str | Any] = ("M", "C", "g")) -> str:
     """LaTeX of derived quantities, one ``lhs = rhs`` equation a line.
 
@@ -36,14 +58,16 @@ def latex(what: str | Any | Sequence[str | Any] = ("M", "C", "g")) -> str:
     ``"U2"`` (5.2), ``"K"``, ``"U"``, ``"L"``, ``"C1"``, ``"C2"`` (5.6), ``"Mdot"``, ``"J"``,
     ``"Jdot"``, ``"com1"``, ``"com2"``, ``"tip"``, ``"dtau_dq"``, ``"dtau_dv"``, ``"Y"``,
     ``"theta"``. A sympy expression or matrix in the derivation's symbols gives its right-hand
-    side alone, written with the same symbol names.
+    side alone, written with the same symbol names. ``what``: one of these, or a non-empty list
+    or tuple of them.
+
+    Raises:
+        PelicanError: sympy is missing, or ``what`` is anything else (an unknown name, a
+        number, None, a set, a nested or empty list, ...).
     """
     sp = require_sympy()
+    items = _items(sp, what)
     d = derive()
-    items = [what] if isinstance(what, str) or not isinstance(what, (list, tuple)) else what
-    unknown = [n for n in items if isinstance(n, str) and n not in _LATEX]
-    if unknown:
-        raise PelicanError(f"latex: unknown {unknown}; choose from {list(_LATEX)}")
     tex = {"lc1": "l_{c1}", "lc2": "l_{c2}", "g": "g"}
     symbol_names = {getattr(d.p, n): tex.get(n, f"{n[0]}_{{{n[1:]}}}") for n in PARAMETERS}
     for i in range(2):

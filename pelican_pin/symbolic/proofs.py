@@ -336,7 +336,26 @@ def proof_names() -> list[str]:
     return list(_table(derive()))
 
 
-def prove(names: Iterable[str] | None = None) -> list[Proof]:
+def _names(names: Iterable[str] | str | None) -> list[str] | None:
+    """``names`` as a list of strings (one string: a list of one), or :class:`PelicanError`."""
+    if names is None:
+        return None
+    if isinstance(names, str):
+        return [names]
+    what = "a proof name or an iterable of proof names (proof_names() lists them)"
+    try:
+        if isinstance(names, (bytes, bytearray)):
+            raise TypeError
+        chosen = list(names)
+    except TypeError:
+        raise PelicanError(f"names must be {what}, got {names!r}") from None
+    bad = [n for n in chosen if not isinstance(n, str)]
+    if bad:
+        raise PelicanError(f"names must be {what}; not strings: {bad!r}")
+    return chosen
+
+
+def prove(names: Iterable[str] | str | None = None) -> list[Proof]:
     """Every proof (or those named), on :mod:`pelican_pin.formulas` as it is at the call.
 
     Formula proofs are named after the function (``"inertia"``, ``"torque"``, ...; the optional
@@ -345,13 +364,16 @@ def prove(names: Iterable[str] | None = None) -> list[Proof]:
     ``"christoffel_identity"``, ``"exercise_product"``, ``"exercise_quadratic_form"``,
     ``"M11_positive"``, ``"detM_positive"``, ``"exercise_witness"``, ``"regressor"``,
     ``"base_parameters"``, ``"formulas_regressor"`` (when formulas has ``regressor`` and
-    ``base_parameters``) and ``"table_5_2_<constant>"``.
+    ``base_parameters``) and ``"table_5_2_<constant>"``. One name is a list of one.
 
     Raises:
-        PelicanError: sympy is missing, or no proof has one of the ``names``.
+        PelicanError: sympy is missing, an item of ``names`` is not a string, or no proof has
+        one of the ``names``.
     """
+    require_sympy()
+    given = _names(names)
     table = _table(derive())
-    chosen = list(table) if names is None else list(names)
+    chosen = list(table) if given is None else given
     unknown = [n for n in chosen if n not in table]
     if unknown:
         raise PelicanError(f"no proof named {unknown}; the proofs are {list(table)}")

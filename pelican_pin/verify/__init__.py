@@ -132,6 +132,9 @@ Section = Callable[..., tuple[list[Check], dict]]
 
 #: The sections ``run`` walks, in order. Each is ``fn(model, samples, seed, params=PELICAN)``;
 #: with other ``params`` it checks the URDF against that arm (or says what it skipped).
+#: The largest ``samples`` :func:`run` takes.
+MAX_SAMPLES = 10_000_000
+
 SECTIONS: list[Section] = [
     faces_section,
     book_section,
@@ -186,12 +189,14 @@ def run(
             model gets ``params.g`` (a URDF carries no gravity).
 
     Raises:
-        PelicanError: ``samples`` < 1, ``seed`` < 0, bad ``params``, or the URDF is missing,
+        PelicanError: ``samples`` < 1 or > :data:`MAX_SAMPLES`, ``seed`` < 0, bad ``params``, or the URDF is missing,
             malformed or not a Pelican arm.
     """
     from ..model import default_model, load_model
 
-    samples = count("samples", samples, 1)
+    # At most 1e7 states: about 90 µs a state here (the Pinocchio face loops over them), so a
+    # quarter of an hour and a few GB; more is a typo, refused before any work.
+    samples = count("samples", samples, 1, MAX_SAMPLES)
     seed = count("seed", seed, 0)
     if urdf is not None and not isinstance(urdf, (str, Path)):
         raise PelicanError(f"urdf must be a path (str or Path) or None, got {type(urdf).__name__}")

@@ -132,8 +132,9 @@ def book_section(
         ),
         (
             "gravity = -g y",
-            _rel(gravity_book, t["g"] * down, t["g"]),
-            f"{rel}: {t['g']} m/s² along -y of base_link",
+            _rel(gravity_book, t["g"] * down, t["g"] if t["g"] > 0 else 1.0),
+            f"{rel}: {t['g']} m/s² along -y of base_link"
+            + ("" if t["g"] > 0 else " (g = 0: the error in m/s²)"),
         ),
     ]
     nq_error = abs(model.nq - 2) + abs(model.nv - 2)

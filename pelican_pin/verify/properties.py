@@ -180,13 +180,16 @@ def _table(face: Face, pairs: int, seed: int, params: PelicanParams) -> SectionR
                 f"{pairs} seeded pairs; tight value {t:.6g}",
             )
         )
+        vanishes = t == 0.0  # kg without gravity: LHS = RHS = 0, nothing to lower
         checks.append(
             Check.of(
                 f"{name} tight constant attained: 1 - worst LHS/RHS",
-                max(0.0, 1.0 - tight_worst),  # > 1 is the check above
+                0.0 if vanishes else max(0.0, 1.0 - tight_worst),  # > 1 is the check above
                 1e-6,
                 _SECTION,
-                "pairs near the maximisers approach the bound (it cannot be lowered)",
+                "the constant is 0: its inequality's sides vanish"
+                if vanishes
+                else "pairs near the maximisers approach the bound (it cannot be lowered)",
             )
         )
     return SectionResult(checks, table)

@@ -18,12 +18,12 @@ from typing import Any, NamedTuple
 import numpy as np
 
 from .._io import output_path, write_bytes, write_text
-from .._validate import params_or_book, positive, positive_time
+from .._validate import flag, params_or_book, positive, positive_time
 from ..errors import PelicanError
 from ..params import PelicanParams
 from . import screenshots
 from .framing import check_framing
-from .inputs import Trajectory, decimate, flag, pose, pose_at, trajectory
+from .inputs import Trajectory, decimate, pose, pose_at, trajectory
 from .server import LOOPBACK
 from .viewer import Viewer
 

@@ -19,7 +19,6 @@ __all__ = [
     "MAX_TRAIL",
     "Trajectory",
     "decimate",
-    "flag",
     "pose",
     "pose_at",
     "resample",
@@ -74,13 +73,6 @@ def trajectory(t: Any, q: Any, *, limit: bool = True) -> Trajectory:
             "subsample it"
         )
     return Trajectory(t, np.ascontiguousarray(q))
-
-
-def flag(name: str, value: Any) -> bool:
-    """``value`` checked as a switch: True or False (a numpy bool too)."""
-    if not isinstance(value, (bool, np.bool_)):
-        raise PelicanError(f"{name} must be True or False, got {value!r}")
-    return bool(value)
 
 
 def pose_at(t: Any, q: Any, time: Any) -> np.ndarray:

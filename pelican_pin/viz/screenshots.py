@@ -19,9 +19,8 @@ from typing import Any
 import numpy as np
 
 from .._io import output_path, write_bytes
-from .._validate import count, positive_time
+from .._validate import count, flag, positive_time
 from ..errors import PelicanError
-from .inputs import flag
 from .page import hide_controls
 
 __all__ = [

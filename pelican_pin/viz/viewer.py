@@ -22,13 +22,13 @@ import numpy as np
 
 from .. import frames as _frames
 from .._io import output_path, write_text
-from .._validate import as_vectors, count, params_or_book, positive
+from .._validate import as_vectors, count, flag, params_or_book, positive
 from ..errors import PelicanError
 from ..params import PELICAN, PelicanParams
 from . import framing
 from . import screenshots as _shots
 from .framing import DEFAULT_DISTANCE, FIELD_OF_VIEW, FRAME_AXIS, Camera
-from .inputs import flag, pose, trajectory
+from .inputs import pose, trajectory
 from .page import hide_controls, in_order
 from .server import Server, ask_web_url
 
