@@ -235,3 +235,15 @@ def test_export_html_rejects_bad_paths(tmp_path, monkeypatch, path):
     monkeypatch.chdir(tmp_path)
     with pytest.raises(PelicanError, match=r"path|folder|directory"):
         viz.export_html(path, q=[0.0, 0.0])
+
+
+def test_picture_checks_a_given_chromium_before_any_server(tmp_path, monkeypatch):
+    from pelican_pin.viz import server
+
+    def no_server(*args, **kwargs):
+        raise AssertionError("a server was started")
+
+    monkeypatch.setattr(server.Server, "__init__", no_server)
+    with pytest.raises(PelicanError, match=r"chromium '/no/such/chrome' is not an executable file"):
+        viz.picture(tmp_path / "x.png", chromium="/no/such/chrome")
+    assert list(tmp_path.iterdir()) == []

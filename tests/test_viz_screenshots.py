@@ -24,7 +24,10 @@ def test_screenshot_rejects_bad_input(tmp_path):
 
 def test_chromium_is_looked_up_or_named(monkeypatch):
     monkeypatch.setattr(screenshots, "find_chromium", lambda: None)
-    assert screenshots.chromium_path("/opt/chromium") == "/opt/chromium"
+    assert screenshots.chromium_path("/bin/true") == "/bin/true"  # given: used, if it runs
+    for missing in ("/opt/no-such-chromium", 3):  # refused before any page is built
+        with pytest.raises(PelicanError, match=r"chromium .* is not an executable file"):
+            screenshots.chromium_path(missing)
     with pytest.raises(PelicanError, match="no Chromium found on PATH"):
         screenshots.chromium_path(None)
     assert screenshots.window_size((640, 480)) == (640, 480)

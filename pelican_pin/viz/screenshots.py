@@ -50,7 +50,15 @@ def find_chromium() -> str | None:
 
 def chromium_path(chromium: str | None) -> str:
     """``chromium``, or the one :func:`find_chromium` finds; :class:`PelicanError` if none."""
-    exe = chromium or find_chromium()
+    if chromium is not None:  # a given one must be there: checked before any page is built
+        found = shutil.which(chromium) if isinstance(chromium, (str, os.PathLike)) else None
+        if found is None:
+            raise PelicanError(
+                f"chromium {chromium!r} is not an executable file (give the path of a Chromium "
+                "or Chrome executable, or None to find one on PATH)"
+            )
+        return found
+    exe = find_chromium()
     if exe is None:
         raise PelicanError(
             f"no Chromium found on PATH (tried {', '.join(CHROMIUM_NAMES)}); install one, "
