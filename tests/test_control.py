@@ -305,6 +305,9 @@ def test_batches_that_do_not_broadcast_are_named():
     assert PD(30.0, 7.0, np.zeros((3, 1, 2)))(0.0, np.zeros((4, 2)), [0.0, 0.0]).shape == (3, 4, 2)
     assert PD(30.0, 7.0, np.zeros((3, 2)))(0.0, np.zeros((2, 3, 2)), [0.0, 0.0]).shape == (2, 3, 2)
 
+    with pytest.raises(PelicanError, match=r"qd has batch \(3, 5\), q and dq \(2, 4\); they must"):
+        PD(30.0, 7.0, np.zeros((3, 5, 2)))(0.0, np.zeros((2, 4, 2)), [0.0, 0.0])
+
     def batched(t):  # the positions batched, their derivatives one pair for all
         return np.zeros((3, 2)), np.zeros(2), np.zeros(2)
 

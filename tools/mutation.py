@@ -351,6 +351,14 @@ EQUIVALENT: list[tuple[str, str, str]] = [
         r"^close = difflib\.get_close_matches\(.*n=1, .*\| `1`: 1 -> 2$",
         "n caps the number of suggestions; _did_you_mean reads only the best one",
     ),
+    # urdf: the arm lifted in the world. The book's quantities live in base_link's frame, and
+    # the Pinocchio face measures the potential energy from the shoulder wherever it stands
+    # (tests/test_pin_face.py::test_the_face_does_not_depend_on_the_model_s_frames).
+    (
+        "urdf/pelican.urdf",
+        r"^joint world_to_base <origin xyz\[2\]> \| joint world_to_base <origin xyz\[2\]>: 0 -> 0\.01 \(\+0\.01\)$",
+        "moving the whole arm in the world changes no quantity of the book frame",
+    ),
     # pin_face/context.py: sizes that change no number.
     (
         "pelican_pin/pin_face/context.py",
