@@ -9,6 +9,7 @@ from __future__ import annotations
 import os
 import queue
 import re
+import shutil
 import signal
 import subprocess
 import sys
@@ -204,7 +205,8 @@ def _fake_chromium(monkeypatch) -> dict:
         seen.update(page=page.read_text(encoding="utf-8"), size=size)
         return b"\x89PNG not really"
 
-    monkeypatch.setattr(screenshots, "find_chromium", lambda: "/nonexistent/chromium")
+    found = shutil.which("true")  # an executable stands for Chromium: render never runs it
+    monkeypatch.setattr(screenshots, "find_chromium", lambda: found)
     monkeypatch.setattr(screenshots, "render", render)
     return seen
 
