@@ -111,6 +111,18 @@ def _real(value: Any) -> bool:
     return not isinstance(value, bool) and isinstance(value, (int, float, np.integer, np.floating))
 
 
+def _finite(value: Any) -> float | None:
+    """``value`` as a finite float, or None: not a real number, NaN, inf, or an int too large
+    for a float (``float(10**400)`` overflows)."""
+    if not _real(value):
+        return None
+    try:
+        x = float(value)
+    except OverflowError:
+        return None
+    return x if math.isfinite(x) else None
+
+
 def count(name: str, value: Any, minimum: int, maximum: int | None = None) -> int:
     """``value`` as an int, which must be an integer (not a bool) ``>= minimum`` (and
     ``<= maximum`` when given, a size the machine can hold)."""
@@ -131,16 +143,18 @@ def flag(name: str, value: Any) -> bool:
 def positive(name: str, value: Any, unit: str = "") -> float:
     """``value`` as a float, which must be a finite number > 0 (``unit``, e.g. ``" (seconds)"``,
     is said in the message)."""
-    if not (_real(value) and math.isfinite(value) and value > 0):
+    x = _finite(value)
+    if x is None or not x > 0:
         raise PelicanError(f"{name} must be a finite number > 0{unit}, got {value!r}")
-    return float(value)
+    return x
 
 
 def tolerance(tol: Any, name: str = "tol") -> float:
     """``tol`` as a float, which must be a finite number >= 0."""
-    if not (_real(tol) and math.isfinite(tol) and tol >= 0):
+    x = _finite(tol)
+    if x is None or not x >= 0:
         raise PelicanError(f"{name} must be a finite number >= 0, got {tol!r}")
-    return float(tol)
+    return x
 
 
 def params_or_book(params: Any) -> PelicanParams:

@@ -138,3 +138,11 @@ def test_switches_are_true_or_false_only():
     for bad in (1, 0, "False", None, np.int64(1)):
         with pytest.raises(PelicanError, match=r"^x must be True or False, got "):
             flag("x", bad)
+
+
+def test_ints_too_large_for_a_float_are_not_finite_numbers():
+    with pytest.raises(PelicanError, match=r"^x must be a finite number > 0, got 1000"):
+        positive("x", 10**400)
+    with pytest.raises(PelicanError, match=r"^tol must be a finite number >= 0, got 1000"):
+        tolerance(10**400)
+    assert positive("x", 10**300) == 1e300 and tolerance(np.float32(0.5)) == 0.5
