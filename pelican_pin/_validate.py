@@ -2,11 +2,11 @@
 
 from __future__ import annotations
 
-import math
 from typing import Any
 
 import numpy as np
 
+from ._numbers import finite_float
 from .errors import PelicanError
 from .params import PELICAN, PELICAN_LIMITS, JointLimits, PelicanParams
 
@@ -106,23 +106,6 @@ def positive_time(name: str, value: Any) -> float:
     return float(arr)
 
 
-def _real(value: Any) -> bool:
-    """A real number that is not a bool (Python or numpy scalar)."""
-    return not isinstance(value, bool) and isinstance(value, (int, float, np.integer, np.floating))
-
-
-def _finite(value: Any) -> float | None:
-    """``value`` as a finite float, or None: not a real number, NaN, inf, or an int too large
-    for a float (``float(10**400)`` overflows)."""
-    if not _real(value):
-        return None
-    try:
-        x = float(value)
-    except OverflowError:
-        return None
-    return x if math.isfinite(x) else None
-
-
 def count(name: str, value: Any, minimum: int, maximum: int | None = None) -> int:
     """``value`` as an int, which must be an integer (not a bool) ``>= minimum`` (and
     ``<= maximum`` when given, a size the machine can hold)."""
@@ -143,7 +126,7 @@ def flag(name: str, value: Any) -> bool:
 def positive(name: str, value: Any, unit: str = "") -> float:
     """``value`` as a float, which must be a finite number > 0 (``unit``, e.g. ``" (seconds)"``,
     is said in the message)."""
-    x = _finite(value)
+    x = finite_float(value)
     if x is None or not x > 0:
         raise PelicanError(f"{name} must be a finite number > 0{unit}, got {value!r}")
     return x
@@ -151,7 +134,7 @@ def positive(name: str, value: Any, unit: str = "") -> float:
 
 def tolerance(tol: Any, name: str = "tol") -> float:
     """``tol`` as a float, which must be a finite number >= 0."""
-    x = _finite(tol)
+    x = finite_float(tol)
     if x is None or not x >= 0:
         raise PelicanError(f"{name} must be a finite number >= 0, got {tol!r}")
     return x

@@ -13,6 +13,7 @@ from typing import Any
 
 import numpy as np
 
+from ._numbers import finite_float, is_real
 from .errors import PelicanError
 
 __all__ = [
@@ -26,21 +27,6 @@ __all__ = [
 
 #: Gravity that every URDF consumer (Pinocchio, MuJoCo, ...) applies by default, m/s².
 STANDARD_GRAVITY = 9.81
-
-
-def _real(value: Any) -> bool:
-    """A real number: ``int``, ``float`` or a numpy integer/floating scalar, not a bool."""
-    return isinstance(value, (int, float, np.integer, np.floating)) and not isinstance(
-        value, (bool, np.bool_)
-    )
-
-
-def _finite(value: Any) -> bool:
-    """A real number that is finite as a float (an ``int`` too large for a float is not)."""
-    try:
-        return math.isfinite(value)
-    except OverflowError:
-        return False
 
 
 @dataclass(frozen=True)
@@ -76,12 +62,12 @@ class PelicanParams:
     def __post_init__(self) -> None:
         for f in fields(self):
             value = getattr(self, f.name)
-            if not _real(value):
+            if not is_real(value):
                 raise PelicanError(
                     f"PelicanParams.{f.name} must be a real number, got {value!r} "
                     f"of type {type(value).__name__}"
                 )
-            if not _finite(value):
+            if finite_float(value) is None:
                 raise PelicanError(f"PelicanParams.{f.name} must be finite, got {value!r}")
             object.__setattr__(self, f.name, float(value))
         for name in ("l1", "l2", "lc1", "lc2", "m1", "m2", "I1", "I2"):
@@ -161,7 +147,7 @@ def _check_values(values: Any, where: str) -> None:
             raise PelicanError(
                 f"unknown parameter {name!r}{where}{_did_you_mean(name)}; {_ACCEPTED}"
             )
-        if not _real(value):
+        if not is_real(value):
             raise PelicanError(
                 f"parameter {name}{where} must be a number, got {value!r} "
                 f"({type(value).__name__}); {_ACCEPTED}"
@@ -327,7 +313,7 @@ def _pair(name: str, value: Any, example: Any) -> tuple[float, float]:
             f"JointLimits.{name} takes a pair of numbers (joint 1 = shoulder, joint 2 = elbow), "
             f"e.g. {name}={example!r}; got {value!r} of type {type(value).__name__}"
         )
-    if len(value) != 2 or not all(_real(v) and _finite(v) for v in value):
+    if len(value) != 2 or not all(finite_float(v) is not None for v in value):
         raise PelicanError(
             f"JointLimits.{name} must be two finite numbers (shoulder, elbow), got {value!r}"
         )

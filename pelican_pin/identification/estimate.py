@@ -23,6 +23,7 @@ from typing import Any
 import numpy as np
 
 from .. import analytic
+from .._numbers import is_real
 from .._validate import as_float_array, count, positive_time
 from ..errors import PelicanError
 from ..params import STANDARD_GRAVITY, PelicanParams
@@ -244,8 +245,7 @@ def identify(
 
 def _max_condition(value: Any) -> float:
     """``max_condition`` checked: a real number >= 1 (a condition number is) or inf."""
-    real = isinstance(value, (int, float, np.integer, np.floating)) and not isinstance(value, bool)
-    if not (real and value >= 1):  # NaN fails the comparison
+    if not (is_real(value) and value >= 1):  # NaN fails the comparison
         raise PelicanError(
             "max_condition must be a number >= 1 (the largest accepted condition number; "
             f"math.inf accepts any), got {value!r}"

@@ -9,12 +9,12 @@ checks them; :func:`witness` builds one such arm.
 from __future__ import annotations
 
 import math
-import sys
 from dataclasses import dataclass
 from typing import Any
 
 import numpy as np
 
+from .._numbers import finite_float
 from .._validate import as_float_array
 from ..errors import PelicanError
 from ..params import STANDARD_GRAVITY, PelicanParams
@@ -58,26 +58,21 @@ def as_theta(theta: Any) -> np.ndarray:
 def as_gravity(g: Any, *, zero_ok: bool = False) -> float:
     """``g`` checked: a finite real number of m/s², > 0 (>= 0 with ``zero_ok``); bools and
     strings are refused, not converted."""
-    real = isinstance(g, (int, float, np.integer, np.floating)) and not isinstance(g, bool)
-    # finite as a float (an int too large for one is not), NaN fails every comparison
-    if not (real and abs(g) <= sys.float_info.max and (g >= 0 if zero_ok else g > 0)):
+    x = finite_float(g)
+    if x is None or not (x >= 0 if zero_ok else x > 0):
         bound = ">= 0 (0: no gravity)" if zero_ok else "> 0"
         raise PelicanError(f"g must be a finite number {bound} (gravity, m/s²), got {g!r}")
-    return float(g)
+    return x
 
 
 def as_length(l2: Any) -> float | None:
     """``l2`` checked: None or a finite real length > 0 (m); bools and strings refused."""
     if l2 is None:
         return None
-    real = isinstance(l2, (int, float, np.integer, np.floating)) and not isinstance(l2, bool)
-    try:
-        value = float(l2) if real else math.nan
-    except OverflowError:  # an int too large for a float
-        value = math.inf
-    if not 0 < value < math.inf:  # NaN fails the comparison
+    x = finite_float(l2)
+    if x is None or not x > 0:
         raise PelicanError(f"l2 must be a length > 0 (m) or None, got {l2!r}")
-    return value
+    return x
 
 
 def gravity_arm(g: float) -> PelicanParams:
