@@ -10,7 +10,8 @@ against the closed-form ``M``; ``computeJointTorqueRegressor`` times the model's
 parameters against ``rnea``; the closed-form ``Y`` times the model's base parameters against
 ``rnea``.
 
-The tolerances and their reasons are in :mod:`pelican_pin.quantities`.
+The tolerances and their reasons are in :mod:`pelican_pin.quantities`; for an arm other than
+Table 5.1's they grow as :mod:`pelican_pin.verify.tolerances` says.
 """
 
 from __future__ import annotations
@@ -23,8 +24,9 @@ from ..params import PELICAN, PelicanParams
 from ..pin_face.context import per_state
 from ..quantities import FACE_QUANTITIES
 from ..report import Check
-from .faces import _compare
+from .faces import _compare, _why
 from .states import sampled_states
+from .tolerances import arm_factors
 
 if TYPE_CHECKING:
     import pinocchio as pin
@@ -37,12 +39,15 @@ def derivatives_section(
 ) -> tuple[list[Check], dict[str, Any]]:
     """Analytic face (``params``, Table 5.1 by default) vs Pinocchio face (``model``) for every
     derivative, the regressor and the base parameters, plus three ties to Pinocchio's
-    algorithms. The tolerances are sized for the book's arm (like the faces section's)."""
+    algorithms. The tolerances are the book arm's grown for ``params``' magnitudes (like the faces
+    section's, :mod:`pelican_pin.verify.tolerances`)."""
     import pinocchio as pin
 
     from .. import analytic, pin_face
 
-    states = sampled_states(samples, seed)
+    states = sampled_states(samples, seed, params)
+    factors = arm_factors(params)
+    dyn = factors["dynamics"]
     checks = []
     for name, qty in FACE_QUANTITIES.items():
         if qty.group != "derivatives":
@@ -51,7 +56,10 @@ def derivatives_section(
         want = getattr(analytic, name)(*args, params=params)
         got = getattr(pin_face, name)(*args, model=model)
         err, why = _compare(name, want, got)
-        checks.append(Check.of(name, err, qty.tol, "derivatives", why or qty.why))
+        factor = factors[qty.rounding]
+        checks.append(
+            Check.of(name, err, qty.tol * factor, "derivatives", why or _why(qty.why, factor))
+        )
 
     q, dq, ddq = states["q"], states["dq"], states["ddq"]
     data = model.createData()
@@ -60,7 +68,13 @@ def derivatives_section(
     )
     err, why = _compare("", analytic.inertia(q, params=params), dtau_da)
     checks.append(
-        Check.of("torque_da = inertia", err, 1e-13, "derivatives", why or "kg m²; entries <= 0.36")
+        Check.of(
+            "torque_da = inertia",
+            err,
+            1e-13 * dyn,
+            "derivatives",
+            why or _why("kg m²; entries <= 0.36", dyn),
+        )
     )
     pi = np.concatenate([model.inertias[j].toDynamicParameters() for j in (1, 2)])
     rnea = pin_face.torque(q, dq, ddq, model=model)
@@ -69,7 +83,13 @@ def derivatives_section(
     )
     err, why = _compare("", y_pin @ pi, rnea)
     checks.append(
-        Check.of("Pinocchio Y π = rnea", err, 1e-11, "derivatives", why or "N m; entries <= 25")
+        Check.of(
+            "Pinocchio Y π = rnea",
+            err,
+            1e-11 * dyn,
+            "derivatives",
+            why or _why("N m; entries <= 25", dyn),
+        )
     )
     theta = pin_face.base_parameters(model=model)
     y = analytic.regressor(q, dq, ddq, params=params)
@@ -78,9 +98,9 @@ def derivatives_section(
         Check.of(
             "Y θ(URDF) = rnea",
             err,
-            1e-11,
+            1e-11 * dyn,
             "derivatives",
-            why or "N m; closed-form Y, θ from the model's inertias",
+            why or _why("N m; closed-form Y, θ from the model's inertias", dyn),
         )
     )
     extras = {

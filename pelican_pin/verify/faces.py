@@ -19,6 +19,7 @@ from ..params import PELICAN, PelicanParams
 from ..quantities import FACE_QUANTITIES
 from ..report import Check
 from .states import sampled_states
+from .tolerances import arm_factors
 
 if TYPE_CHECKING:
     import pinocchio as pin
@@ -54,17 +55,23 @@ def _compare(name: str, a: Any, b: Any) -> tuple[float, str]:
     return float(np.max(np.abs(a - b), initial=0.0)), ""
 
 
+def _why(why: str, factor: float) -> str:
+    """The registry's reason for a tolerance, and the factor this arm put on it."""
+    return why if factor == 1.0 else f"{why}; ×{factor:.3g} for this arm's size"
+
+
 def faces_section(
     model: pin.Model, samples: int, seed: int, params: PelicanParams = PELICAN
 ) -> tuple[list[Check], dict[str, Any]]:
     """Analytic face (``params``, Table 5.1 by default) vs Pinocchio face (``model``).
 
-    Every quantity both faces share. The tolerances are set for arms of the Pelican's size
-    (lengths, masses and inertias within a few times Table 5.1's).
+    Every quantity both faces share, with the registry's tolerances grown for ``params``'
+    magnitudes (:mod:`pelican_pin.verify.tolerances`).
     """
     from .. import analytic, pin_face
 
     states = sampled_states(samples, seed, params)
+    factors = arm_factors(params)
     checks = []
     for name, qty in FACE_QUANTITIES.items():
         if qty.group == "derivatives":
@@ -75,7 +82,8 @@ def faces_section(
         expected = getattr(analytic, name)(*args, params=params, **kw)
         got = getattr(pin_face, name)(*args, model=model, **kw)
         err, why = _compare(name, expected, got)
-        checks.append(Check.of(name, err, qty.tol, "faces", why or qty.why))
+        factor = factors[qty.rounding]
+        checks.append(Check.of(name, err, qty.tol * factor, "faces", why or _why(qty.why, factor)))
     n_hand = int(states["n_hand"])
     extras = {"faces": {"random_states": samples, "hand_picked_states": n_hand, "seed": seed}}
     return checks, extras

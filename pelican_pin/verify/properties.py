@@ -29,6 +29,7 @@ from ..properties import (
 )
 from ..properties import bounds as book_bounds
 from ..report import Check
+from .tolerances import arm_factors, ratio_factors
 
 if TYPE_CHECKING:
     import pinocchio as pin
@@ -43,6 +44,8 @@ _SECTION = "properties"
 _TOL_IDENTITY = 1e-11
 # q̇ᵀ(½Ṁ - C_ex)q̇ is a sum of terms ~b |q̇|³ <= 0.012 · (2π√2)³ ≈ 8: rounding ~1e-14.
 _TOL_QUADRATIC_FORM = 1e-10
+# Both grow with the arm's dynamics factor, the ratios' tolerance with their own factors
+# (:mod:`pelican_pin.verify.tolerances`); for Table 5.1 every factor is 1.
 
 
 class SectionResult(NamedTuple):
@@ -52,8 +55,9 @@ class SectionResult(NamedTuple):
     extra: dict[str, Any]
 
 
-def _skew(faces: dict[str, Face], q: Array, dq: Array) -> SectionResult:
+def _skew(faces: dict[str, Face], q: Array, dq: Array, params: PelicanParams) -> SectionResult:
     samples = len(q)
+    tol = _TOL_IDENTITY * arm_factors(params)["dynamics"]
     checks: list[Check] = []
     skew: dict[str, Any] = {"states": samples}
     for name, f in faces.items():
@@ -62,19 +66,17 @@ def _skew(faces: dict[str, Face], q: Array, dq: Array) -> SectionResult:
         skew[f"{name}_max_residual"] = s
         skew[f"{name}_identity_max_residual"] = i
         checks.append(
-            Check.of(
-                f"Ṁ - 2C skew-symmetric ({name})", s, _TOL_IDENTITY, _SECTION, f"{samples} states"
-            )
+            Check.of(f"Ṁ - 2C skew-symmetric ({name})", s, tol, _SECTION, f"{samples} states")
         )
-        checks.append(
-            Check.of(f"Ṁ = C + Cᵀ ({name})", i, _TOL_IDENTITY, _SECTION, f"{samples} states")
-        )
+        checks.append(Check.of(f"Ṁ = C + Cᵀ ({name})", i, tol, _SECTION, f"{samples} states"))
     return SectionResult(checks, skew)
 
 
 def _exercise(faces: dict[str, Face], q: Array, dq: Array, params: PelicanParams) -> SectionResult:
     samples = len(q)
     b = params.m2 * params.l1 * params.lc2
+    dyn = arm_factors(params)["dynamics"]
+    tol, tol_quadratic = _TOL_IDENTITY * dyn, _TOL_QUADRATIC_FORM * dyn
     checks: list[Check] = []
     exercise: dict[str, Any] = {"skew_symmetric": False, "states": samples}
     for name, f in faces.items():
@@ -85,7 +87,7 @@ def _exercise(faces: dict[str, Face], q: Array, dq: Array, params: PelicanParams
             Check.of(
                 f"exercise: ½Ṁ - C_ex not skew, witness ({name})",
                 abs(wit.symmetric_norm - b),
-                _TOL_IDENTITY,
+                tol,
                 _SECTION,
                 f"q={wit.q.tolist()}, dq={wit.dq.tolist()}: symmetric part norm "
                 f"{wit.symmetric_norm:.6g} = m2 l1 lc2 != 0",
@@ -95,7 +97,7 @@ def _exercise(faces: dict[str, Face], q: Array, dq: Array, params: PelicanParams
             Check.of(
                 f"exercise: C_ex q̇ = C q̇ ({name})",
                 prod,
-                _TOL_IDENTITY,
+                tol,
                 _SECTION,
                 f"{samples} states",
             )
@@ -104,13 +106,13 @@ def _exercise(faces: dict[str, Face], q: Array, dq: Array, params: PelicanParams
             Check.of(
                 f"exercise: q̇ᵀ(½Ṁ - C_ex)q̇ = 0 ({name})",
                 qf,
-                _TOL_QUADRATIC_FORM,
+                tol_quadratic,
                 _SECTION,
                 f"{samples} states",
             )
         )
         exercise[name] = {
-            "quadratic_form_zero": bool(qf <= _TOL_QUADRATIC_FORM),
+            "quadratic_form_zero": bool(qf <= tol_quadratic),
             "max_abs_quadratic_form": qf,
             "max_abs_product_difference": prod,
             "witness": {
@@ -134,6 +136,7 @@ def _table(face: Face, pairs: int, seed: int, params: PelicanParams) -> SectionR
         [book, tight], samples=pairs, seed=seed, params=params, face=face
     )
     worst_book, worst_tight = res_book.ratios(), res_tight.ratios()
+    ratio_tol = {n: 1.0 + RATIO_TOLERANCE * f for n, f in ratio_factors(params).items()}
     recomputed_all: dict[str, float] = book.as_dict()
     checks: list[Check] = []
     table: dict[str, Any] = {}
@@ -165,7 +168,7 @@ def _table(face: Face, pairs: int, seed: int, params: PelicanParams) -> SectionR
                 Check.of(
                     f"{name} inequality, book constant: worst LHS/RHS",
                     _measured(worst_book[name]),
-                    1.0 + RATIO_TOLERANCE,
+                    ratio_tol[name],
                     _SECTION,
                     f"{pairs} seeded pairs",
                 )
@@ -175,7 +178,7 @@ def _table(face: Face, pairs: int, seed: int, params: PelicanParams) -> SectionR
             Check.of(
                 f"{name} inequality, tight constant: worst LHS/RHS",
                 tight_worst,
-                1.0 + RATIO_TOLERANCE,
+                ratio_tol[name],
                 _SECTION,
                 f"{pairs} seeded pairs; tight value {t:.6g}",
             )
@@ -229,7 +232,7 @@ def verify_section(
         "analytic": as_face(p),
         "pinocchio": as_face("pinocchio", params=pin_params, model=model),
     }
-    skew = _skew(faces, q, dq)
+    skew = _skew(faces, q, dq, p)
     exercise = _exercise(faces, q, dq, p)
     table = _table(faces["analytic"], pairs, seed, p)
     return SectionResult(

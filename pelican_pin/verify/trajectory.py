@@ -18,6 +18,7 @@ from ..face import as_face
 from ..params import JointLimits, PelicanParams
 from ..report import Check
 from ..trajectory import AMPLITUDE, OFFSET, OMEGA, peak_demands, reference
+from .tolerances import arm_factors
 
 if TYPE_CHECKING:
     import pinocchio as pin
@@ -76,8 +77,15 @@ def verify_section(
             sec,
             f"{samples} times, step {h:g} s",
         ),
-        # Torques are ~10 N m; both evaluations round at ~1e-15 relative: 1e-9 N m is generous.
-        Check.of("τ along (5.7): analytic vs rnea", err_rnea, 1e-9, sec, f"{samples} times"),
+        # Torques are ~10 N m; both evaluations round at ~1e-15 relative: 1e-9 N m is generous
+        # (grown for another arm's magnitudes, :mod:`pelican_pin.verify.tolerances`).
+        Check.of(
+            "τ along (5.7): analytic vs rnea",
+            err_rnea,
+            1e-9 * arm_factors(face.params)["dynamics"],
+            sec,
+            f"{samples} times",
+        ),
     ]
     for j, joint in enumerate(_JOINTS):
         checks.append(

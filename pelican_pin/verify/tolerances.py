@@ -1,0 +1,98 @@
+"""How ``verify``'s tolerances, set for Table 5.1's arm, grow for another arm.
+
+The registry's tolerances (:data:`pelican_pin.quantities.FACE_QUANTITIES`) and those of the
+properties and trajectory sections are about 100 times the float64 rounding of the book's arm.
+On another arm the rounding grows with the magnitudes that enter each quantity, so a tolerance
+is the book's times :func:`arm_factors`\\ ``(params)[kind]``, ``kind`` being the quantity's
+``rounding``. Each factor is a ratio of this arm's magnitude to the book's, never below 1: a
+tolerance is never tighter than the book's. With the ratios ``r_L`` (reach ``l1 + l2``),
+``r_I`` (``λMax{M}``), ``r_C`` (``b = m2 l1 lc2``), ``r_G`` (``kg``), ``r_D = max(r_I, r_C,
+r_G)``, ``r_inv`` (``1 / λMin{M}``), ``r_κ`` (``λMax / λMin``):
+
+* ``length``: ``r_L``; ``area``: ``r_L²`` (``det J`` from products of Jacobian entries);
+* ``angle``: ``(l1/l2 + l2/l1) / 2`` (IK divides ``r² - l1² - l2²`` by ``2 l1 l2``);
+* ``dynamics``: ``r_D`` (Pinocchio's recursions sum inertial, Coriolis and gravity terms, and
+  ``Ṁ`` subtracts ``∂g/∂q``);
+* ``inverse``: ``r_inv r_κ`` (``M⁻¹`` loses ``κ`` ulps of its own size);
+* ``acceleration``: ``r_inv r_κ max(1, r_D)`` (``q̈ = M⁻¹ (τ - n)``, the torques ``τ`` fixed);
+* ``acceleration_slope``: that times ``max(1, r_inv r_D)`` (``∂q̈`` holds ``M⁻¹`` twice);
+* ``regressor``: the ratio of ``g / l1`` (Pinocchio's column of ``b`` is divided by ``l1``);
+* ``count``: 1.
+
+Measured on 120 random arms, every parameter up to 1,000 times Table 5.1's or a thousandth of
+it, the faces then differ by at most 2 % of these tolerances (``tests/test_verify_arms.py``);
+a 1 % change of any parameter still exceeds them.
+"""
+
+from __future__ import annotations
+
+from typing import get_args
+
+from ..params import PELICAN, PelicanParams
+from ..properties import tight_bounds
+from ..quantities import FACE_QUANTITIES, Rounding
+
+__all__ = ["arm_factors", "ratio_factors", "tolerance"]
+
+
+def _sizes(p: PelicanParams) -> dict[str, float]:
+    t = tight_bounds(params=p)
+    return {
+        "L": p.l1 + p.l2,
+        "I": t.lambda_max,
+        "C": p.m2 * p.l1 * p.lc2,
+        "G": t.kg,
+        "inv": 1.0 / t.lambda_min,
+        "kappa": t.lambda_max / t.lambda_min,
+        "rho": (p.l1 / p.l2 + p.l2 / p.l1) / 2.0,
+        "R": p.g / p.l1,
+    }
+
+
+def _ratios(params: PelicanParams) -> dict[str, float]:
+    arm, book = _sizes(params), _sizes(PELICAN)
+    return {k: arm[k] / book[k] for k in arm}
+
+
+def arm_factors(params: PelicanParams) -> dict[Rounding, float]:
+    """The factor (``>= 1``) of each kind of rounding for the arm ``params`` (all 1: Table 5.1)."""
+    kinds: tuple[Rounding, ...] = get_args(Rounding)
+    if params == PELICAN:
+        return dict.fromkeys(kinds, 1.0)
+    r = _ratios(params)
+    dyn = max(r["I"], r["C"], r["G"])
+    inverse = r["inv"] * r["kappa"]
+    acceleration = inverse * max(1.0, dyn)
+    raw: dict[Rounding, float] = {
+        "length": r["L"],
+        "area": r["L"] ** 2,
+        "angle": r["rho"],
+        "count": 1.0,
+        "dynamics": dyn,
+        "inverse": inverse,
+        "acceleration": acceleration,
+        "acceleration_slope": acceleration * max(1.0, r["inv"] * dyn),
+        "regressor": r["R"],
+    }
+    return {k: max(1.0, raw[k]) for k in kinds}
+
+
+def ratio_factors(params: PelicanParams) -> dict[str, float]:
+    """The factor (``>= 1``) on :data:`~pelican_pin.properties.RATIO_TOLERANCE` per inequality.
+
+    The ratios round like their left sides: ``λMin ‖z‖² / zᵀMz`` loses ``κ`` ulps (``r_κ``);
+    ``‖M(x)z - M(y)z‖`` is a difference of terms the size of ``M``, against ``kM ∝ b``
+    (``r_I / r_C``); the others are differences of terms the size of their own bound (1).
+    """
+    names = ("lambda_max", "lambda_min", "kM", "kC1", "kC2", "kg")
+    if params == PELICAN:
+        return dict.fromkeys(names, 1.0)
+    r = _ratios(params)
+    raw = {"lambda_min": r["kappa"], "kM": r["I"] / r["C"]}
+    return {n: max(1.0, raw.get(n, 1.0)) for n in names}
+
+
+def tolerance(name: str, params: PelicanParams) -> float:
+    """The registry's tolerance of the quantity ``name`` for the arm ``params``."""
+    q = FACE_QUANTITIES[name]
+    return q.tol * arm_factors(params)[q.rounding]
