@@ -2,7 +2,12 @@
 
 from __future__ import annotations
 
+import logging
 import os
+import sys
+import tempfile
+from collections.abc import Iterator
+from contextlib import contextmanager
 from functools import lru_cache
 from pathlib import Path
 from typing import TYPE_CHECKING
@@ -18,6 +23,8 @@ if TYPE_CHECKING:  # pinocchio is imported lazily: `import pelican_pin` stays li
     import pinocchio as pin
 
 __all__ = ["FRAMES", "JOINTS", "default_model", "load", "load_model"]
+
+_LOG = logging.getLogger(__name__)
 
 #: Joint names, in ``q`` order.
 JOINTS = ("shoulder", "elbow")
@@ -72,10 +79,16 @@ def _check_xml(text: str, where: str) -> None:
     """
     parser = expat.ParserCreate()
     roots: list[tuple[str, dict[str, str]]] = []
+    mimics: list[str] = []
+    joint = [""]
 
     def start(tag: str, attributes: dict[str, str]) -> None:
         if not roots:
             roots.append((tag, attributes))
+        if tag == "joint":
+            joint[0] = attributes.get("name", "")
+        elif tag == "mimic":
+            mimics.append(joint[0])
 
     parser.StartElementHandler = start
     try:
@@ -89,6 +102,37 @@ def _check_xml(text: str, where: str) -> None:
     if tag != "robot" or not attributes.get("name"):
         found = f"<{tag}>" if tag != "robot" else "<robot> without a name"
         raise PelicanError(f"malformed URDF ({where}): the root element is {found}; {_URDF_IS}")
+    if mimics:  # Pinocchio would load the joint as an independent one
+        raise PelicanError(
+            f"{where} is not a Pelican arm: joint '{mimics[0]}' mimics another; the book's two "
+            "joints move independently"
+        )
+
+
+@contextmanager
+def _parser_output() -> Iterator[list[str]]:
+    """Collects what the C++ URDF parser writes on the process's stderr (file descriptor 2)
+    while the block runs, instead of letting it reach the terminal; empty where fd 2 cannot
+    be redirected."""
+    out: list[str] = []
+    try:
+        sys.stderr.flush()
+        saved = os.dup(2)
+    except (OSError, ValueError):
+        yield out
+        return
+    with tempfile.TemporaryFile() as tmp:
+        os.dup2(tmp.fileno(), 2)
+        try:
+            yield out
+        finally:
+            os.dup2(saved, 2)
+            os.close(saved)
+            tmp.seek(0)
+            for line in tmp.read().decode(errors="replace").splitlines():
+                line = line.strip()
+                if line and not line.startswith("at line "):  # the parser's own source file
+                    out.append(line)
 
 
 _URDF_IS = "a URDF file is an XML document <robot name=...>...</robot>"
@@ -98,12 +142,21 @@ def _build(text: str, where: str, geometry: bool):
     import pinocchio as pin
 
     _check_xml(text, where)
-    try:
-        model = pin.buildModelFromXML(text)
-    except Exception as exc:  # Pinocchio raises ValueError/RuntimeError with parser text
-        raise PelicanError(
-            f"malformed URDF ({where}): {str(exc).strip() or type(exc).__name__}"
-        ) from exc
+    failure = None
+    with _parser_output() as said:
+        try:
+            model = pin.buildModelFromXML(text)
+        except Exception as exc:  # Pinocchio raises ValueError/RuntimeError with parser text
+            failure = exc
+    errors = [line.split(":", 1)[1].strip() for line in said if line.lower().startswith("error:")]
+    if failure is not None or errors:
+        why = str(failure).strip() if failure is not None else ""
+        detail = "; ".join(errors) or why or type(failure).__name__
+        if why and errors:
+            detail = f"{why} ({'; '.join(errors)})"
+        raise PelicanError(f"malformed URDF ({where}): {detail}") from failure
+    for line in said:  # warnings of the parser
+        _LOG.warning("%s: %s", where, line)
     _check_structure(model, where)
     if not geometry:
         return model, None, None

@@ -351,15 +351,13 @@ def test_params_given_with_a_model_must_be_the_model_s(rng):
     np.testing.assert_array_equal(P.gravity(q, model=variant, params=VARIANT), face.gravity(q))
 
 
-def test_a_model_not_of_the_book_s_form_has_a_face_but_no_params():
-    # Gravity along +y of the book frame: kinematics work, the book's parameters do not exist.
+def test_a_model_with_gravity_up_its_plane_is_refused():
+    # Gravity along +y of the book frame: no g >= 0 of the book describes it, so no face.
     text = pelican_pin.urdf_string().replace(
         'rpy="1.5707963267948966 0 0"', 'rpy="-1.5707963267948966 0 0"', 1
     )
-    face = pin_face.PinocchioFace(pin.buildModelFromXML(text))
-    np.testing.assert_allclose(face.fk([0.0, 0.0]), A.fk([0.0, 0.0]), atol=1e-15)
-    with pytest.raises(PelicanError, match=r"not a Pelican arm of the book's form: .*g must be"):
-        face.params
+    with pytest.raises(PelicanError, match=r"book's form: gravity is \[0.0, 9.81, -?0.0\]"):
+        pin_face.PinocchioFace(pin.buildModelFromXML(text))
 
 
 def test_parameters_given_for_the_model_are_pointed_to_params():

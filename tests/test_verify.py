@@ -167,7 +167,11 @@ def test_a_urdf_with_a_reversed_joint_axis_fails(tmp_path, capsys, joint):
     code, _, bad = verify_file(path, tmp_path)
     assert code == 1
     assert "FAIL book: joint axes = +z" in capsys.readouterr().out
-    assert {("faces", "fk"), ("faces", "torque"), ("book", "joint axes = +z")} <= bad
+    # the Pinocchio face refuses the model (q would turn the other way): one failing check
+    # per section that compares with it, saying why; the book section still checks the file
+    face = "Pinocchio face of the URDF"
+    assert {(s, face) for s in ("faces", "derivatives", "properties", "trajectory")} <= bad
+    assert ("book", "joint axes = +z") in bad
 
 
 def test_a_much_shorter_arm_fails_rather_than_erroring(tmp_path, capsys):
@@ -180,12 +184,13 @@ def test_a_much_shorter_arm_fails_rather_than_erroring(tmp_path, capsys):
 
 
 def test_a_urdf_rotated_the_wrong_way_fails(tmp_path):
-    # Gravity along +y of the book frame: everything kinematic agrees, the dynamics do not.
+    # Gravity along +y of the book frame: the face refuses it, saying so; the book's check too.
     text = urdf_string().replace('rpy="1.5707963267948966 0 0"', 'rpy="-1.5707963267948966 0 0"', 1)
-    code, _, bad = verify_file(write(tmp_path, "flipped.urdf", text), tmp_path)
+    code, data, bad = verify_file(write(tmp_path, "flipped.urdf", text), tmp_path)
     assert code == 1
-    assert {("faces", "gravity"), ("faces", "potential_energy"), ("book", "gravity = -g y")} <= bad
-    assert ("faces", "fk") not in bad
+    assert {("faces", "Pinocchio face of the URDF"), ("book", "gravity = -g y")} <= bad
+    (face,) = [c for c in data["checks"] if c["section"] == "faces"]
+    assert "gravity is [0.0, 9.81" in face["detail"] and "along -y" in face["detail"]
 
 
 def test_inertias_outside_the_planar_dynamics_are_not_checked(tmp_path):

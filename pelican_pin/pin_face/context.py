@@ -1,8 +1,13 @@
-"""One Pinocchio model with its ``Data``, cached, and the per-state loop of the Pinocchio face."""
+"""One Pinocchio model with its ``Data``, cached, and the per-state loop of the Pinocchio face.
+
+A context is made once per model (and again if the model is changed in place); it checks the
+model is of the book's form (:mod:`.form`) and gives each thread its own ``Data``.
+"""
 
 from __future__ import annotations
 
 import math
+import threading
 from collections import OrderedDict
 from collections.abc import Callable
 from typing import TYPE_CHECKING, Any
@@ -14,6 +19,7 @@ from ..errors import PelicanError
 from ..face import differences, same_arm
 from ..model import _check_structure, default_model
 from ..params import PELICAN, PelicanParams
+from .form import book_form
 
 if TYPE_CHECKING:  # pinocchio is imported when a model is first used
     import pinocchio as pin
@@ -29,7 +35,8 @@ class Context:
 
         self.pin = pin
         self.model = model
-        self.data = model.createData()
+        self._snapshot = pin.Model(model)  # to see a model changed in place (inertias, ...)
+        self._local = threading.local()
         self.base = model.getFrameId("base_link")
         self.tip = model.getFrameId("tip")
         if model.frames[self.base].parentJoint != 0:
@@ -45,41 +52,34 @@ class Context:
         # shoulder's height: U_book = U_pin + (m1 + m2) gᵀ p_base (zero for the shipped file).
         mass = sum(float(model.inertias[j].mass) for j in range(1, model.njoints))
         self.u_base = mass * float(np.dot(model.gravity.linear, self.world_base.translation))
-        tip_frame = model.frames[self.tip]
-        if model.parents[2] != 1 or tip_frame.parentJoint != 2:
+        if model.parents[2] != 1:
             raise PelicanError(
-                "model is not a Pelican arm: its frame 'tip' is on joint "
-                f"'{model.names[tip_frame.parentJoint]}' and joint 'elbow' hangs from "
-                f"'{model.names[model.parents[2]]}'; the elbow must hang from the shoulder and "
-                "the tip from the elbow"
+                "model is not a Pelican arm: joint 'elbow' hangs from "
+                f"'{model.names[model.parents[2]]}'; it must hang from the shoulder"
             )
-        # Link lengths, from the placements themselves (exact: no rotation rounding enters,
-        # which matters for IK targets on the workspace boundary).
-        self.l1 = float(np.linalg.norm(model.jointPlacements[2].translation))
-        self.l2 = float(np.linalg.norm(tip_frame.placement.translation))
+        tip_joint = model.frames[self.tip].parentJoint
+        if tip_joint != 2:
+            raise PelicanError(
+                f"model is not a Pelican arm: its frame 'tip' is on joint "
+                f"'{model.names[tip_joint]}'; it must be on the elbow's link (joint 'elbow')"
+            )
+        self.geometry = book_form(model, self.data, self.base, self.tip)
+        self.l1, self.l2 = self.geometry.l1, self.geometry.l2
         self._kin_params: PelicanParams | None = None
         self._directions: tuple[np.ndarray, np.ndarray] | None = None
-        self._link_axes: tuple[list[np.ndarray], list[np.ndarray]] | None = None
         self._params: PelicanParams | None = None
 
-    def _axes(self) -> tuple[list[np.ndarray], list[np.ndarray]]:
-        """Per body, in its joint's frame: the unit vector ``u`` along the link (to the next
-        joint, to ``tip`` for link 2) and the unit joint axis ``z``."""
-        if self._link_axes is None:
-            pin, model = self.pin, self.model
-            q0 = np.zeros(model.nq)
-            pin.framesForwardKinematics(model, self.data, q0)
-            ends = [self.data.oMi[2].translation, self.data.oMf[self.tip].translation]
-            us, zs = [], []
-            for i, joint in enumerate((1, 2)):
-                placement = self.data.oMi[joint]
-                u = placement.rotation.T @ (ends[i] - placement.translation)
-                column = model.joints[joint].idx_v
-                z = pin.computeJointJacobian(model, self.data, q0, joint)[3:, column]
-                us.append(u / np.linalg.norm(u))
-                zs.append(z)  # a revolute joint's column of the Jacobian: its unit axis
-            self._link_axes = (us, zs)
-        return self._link_axes
+    @property
+    def data(self) -> pin.Data:
+        """This thread's ``Data`` of the model (Pinocchio's algorithms write into it)."""
+        data = getattr(self._local, "data", None)
+        if data is None:
+            data = self._local.data = self.model.createData()
+        return data
+
+    def current(self, model: pin.Model) -> bool:
+        """Whether this context is ``model``'s as it is now (not changed since it was made)."""
+        return self.model is model and model == self._snapshot
 
     def directions(self) -> tuple[np.ndarray, np.ndarray]:
         """Per body (rows), the directions ``e = ∂π/∂p`` in the ten dynamic parameters ``π``
@@ -87,7 +87,7 @@ class Context:
         ``p = zᵀ I z`` (``z`` the joint axis): ``Y_pin[:, body] @ e`` is ``p``'s column."""
         if self._directions is None:
             first, axial = np.zeros((2, 10)), np.zeros((2, 10))
-            for i, (u, z) in enumerate(zip(*self._axes())):
+            for i, (u, z) in enumerate(zip(self.geometry.along, self.geometry.axis)):
                 first[i, 1:4] = u
                 # [Ixx, Ixy, Iyy, Ixz, Iyz, Izz]: the entries of z zᵀ, so that π · e = zᵀ I z.
                 axial[i, 4:] = [
@@ -106,13 +106,12 @@ class Context:
 
         Per body: the mass, ``lc`` the centre of mass's distance along the link, ``I`` the
         moment about the joint axis through the centre of mass; ``l1``, ``l2`` the joint
-        distances; ``g`` the gravity against the book frame's ``y``. Exact for an arm of the
-        book's form (the URDF's numbers come back as written); a centre of mass off its link
-        line is not represented, as in the book's model.
+        distances in the plane (:mod:`.form`); ``g`` the gravity against the book frame's
+        ``y``. Exact for the book's form (the URDF's numbers come back as written).
         """
         if self._params is None:
             values: dict[str, float] = {"l1": self.l1, "l2": self.l2}
-            for i, (u, z) in enumerate(zip(*self._axes()), start=1):
+            for i, (u, z) in enumerate(zip(self.geometry.along, self.geometry.axis), start=1):
                 body = self.model.inertias[i]
                 values[f"m{i}"] = float(body.mass)
                 values[f"lc{i}"] = float(np.dot(body.lever, u))
@@ -163,7 +162,7 @@ def context(params: Any, model: Any) -> Context:
                 f"got {type(model).__name__}{hint}"
             )
     ctx = _CACHE.get(id(model))
-    if ctx is not None and ctx.model is model:
+    if ctx is not None and ctx.current(model):
         _CACHE.move_to_end(id(model))
     else:
         _check_structure(model, "model")

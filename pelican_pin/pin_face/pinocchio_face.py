@@ -8,6 +8,7 @@ import numpy as np
 from numpy.typing import ArrayLike
 
 from .._validate import params_or_book
+from ..errors import PelicanError
 from ..face import Array, IKSolutions, document_methods
 from ..params import PelicanParams
 from . import derivatives, dynamics, kinematics
@@ -49,7 +50,11 @@ class PinocchioFace:
         return self._params
 
     def __repr__(self) -> str:
-        return f"PinocchioFace(model with nq={self.model.nq}, params={self.params!r})"
+        try:
+            params = repr(self.params)
+        except PelicanError as exc:  # a repr never raises: say why there are no parameters
+            params = f"<not measurable: {exc}>"
+        return f"PinocchioFace(model with nq={self.model.nq}, params={params})"
 
     def fk(self, q: ArrayLike) -> Array:
         return kinematics.fk(q, model=self.model)

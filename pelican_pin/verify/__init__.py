@@ -34,6 +34,7 @@ The tolerances of the faces and derivatives sections, with their reasons, are th
 from __future__ import annotations
 
 import dataclasses
+import math
 import time
 from collections.abc import Callable
 from pathlib import Path
@@ -145,6 +146,26 @@ SECTIONS: list[Section] = [
 ]
 
 
+#: The sections that compare with the Pinocchio face, by the name of their checks' section.
+_NEED_THE_FACE: dict[Section, str] = {
+    faces_section: "faces",
+    _derivatives_section: "derivatives",
+    _properties_section: "properties",
+    _trajectory_section: "trajectory",
+}
+
+
+def _form_problem(model: pin.Model) -> str:
+    """Why the Pinocchio face refuses ``model`` (not of the book's form), or ``""``."""
+    from ..pin_face.context import context
+
+    try:
+        context(None, model)
+    except PelicanError as exc:
+        return str(exc)
+    return ""
+
+
 def _derived_in_parallel(slow: bool) -> Any:
     """The derived section computed in a second process (sympy is pure Python: a thread would
     not run beside the numeric sections), or None where processes cannot be forked."""
@@ -219,9 +240,15 @@ def run(
         }
     )
     skipped: dict[str, str] = {}
+    not_of_form = _form_problem(model)
     derived = _derived_in_parallel(all_proofs) if _derived_section in SECTIONS else None
     try:
         for section in SECTIONS:
+            if not_of_form and section in _NEED_THE_FACE:
+                # the Pinocchio face refuses such a model: one failing check says why
+                name = _NEED_THE_FACE[section]
+                report.add(Check.of("Pinocchio face of the URDF", math.inf, 0.0, name, not_of_form))
+                continue
             # every section takes params= (Table 5.1 by default); the book's run needs none
             extra_args: dict[str, Any] = {} if is_book else {"params": params}
             if section is _derived_section:
