@@ -122,12 +122,15 @@ def required_torque(
 
 
 def time_grid(*, t_final: float = 10.0, dt: float = 1e-3) -> np.ndarray:
-    """The sample times ``0, dt, 2 dt, ..., t_final`` (s); ``t_final`` is always the last one."""
+    """The sample times ``0, dt, 2 dt, ..., t_final`` (s): always from 0 to ``t_final`` (the
+    last step may be shorter; a ``t_final`` shorter than ``dt`` gives ``[0, t_final]``)."""
     t_final, dt = positive_time("t_final", t_final), positive_time("dt", dt)
     if t_final / dt > 1e8:
         raise PelicanError(f"t_final / dt = {t_final / dt:.3g} time steps is too many (max 1e8)")
     t = np.arange(math.floor(t_final / dt) + 1) * dt
-    if t_final - t[-1] <= 1e-9 * dt:  # the last step lands on t_final, up to rounding
+    # the last step lands on t_final, up to rounding; a t_final shorter than dt (even within
+    # rounding of 0) is one short step: t = 0 is never overwritten
+    if len(t) > 1 and t_final - t[-1] <= 1e-9 * dt:
         t[-1] = t_final
         return t
     return np.append(t, t_final)  # a shorter last step

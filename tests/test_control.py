@@ -313,3 +313,141 @@ def test_batches_that_do_not_broadcast_are_named():
 
     with pytest.raises(PelicanError, match=r"the desired motion qd has batch \(3,\)"):
         PD(30.0, 7.0, batched)(0.0, np.zeros((4, 2)), [0.0, 0.0])
+
+
+# --- the torques a direct call returns, and a desired motion checked at every call -------------
+
+FN = controllers.FunctionController
+
+
+@pytest.mark.parametrize(
+    ("fn", "batch", "match"),
+    [
+        (lambda t, q, dq: None, (), r"FunctionController '<lambda>' returned None at t = 0\.5 s"),
+        (lambda t, q, dq: "abc", (), r"returned 'abc' at t = 0\.5 s; it must return real torques"),
+        (lambda t, q, dq: [1.0, "a"], (), r"returned \[1\.0, 'a'\] at t = 0\.5 s"),
+        (lambda t, q, dq: [[1.0, 2.0], [3.0]], (), r"returned \[\[1\.0, 2\.0\], \[3\.0\]\]"),
+        (lambda t, q, dq: np.ones(2, bool), (), r"returned array\(\[ True,  True\]\)"),
+        (lambda t, q, dq: 1.0, (2, 3), r"returned torques of shape \(\) .* shape \(2, 3, 2\)"),
+        (
+            lambda t, q, dq: np.zeros(3),
+            (),
+            r"shape \(3,\) at t = 0\.5 s; it must return shape \(2,",
+        ),
+        (lambda t, q, dq: np.zeros((4, 2)), (3,), r"shape \(4, 2\) .* must return shape \(3, 2\)"),
+        (lambda t, q, dq: np.zeros((3, 2)), (), r"shape \(3, 2\) .* must return shape \(2,\)"),
+        (lambda t, q, dq: q * np.nan, (3,), r"'<lambda>' returned NaN or inf torques at t = 0\.5"),
+        (lambda t, q, dq: np.array([np.inf, 0.0]), (), r"returned NaN or inf torques"),
+    ],
+)
+def test_a_direct_call_checks_the_torques(fn, batch, match):
+    """A function returning None gave a 0-d NaN, a scalar a 0-d array, (3,) passed through and
+    a string raised numpy's ValueError: now a PelicanError naming the controller."""
+    q = np.zeros((*batch, 2))
+    with pytest.raises(PelicanError, match=match):
+        FN(fn)(0.5, q, q)
+    if isinstance(fn(0.5, q, q), float):
+        return  # a number added to right-shaped torques makes right-shaped torques: no error
+    with pytest.raises(PelicanError, match=r"the controller (FunctionController|Sum) '"):
+        (fn + FN(lambda t, q, dq: np.zeros_like(q)))(0.5, q, q)  # a Sum names the bad part
+
+
+def test_a_sum_s_torques_are_checked():
+    q = np.zeros((2, 3, 2))
+    scalar = FN(lambda t, q, dq: 1.0) + (lambda t, q, dq: 2.0)  # 0-d + 0-d: one number
+    with pytest.raises(PelicanError, match=r"Sum '<lambda>\+<lambda>' returned torques of shape"):
+        scalar(0.0, q, q)
+    three = PD(KP, KV, QD) + (lambda t, q, dq: np.zeros(3))  # numpy's broadcast error before
+    with pytest.raises(
+        PelicanError, match=r"FunctionController '<lambda>' returned torques of shape \(3,\)"
+    ):
+        three(0.0, QD, QD)
+    nan = PD(KP, KV, QD) + (lambda t, q, dq: np.full(2, np.nan))
+    with pytest.raises(PelicanError, match=r"Sum 'pd\+<lambda>' returned NaN or inf torques"):
+        nan(0.0, QD, QD)
+
+
+def test_valid_torques_come_back_unchanged(rng):
+    q, dq = states(rng, 6)
+    out = np.ones((6, 2))
+    assert FN(lambda t, q, dq: out)(0.0, q, dq) is out  # the same array: no copy, no cost
+    ints = FN(lambda t, q, dq: np.ones(q.shape, int))(0.0, q, dq)
+    assert ints.dtype == np.float64 and ints.tolist() == [[1.0, 1.0]] * 6
+    # one pair for the whole batch (as simulate takes) is broadcast to the batch
+    pair = FN(lambda t, q, dq: [0.5, -0.2])(0.0, q, dq)
+    assert pair.shape == (6, 2) and pair.flags.writeable and (pair == [0.5, -0.2]).all()
+    pd = PD(KP, KV, QD)
+    np.testing.assert_array_equal(pd(0.3, q, dq), pd.evaluate(0.3, q, dq))
+    # a desired motion batched beyond q extends the batch: no error
+    assert PD(KP, KV, np.zeros((3, 2)))(0.0, QD, QD).shape == (3, 2)
+    pid = PID(KP, KV, KI, QD)
+    assert pid(0.0, QD, QD, np.zeros((4, 2))).shape == (4, 2)  # z's batch too
+
+
+def _late(bad):
+    def desired(t):  # fine at t = 0 (checked when the controller is built), bad from t = 1
+        return (QD if t < 1.0 else bad), np.zeros(2), np.zeros(2)
+
+    return desired
+
+
+@pytest.mark.parametrize(
+    ("bad", "match"),
+    [
+        (np.array([np.nan, 0.0]), r"the desired motion qd at t = 1\.5 s: qd contains NaN or inf"),
+        (np.array([np.inf, 0.0]), r"at t = 1\.5 s: qd contains NaN or inf"),
+        (np.zeros(3), r"at t = 1\.5 s: qd must have shape \(\.\.\., 2\) .* got shape \(3,\)"),
+        (np.full((3, 2), 0.1), None),  # fine: a batch of set points
+        ("0.1", r"at t = 1\.5 s: qd must hold real numbers"),
+        (None, r"at t = 1\.5 s: qd must hold real numbers"),
+    ],
+)
+def test_a_desired_motion_is_checked_at_every_call(bad, match):
+    """qd was checked at t = 0 only: NaN later gave NaN torques, a wrong shape numpy's error."""
+    for cls in (PD, PDGravity, PDDesiredGravity, PDPlus, ComputedTorque):
+        ctrl = cls(KP, KV, _late(bad))
+        assert np.isfinite(ctrl(0.5, QD, QD)).all()
+        if match is None:
+            assert ctrl(1.5, QD, QD).shape == (3, 2)
+            continue
+        with pytest.raises(PelicanError, match=match):
+            ctrl(1.5, QD, QD)
+        with pytest.raises(PelicanError, match=match):
+            ctrl.desired(1.5)
+    pid = PID(KP, KV, KI, _late(bad))
+    if match is None:
+        assert pid.state_derivative(1.5, QD, QD, None).shape == (3, 2)
+    else:
+        with pytest.raises(PelicanError, match=match):
+            pid.state_derivative(1.5, QD, QD, None)
+
+
+def test_a_desired_motion_s_tuple_and_batches_are_checked_later_too():
+    def shapes(t):
+        return (QD, np.zeros((3, 2)), np.zeros((4, 2))) if t > 1 else (QD, QD, QD)
+
+    with pytest.raises(PelicanError, match=r"at t = 2 s: batch shapes do not match"):
+        PD(KP, KV, shapes)(2.0, QD, QD)
+
+    def two(t):
+        return (QD, QD) if t > 1 else (QD, QD, QD)
+
+    with pytest.raises(PelicanError, match=r"qd must return a tuple .* got tuple at t = 2 s"):
+        PD(KP, KV, two)(2.0, QD, QD)
+
+
+def test_a_valid_desired_motion_is_returned_as_it_was():
+    from pelican_pin import trajectory
+
+    motion = trajectory.reference(0.7)
+    ctrl = ComputedTorque(KP, KV, lambda t: motion)
+    assert ctrl.desired(0.7) is motion  # (a named tuple of float64 arrays)
+    arrays = (QD, np.zeros(2), np.zeros(2))
+    assert PD(KP, KV, lambda t: arrays).desired(3.0) is arrays
+    as_lists = PD(KP, KV, lambda t: ([0.1, 0.2], [0, 0], [0, 0])).desired(1.0)  # converted
+    assert [a.dtype for a in as_lists] == [np.float64] * 3 and as_lists[0].tolist() == [0.1, 0.2]
+    q, dq = np.array([0.3, -0.1]), np.array([0.2, 0.0])
+    np.testing.assert_array_equal(
+        ComputedTorque(KP, KV, ref_5_7)(0.7, q, dq),
+        ComputedTorque(KP, KV, lambda t: tuple(np.array(a) for a in ref_5_7(t)))(0.7, q, dq),
+    )

@@ -31,3 +31,11 @@ def test_passive_takes_no_gains():
         with pytest.raises(PelicanError, match=f"controller 'passive' takes no {gain} gain"):
             control.make_controller("passive", **{gain: 3.0})
     assert isinstance(control.make_controller("passive", qd=QD), Passive)
+
+
+@pytest.mark.parametrize("bad", [["pd"], {}, ("pd",), 3, None, b"pd"])
+def test_a_name_that_is_not_a_string_is_refused_with_the_names(bad):
+    # a list or a dict used to raise TypeError: unhashable type
+    with pytest.raises(PelicanError, match="the controller name must be a string, got") as err:
+        control.make_controller(bad)
+    assert "known controllers: passive, pd, pd-gravity" in str(err.value)

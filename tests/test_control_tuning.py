@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 
 import book
-from pelican_pin import PELICAN, control
+from pelican_pin import PELICAN, PelicanError, control
 from pelican_pin.control import PDDesiredGravity, tuning
 
 KV = np.array([[7.0, 1.0], [1.0, 3.0]])
@@ -58,3 +58,26 @@ def test_tuning_takes_another_arm_by_keyword():
     assert control.PD(30.0, 7.0, QD).tuning(params=PELICAN) == tuning.pd_tuning(30.0)
     with pytest.raises(TypeError):
         tuning.pd_tuning(30.0, PELICAN)  # params is keyword-only
+
+
+@pytest.mark.parametrize("bad", ["False", "True", 1, 0, None, [True]])
+def test_tight_must_be_a_boolean(bad):
+    """A truthy string used to select the tight constants: "False" gave the tight kg."""
+    calls = [
+        lambda: control.PD(20.0, 7.0, QD).tuning(tight=bad),
+        lambda: PDDesiredGravity(20.0, 7.0, QD).tuning(tight=bad),
+        lambda: control.PID(20.0, 7.0, 1.0, QD).tuning(tight=bad),
+        lambda: tuning.pd_tuning(20.0, tight=bad),
+        lambda: tuning.pd_desired_gravity_tuning(20.0, tight=bad),
+        lambda: tuning.pid_tuning(20.0, 7.0, 1.0, tight=bad),
+    ]
+    for call in calls:
+        with pytest.raises(PelicanError, match=r"tight must be True or False, got "):
+            call()
+
+
+def test_tight_takes_numpy_booleans():
+    assert tuning.pd_tuning(20.0, tight=np.bool_(True)) == tuning.pd_tuning(20.0, tight=True)
+    assert tuning.pd_tuning(20.0, tight=np.bool_(False)) == tuning.pd_tuning(20.0)
+    assert not control.PD(20.0, 7.0, QD).tuning(tight=False).holds  # 20 < kg = 23.94
+    assert control.PD(20.0, 7.0, QD).tuning(tight=True).holds  # 20 > tight kg = 11.99

@@ -287,3 +287,85 @@ def test_error_messages_name_the_argument():
         P.search_bounds(grid=4)
     with pytest.raises(PelicanError, match=r"delta must be a number in \(0, 0.1\]"):
         P.attaining_pairs(delta=1.0)
+
+
+# --- the constants themselves, and the largest counts --------------------------------------------
+
+BOOK_VALUES = dict(lambda_max=0.7193, kM=0.0974, kC1=0.0487, kC2=0.0974, kg=23.94)
+
+
+@pytest.mark.parametrize("field", NAMES)
+@pytest.mark.parametrize(
+    "bad",
+    [
+        math.nan,
+        math.inf,
+        -math.inf,
+        -1e-12,
+        -1,
+        "0.5",
+        None,
+        True,
+        pytest.param(10**400, id="10**400"),
+    ],
+)
+def test_bound_constants_are_finite_numbers_at_least_zero(field, bad):
+    """NaN, negative, string or None constants used to be stored: the ratios then said inf and
+    check_bounds(...).ok False, a verdict on the constants rather than on the arm."""
+    tight = {"lambda_min": 0.0109, **BOOK_VALUES}
+    with pytest.raises(
+        PelicanError,
+        match=rf"TightBounds\.{field} must be a finite real number >= 0.*got {re_escape(bad)}",
+    ):
+        P.TightBounds(**{**tight, field: bad})
+    if field != "lambda_min":
+        with pytest.raises(
+            PelicanError, match=rf"^Bounds\.{field} must be a finite real number >= 0"
+        ):
+            P.Bounds(**{**BOOK_VALUES, field: bad})
+
+
+def re_escape(value):
+    import re
+
+    return re.escape(repr(value))
+
+
+def test_bound_constants_take_zero_ints_and_numpy_scalars():
+    assert P.Bounds(0, 0, 0, 0, 0).as_dict() == dict.fromkeys(BOOK_VALUES, 0)
+    k = P.Bounds(np.float64(0.7), np.int64(1), 0.5, 0.25, np.float32(2.0))
+    assert k.lambda_max == 0.7 and type(k.kM) is np.int64  # stored as given
+    assert P.Bounds(**P.bounds().as_dict()) == P.bounds()
+    assert P.TightBounds(**P.tight_bounds().as_dict()) == P.tight_bounds()
+    # the package's own constructions: no gravity gives kg = 0, which is valid
+    flat = PELICAN.replace(g=0.0)
+    assert P.bounds(params=flat).kg == 0.0 and P.tight_bounds(params=flat).kg == 0.0
+    assert P.bounds(n=PC.MAX_JOINTS).kC2 == pytest.approx(PC.MAX_JOINTS**3 * B, rel=1e-3)
+
+
+@pytest.mark.filterwarnings("ignore:overflow:RuntimeWarning", "ignore:invalid:RuntimeWarning")
+def test_constants_that_overflow_are_refused_with_their_origin():
+    huge = PELICAN.replace(m1=1e300, I1=1e308, I2=1e308)  # valid parameters, M overflows
+    with pytest.raises(
+        PelicanError,
+        match=r"Bounds\.lambda_max .* got inf: the constant of the Table 4\.1 formulas is not a valid bound",
+    ):
+        P.bounds(params=huge)
+    with pytest.raises(
+        PelicanError, match=r"TightBounds\.lambda_max .* got inf: the closed-form tight"
+    ):
+        P.tight_bounds(params=huge)
+
+
+def test_counts_have_a_maximum():
+    # n = 10**200 used to raise OverflowError, grid = 10**7 MemoryError (728 TiB)
+    for n in (PC.MAX_JOINTS + 1, 10**200):
+        with pytest.raises(
+            PelicanError, match=r"must be an integer <= 1,000, got .*up to n = 1000"
+        ):
+            P.bounds(n=n)
+    for grid in (PC.MAX_GRID + 1, 10**7):
+        with pytest.raises(
+            PelicanError, match=r"grid \(points per searched axis\) must be an integer <= 4,096"
+        ):
+            P.search_bounds(grid=grid)

@@ -166,3 +166,25 @@ def test_options_are_keyword_only():
         P.check_bounds(1000)
     with pytest.raises(TypeError):
         P.inequality_ratios(P.bounds(), *([np.zeros(2)] * 5), PELICAN)
+
+
+def test_samples_have_a_maximum():
+    from pelican_pin.properties import sampling
+
+    assert sampling.MAX_SAMPLES == 10_000_000
+    for many in (sampling.MAX_SAMPLES + 1, 10**13):  # 10**13 used to raise MemoryError
+        with pytest.raises(PelicanError, match=r"samples must be an integer <= 10,000,000, got"):
+            P.check_bounds(samples=many)
+        with pytest.raises(PelicanError, match=r"samples must be an integer <= 10,000,000"):
+            P.check_bounds_many(["book"], samples=many)
+
+
+@pytest.mark.parametrize("bad", [5, 2.5, P.bounds, object()])
+def test_check_bounds_many_wants_a_sequence(bad):
+    # 5 used to raise TypeError: 'int' object is not iterable
+    with pytest.raises(PelicanError, match=r"constants must be a sequence of constant sets"):
+        P.check_bounds_many(bad, samples=10)
+    with pytest.raises(PelicanError, match=r"constants must be a sequence of constant sets"):
+        P.check_bounds_many(P.bounds(), samples=10)
+    assert [r.ok for r in P.check_bounds_many(("book", "tight"), samples=100)] == [True, True]
+    assert [r.ok for r in P.check_bounds_many(iter(["book"]), samples=100)] == [True]

@@ -370,3 +370,26 @@ def test_time_grid_keeps_a_last_step_longer_than_rounding():
     assert grid.tolist() == [0.0, 1.0, 2.0, 3.0, 3.0 + 1.5e-9]
     grid = T.time_grid(t_final=1.0 + 5e-10, dt=1e-3)  # 5e-7 dt
     assert grid.size == 1002 and grid[-1] == 1.0 + 5e-10 and grid[-2] == 1.0
+
+
+def test_time_grid_shorter_than_one_step_starts_at_0():
+    # t_final within rounding of t = 0 (1e-12 <= 1e-9 dt) used to overwrite the only sample
+    assert T.time_grid(t_final=1e-12, dt=1e-3).tolist() == [0.0, 1e-12]
+    assert T.time_grid(t_final=0.5, dt=1.0).tolist() == [0.0, 0.5]
+    assert T.time_grid(t_final=1e-300, dt=1.0).tolist() == [0.0, 1e-300]
+    from pelican_pin import sim
+    from pelican_pin.control import Passive
+
+    run = sim.simulate(Passive(), [0.3, 0.0], [0.0, 0.0], 1e-9, dt=1.0)
+    assert run.t.tolist() == [0.0, 1e-9] and run.steps == 1
+    assert run.q[0].tolist() == [0.3, 0.0]
+
+
+@settings(max_examples=200, deadline=None)
+@given(st.floats(1e-12, 1e3), st.floats(1e-6, 1.0))
+def test_time_grid_always_runs_from_0_to_t_final(t_final, dt):
+    if t_final / dt > 1e6:
+        return
+    grid = T.time_grid(t_final=t_final, dt=dt)
+    assert grid[0] == 0.0 and grid[-1] == t_final and grid.size >= 2
+    assert np.all(np.diff(grid) > 0)

@@ -20,6 +20,7 @@ from .._validate import as_vectors, broadcast_vectors
 from ..errors import PelicanError
 from ..face import FaceLike, as_face
 from ..params import PelicanParams
+from . import gains as checks
 from .gains import Desired, bmv, check_time, desired_motion, full, gain_matrix
 from .tuning import PIDTuning, TuningCheck, pd_desired_gravity_tuning, pd_tuning, pid_tuning
 
@@ -98,7 +99,9 @@ class Controller:
 
     Subclasses implement :meth:`evaluate` (no input checks; ``simulate`` calls it in its loop)
     and, when ``state_dim > 0``, :meth:`state_derivative`. Calling the controller checks the
-    inputs first. ``a + b`` adds the torques of two controllers (their states concatenated).
+    inputs, then the torques: finite, of shape ``batch + (2,)`` (``q``, ``dq``, ``z`` and ``qd``
+    broadcast; one pair is broadcast to the batch), else a :class:`PelicanError` naming the
+    controller. ``a + b`` adds two controllers' torques (their states concatenated).
     """
 
     state_dim: int = 0
@@ -110,13 +113,36 @@ class Controller:
         time = check_time(t)
         qa, dqa = broadcast_vectors({"q": q, "dq": dq})
         zs = self._check_state(z, qa.shape[:-1])
+        return self._checked(time, qa, dqa, zs)
+
+    def _checked(self, t: float, q: np.ndarray, dq: np.ndarray, z: np.ndarray | None) -> np.ndarray:
+        """:meth:`evaluate` on checked inputs, its torques checked: when all is well one shape
+        comparison and one finiteness check."""
         try:
-            return self.evaluate(time, qa, dqa, zs)
-        except ValueError:  # numpy's: say which batches do not broadcast (no cost otherwise)
-            goal = self.desired(time)
-            if goal is not None:
-                _broadcast("the desired motion qd", goal[0].shape[:-1], qa.shape[:-1])
+            u = self.evaluate(t, q, dq, z)
+        except PelicanError:
             raise
+        except ValueError as exc:  # numpy's: say which batches do not broadcast (no cost else)
+            goal = self.desired(t)
+            if goal is not None:
+                _broadcast("the desired motion qd", goal[0].shape[:-1], q.shape[:-1])
+            self._blame(t, q, dq, z)
+            raise PelicanError(
+                f"the controller {self._who} failed at t = {t:.6g} s: {exc}"
+            ) from exc
+        want = (*(q if z is None else z).shape[:-1], 2)
+        fast = type(u) is np.ndarray and u.shape == want and u.dtype.kind == "f"
+        if fast and np.isfinite(u).all():
+            return u
+        return checks.torques(self._who, t, u, want, self.desired(t))  # the slow path, or the error
+
+    @property
+    def _who(self) -> str:
+        return f"{type(self).__name__} {self.name!r}"
+
+    def _blame(self, t: float, q: np.ndarray, dq: np.ndarray, z: np.ndarray | None) -> None:
+        """After :meth:`evaluate` raised numpy's ValueError: raise the :class:`PelicanError`
+        of a part that returned bad torques, if any (a :class:`Sum`'s parts; none here)."""
 
     def evaluate(
         self, t: float, q: np.ndarray, dq: np.ndarray, z: np.ndarray | None = None
@@ -166,7 +192,7 @@ class FunctionController(Controller):
     def evaluate(
         self, t: float, q: np.ndarray, dq: np.ndarray, z: np.ndarray | None = None
     ) -> np.ndarray:
-        return np.asarray(self.fn(t, q, dq), dtype=float)
+        return checks.real_torques(self.name, t, self.fn(t, q, dq))
 
     def __repr__(self) -> str:
         return f"FunctionController({self.name})"
@@ -193,6 +219,11 @@ class Sum(Controller):
         self.a, self.b = a, b
         self.state_dim = a.state_dim + b.state_dim
         self.name = f"{a.name}+{b.name}"
+
+    def _blame(self, t: float, q: np.ndarray, dq: np.ndarray, z: np.ndarray | None) -> None:
+        za, zb = self._split(z)
+        self.a._checked(t, q, dq, za)  # each part's torques checked: the bad one is named
+        self.b._checked(t, q, dq, zb)
 
     def _split(self, z: np.ndarray | None) -> tuple[np.ndarray | None, np.ndarray | None]:
         if z is None:

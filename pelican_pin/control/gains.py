@@ -1,7 +1,9 @@
-"""Gains and desired motions of the controllers, and the batched products their laws use."""
+"""Gains and desired motions of the controllers, the batched products their laws use, and the
+checks of what a controller's callables return (desired motions, torques)."""
 
 from __future__ import annotations
 
+import contextlib
 from collections.abc import Callable
 from typing import Any
 
@@ -64,7 +66,9 @@ def desired_motion(qd: ArrayLike | Desired | None = None) -> tuple[Desired, bool
 
     ``qd`` may be None (the reference trajectory (5.7) from :mod:`pelican_pin.trajectory`),
     a constant ``(..., 2)`` array (zero derivatives), or a callable ``t -> (qd, q̇d, q̈d)``
-    returning three ``(..., 2)`` arrays for a scalar ``t`` (checked once at ``t = 0``).
+    returning three ``(..., 2)`` arrays for a scalar ``t``: called once at ``t = 0`` here, and
+    its output checked at every call after (real, finite, batches that broadcast; else a
+    :class:`PelicanError` naming the time).
     """
     if qd is None:
         from ..trajectory import book_reference
@@ -78,7 +82,7 @@ def desired_motion(qd: ArrayLike | Desired | None = None) -> tuple[Desired, bool
         return fn, False
     if callable(qd):
         _check_desired(qd, "qd")
-        return qd, False
+        return _checked(qd, "qd"), False
     pos = _const_vector("qd", qd)
     zero = np.zeros_like(pos)
     zero.setflags(write=False)
@@ -96,11 +100,63 @@ def _check_desired(fn: Desired, what: str) -> None:
         raise
     except Exception as exc:
         raise PelicanError(f"{what} failed when called at t = 0: {exc}") from exc
+    _desired_output(out, what, 0.0)
+
+
+def _checked(fn: Desired, what: str) -> Desired:
+    """``fn`` with its output checked at every call (:func:`_desired_output`)."""
+
+    def checked(t: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        return _desired_output(fn(t), what, t)
+
+    return checked
+
+
+_F64 = np.dtype(np.float64)
+_NAMES = ("qd", "dqd", "ddqd")
+
+
+def _desired_output(out: Any, what: str, t: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """``out``, what a desired motion ``what`` returned at ``t``, checked: a tuple of three
+    finite real ``(..., 2)`` arrays whose batches broadcast, as float64 (``out`` itself when it
+    is already that), else a :class:`PelicanError` naming ``t``. The usual case (three float64
+    arrays of one shape) costs three finiteness checks."""
+    if isinstance(out, tuple) and len(out) == 3:
+        qd, dqd, ddqd = out
+        if (
+            type(qd) is np.ndarray
+            and type(dqd) is np.ndarray
+            and type(ddqd) is np.ndarray
+            and qd.dtype == _F64
+            and dqd.dtype == _F64
+            and ddqd.dtype == _F64
+            and qd.ndim > 0
+            and qd.shape[-1] == 2
+            and qd.shape == dqd.shape == ddqd.shape
+            and np.isfinite(qd).all()
+            and np.isfinite(dqd).all()
+            and np.isfinite(ddqd).all()
+        ):
+            return out
+    return _desired_slow(out, what, t)
+
+
+def _desired_slow(out: Any, what: str, t: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """:func:`_desired_output` for anything but three float64 arrays of one shape: the checks
+    of :mod:`pelican_pin._validate`, with the time in the message."""
     if not (isinstance(out, tuple) and len(out) == 3):
         raise PelicanError(
-            f"{what} must return a tuple (qd, dqd, ddqd) of (..., 2) arrays, got {type(out).__name__}"
+            f"{what} must return a tuple (qd, dqd, ddqd) of (..., 2) arrays, got "
+            f"{type(out).__name__} at t = {t:.6g} s"
         )
-    broadcast_vectors({"qd": out[0], "dqd": out[1], "ddqd": out[2]})
+    try:
+        arrays = [as_vectors(name, a) for name, a in zip(_NAMES, out)]
+        broadcast_vectors(dict(zip(_NAMES, arrays)))
+    except PelicanError as exc:
+        raise PelicanError(f"the desired motion {what} at t = {t:.6g} s: {exc}") from None
+    if all(a is b for a, b in zip(arrays, out)):
+        return out  # (a tuple of float64 arrays whose batches broadcast)
+    return arrays[0], arrays[1], arrays[2]
 
 
 _TILES: dict[tuple[bytes, tuple[int, ...]], np.ndarray] = {}
@@ -136,3 +192,63 @@ def check_time(t: Any) -> float:
             f"t must be a scalar time (the whole batch shares it), got shape {arr.shape}"
         )
     return float(arr)
+
+
+def real_torques(name: str, t: float, out: Any) -> np.ndarray:
+    """``out``, what the function of the :class:`FunctionController` ``name`` returned at ``t``,
+    as a float array; None, strings, booleans, complex or ragged lists raise. Not its shape
+    or finiteness: ``simulate`` and :func:`torques` check those."""
+    try:
+        u = np.asarray(out)
+    except (ValueError, TypeError):  # ragged lists and the like
+        u = None
+    if u is None or u.dtype.kind not in "iuf":  # None, strings, booleans, complex, objects
+        text = repr(out)
+        text = text if len(text) <= 60 else text[:57] + "..."
+        raise PelicanError(
+            f"the controller FunctionController {name!r} returned {text} at t = {t:.6g} s; "
+            "it must return real torques (N m), an array of shape (..., 2)"
+        )
+    return u.astype(float, copy=False)
+
+
+def torques(
+    who: str,
+    t: float,
+    u: Any,
+    want: tuple[int, ...],
+    goal: tuple[np.ndarray, np.ndarray, np.ndarray] | None,
+) -> np.ndarray:
+    """``u``, the torques the controller ``who`` returned at ``t``, checked: real and finite,
+    of shape ``want`` (that of ``q``, ``dq``, ``z``) extended by the batch of the desired motion
+    ``goal``; one pair for the whole batch is broadcast to it (a new array). Else the error."""
+    if isinstance(u, np.generic):  # a numpy scalar (0-d arrays add up to one)
+        u = np.asarray(u)
+    real = isinstance(u, np.ndarray) and u.dtype.kind in "iuf"
+    if not real:
+        kind = f"{u.dtype} array" if isinstance(u, np.ndarray) else type(u).__name__
+        raise PelicanError(
+            f"the controller {who} returned a {kind} at t = {t:.6g} s; it must return "
+            f"real torques (N m), a float array of shape {want}"
+        )
+    if goal is not None:  # a desired motion batched beyond q and dq extends the batch
+        with contextlib.suppress(ValueError):  # (then evaluate would have failed)
+            want = (*np.broadcast_shapes(want[:-1], *(a.shape[:-1] for a in goal)), 2)
+    if u.shape != want:
+        try:
+            fits = u.ndim > 0 and u.shape[-1] == 2 and np.broadcast_shapes(u.shape, want) == want
+        except ValueError:
+            fits = False
+        if not fits:
+            raise PelicanError(
+                f"the controller {who} returned torques of shape {u.shape} at t = {t:.6g} "
+                f"s; it must return shape {want}: one pair (joint 1, joint 2) per state of "
+                "the batch, or one pair for the whole batch"
+            )
+        u = np.broadcast_to(u, want).copy()
+    if not np.isfinite(u).all():
+        raise PelicanError(
+            f"the controller {who} returned NaN or inf torques at t = {t:.6g} s, from "
+            "finite q, dq; it must return finite torques (N m)"
+        )
+    return u

@@ -59,6 +59,11 @@ def make_controller(
     """A controller by name (see :data:`CONTROLLERS`), with :data:`DEFAULT_GAINS` for gains
     left out. ``qd`` None means the reference (5.7) for every controller but ``passive``.
     """
+    if not isinstance(name, str):  # (a list or a dict is not hashable: no lookup)
+        raise PelicanError(
+            f"the controller name must be a string, got {type(name).__name__} {name!r}; "
+            f"known controllers: {', '.join(CONTROLLERS)}"
+        )
     if name not in CONTROLLERS:
         raise PelicanError(
             f"unknown controller {name!r}; known controllers: {', '.join(CONTROLLERS)}"

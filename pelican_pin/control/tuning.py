@@ -2,7 +2,8 @@
 
 Each check evaluates ``lhs > rhs`` with the constants of Table 5.2
 (:func:`pelican_pin.properties.bounds`) or the tight ones
-(:func:`pelican_pin.properties.tight_bounds`, ``tight=True``).
+(:func:`pelican_pin.properties.tight_bounds`, ``tight=True``). ``tight`` is True or False
+(a numpy bool too); anything else raises :class:`~pelican_pin.PelicanError`.
 """
 
 from __future__ import annotations
@@ -13,7 +14,7 @@ from typing import Any, NamedTuple
 import numpy as np
 from numpy.typing import ArrayLike
 
-from .._validate import params_or_book
+from .._validate import flag, params_or_book
 from ..params import PelicanParams
 from .gains import gain_matrix
 
@@ -84,6 +85,7 @@ def pd_tuning(
     ``kg`` is Table 5.2's gravity Lipschitz constant (23.94 N m/rad for the Pelican), or with
     ``tight=True`` the tight ``max_q ‖∂g/∂q‖``. ``params`` None: the book's arm (Table 5.1).
     """
+    tight = flag("tight", tight)
     kg = _bounds(params_or_book(params), tight).kg
     src = "chapter 6, PD: unique equilibrium; kg from " + ("tight bounds" if tight else "Table 5.2")
     return TuningCheck("λmin(Kp) > kg", _lmin(gain_matrix("kp", kp)), float(kg), src)
@@ -96,6 +98,7 @@ def pd_desired_gravity_tuning(
 
     Sufficient for ``q = qd`` to be the unique, globally asymptotically stable equilibrium.
     """
+    tight = flag("tight", tight)
     kg = _bounds(params_or_book(params), tight).kg
     src = "chapter 8, PD + desired gravity: global asymptotic stability; kg from " + (
         "tight bounds" if tight else "Table 5.2"
@@ -118,6 +121,7 @@ def pid_tuning(
     bound (or the tight one), ``λmin(M)`` the tight ``min_q λmin(M(q))`` (Table 5.2 has no
     lower bound). The conditions are conservative: gains that fail them may still work.
     """
+    tight = flag("tight", tight)
     kp_, kv_, ki_ = gain_matrix("kp", kp), gain_matrix("kv", kv), gain_matrix("ki", ki)
     arm = params_or_book(params)
     b = _bounds(arm, tight)

@@ -13,11 +13,12 @@ from __future__ import annotations
 import math
 from collections.abc import Callable
 from dataclasses import asdict, dataclass, fields
-from typing import NamedTuple
+from typing import NamedTuple, TypeVar
 
 import numpy as np
 from numpy.typing import ArrayLike
 
+from .._numbers import finite_float
 from .._validate import count, params_or_book, positive
 from ..errors import PelicanError
 from ..face import Array, Face, FaceName, as_face
@@ -25,6 +26,8 @@ from ..params import PelicanParams
 
 __all__ = [
     "BOOK_TABLE_5_2",
+    "MAX_GRID",
+    "MAX_JOINTS",
     "NAMES",
     "Bounds",
     "Printed",
@@ -54,15 +57,46 @@ BOOK_TABLE_5_2: dict[str, Printed] = {
 }
 
 
+def _check_constants(k: Bounds | TightBounds) -> None:
+    """Refuse a constant that is not a finite real number >= 0 (NaN, inf, negative, a string,
+    None, a bool): the inequalities' ratios would be inf or NaN, not a verdict on the arm."""
+    for f in fields(k):
+        value = getattr(k, f.name)
+        x = finite_float(value)
+        if x is None or not x >= 0.0:
+            raise PelicanError(
+                f"{type(k).__name__}.{f.name} must be a finite real number >= 0 (int, float or "
+                f"numpy real scalar; every bound constant is), got {value!r}"
+            )
+
+
+def _computed(make: Callable[..., _K], what: str, **values: float) -> _K:
+    """``make(**values)``; when a computed constant is not a finite number >= 0, the error
+    says where it came from (float64 overflow or rounding for arms of extreme scales)."""
+    try:
+        return make(**values)
+    except PelicanError as exc:
+        raise PelicanError(
+            f"{exc}: {what} is not a valid bound (float64 overflowed or rounded below 0 for "
+            "these parameters: their magnitudes are too large or too far apart)"
+        ) from None
+
+
 @dataclass(frozen=True)
 class Bounds:
-    """The bound constants of Table 5.2 (SI units: kg m², kg m², kg m², kg m², kg m²/s²)."""
+    """The bound constants of Table 5.2 (SI units: kg m², kg m², kg m², kg m², kg m²/s²).
+
+    Each must be a finite real number >= 0, else :class:`~pelican_pin.PelicanError`.
+    """
 
     lambda_max: float
     kM: float
     kC1: float
     kC2: float
     kg: float
+
+    def __post_init__(self) -> None:
+        _check_constants(self)
 
     def as_dict(self) -> dict[str, float]:
         return asdict(self)
@@ -73,7 +107,8 @@ class TightBounds:
     """The smallest constants for the Chapter 4 inequalities (:mod:`pelican_pin.properties`).
 
     Same units as :class:`Bounds`; ``lambda_max = max_q λmax(M(q))`` and
-    ``lambda_min = min_q λmin(M(q))``.
+    ``lambda_min = min_q λmin(M(q))``. Each must be a finite real number >= 0, else
+    :class:`~pelican_pin.PelicanError`.
     """
 
     lambda_max: float
@@ -83,12 +118,17 @@ class TightBounds:
     kC2: float
     kg: float
 
+    def __post_init__(self) -> None:
+        _check_constants(self)
+
     def as_dict(self) -> dict[str, float]:
         return asdict(self)
 
 
 #: Every constant's name, in the order of :class:`TightBounds` (:class:`Bounds` has no lambda_min).
 NAMES: tuple[str, ...] = tuple(f.name for f in fields(TightBounds))
+
+_K = TypeVar("_K", Bounds, TightBounds)
 
 
 def bounds(*, params: PelicanParams | None = None, n: int = 2) -> Bounds:
@@ -102,12 +142,15 @@ def bounds(*, params: PelicanParams | None = None, n: int = 2) -> Bounds:
 
     For Table 5.1 (``params`` None) and ``n = 2``: 0.71931, 0.097446, 0.048723, 0.097446, 23.935.
     ``n`` is the number of joints: the Pelican has 2; ``n > 2`` gives valid, looser constants,
-    ``n < 2`` is refused (below the tight constants: not bounds for the 2-joint arm).
+    ``n < 2`` is refused (below the tight constants: not bounds for the 2-joint arm), and so is
+    ``n >`` :data:`MAX_JOINTS`.
     """
     p = params_or_book(params)
     n = _joints(n)
     b = p.m2 * p.l1 * p.lc2
-    return Bounds(
+    return _computed(
+        Bounds,
+        "the constant of the Table 4.1 formulas",
         lambda_max=n
         * (p.m1 * p.lc1**2 + p.m2 * (p.l1**2 + p.lc2**2 + 2 * p.l1 * p.lc2) + p.I1 + p.I2),
         kM=n**2 * 2 * b,
@@ -117,14 +160,26 @@ def bounds(*, params: PelicanParams | None = None, n: int = 2) -> Bounds:
     )
 
 
+#: The largest ``n`` :func:`bounds` takes. No memory is involved: the cap keeps ``n³`` (in
+#: ``kC2``) a modest factor, where ``n = 10**200`` overflowed a float; an arm of more than a
+#: thousand joints is no reading of the Pelican's formulas.
+MAX_JOINTS = 1000
+
+#: The largest ``grid`` :func:`search_bounds` takes: its 2-D searches hold ``(grid + 1)²``
+#: points at about 140 bytes each, so 4096 needs about 2.4 GB (and some 20 s); 257 is the default.
+MAX_GRID = 4096
+
+
 def _joints(n: object) -> int:
-    """``n`` of the Table 4.1 formulas: an integer >= 2 (the Pelican's joints)."""
+    """``n`` of the Table 4.1 formulas: an integer in [2, :data:`MAX_JOINTS`] (the Pelican
+    has 2 joints)."""
     try:
-        return count("n (number of joints in the Table 4.1 formulas)", n, 2)
+        return count("n (number of joints in the Table 4.1 formulas)", n, 2, MAX_JOINTS)
     except PelicanError as exc:
         raise PelicanError(
             f"{exc}: the Pelican has 2 joints, and with n < 2 the formulas fall below the tight "
-            f"constants (they are not bounds for it); n > 2 gives valid, looser bounds"
+            f"constants (they are not bounds for it); n > 2 gives valid, looser bounds, up to "
+            f"n = {MAX_JOINTS}"
         ) from None
 
 
@@ -234,7 +289,9 @@ def tight_bounds(*, params: PelicanParams | None = None) -> TightBounds:
     sigma = _coriolis_shape_max().sigma
     corners = np.array([[0.0, 0.0], [0.0, math.pi], [math.pi, 0.0], [math.pi, math.pi]])
     glo, ghi = _sym_eig2(_gravity_jacobian(corners, p))
-    return TightBounds(
+    return _computed(
+        TightBounds,
+        "the closed-form tight constant",
         lambda_max=float(hi.max()),
         lambda_min=float(lo.min()),
         kM=(1.0 + math.sqrt(2.0)) * b,
@@ -317,13 +374,14 @@ def search_bounds(
     * ``kC2``: ``‖∂C((0, q2), z)/∂q2‖₂`` over the same grid;
     * ``kg``: ``‖∂g/∂q‖₂`` over ``(q1, q2)`` (``grid²``).
 
+    ``grid``: an integer from 16 to :data:`MAX_GRID` (4096, about 2.4 GB).
     Accuracy: about 1e-9 relative (the finite differences); ``lambda_*`` and ``kC1`` to ~1e-12.
     With the analytic face this takes ~0.1 s plus the scipy import.
     """
-    from scipy.optimize import minimize, minimize_scalar
-
     f = as_face(face, params=params)
-    grid = count("grid (points per searched axis)", grid, 16)
+    grid = count("grid (points per searched axis)", grid, 16, MAX_GRID)
+    from scipy.optimize import minimize, minimize_scalar  # after the checks: a slow import
+
     h = 1e-5
 
     def state(q2: ArrayLike) -> Array:  # (0, q2): M and C do not depend on q1
@@ -391,7 +449,9 @@ def search_bounds(
 
     pi = (-math.pi, math.pi)
     half = (0.0, math.pi)  # A(-z) = -A(z): half a turn of directions suffices
-    return TightBounds(
+    return _computed(
+        TightBounds,
+        f"the constant searched on the face {f.name!r}",
         lambda_max=max_1d(lam_max),
         lambda_min=-max_1d(lam_min_neg),
         kM=max_1d(dm),

@@ -11,7 +11,7 @@ inequalities are listed in :mod:`pelican_pin.properties`.
 from __future__ import annotations
 
 import math
-from collections.abc import Sequence
+from collections.abc import Iterable, Sequence
 from dataclasses import dataclass
 
 import numpy as np
@@ -24,6 +24,7 @@ from ..params import PelicanParams
 from .constants import NAMES, Bounds, TightBounds, attaining_pairs, bounds, tight_bounds
 
 __all__ = [
+    "MAX_SAMPLES",
     "RATIO_TOLERANCE",
     "BoundsCheck",
     "check_bounds",
@@ -35,6 +36,11 @@ __all__ = [
 # relative rounding error is ~1e-15; differences taken at separations >= 1e-4 amplify it to
 # below 1e-10, which is also far below the gap of any sample that is not an exact maximiser.
 RATIO_TOLERANCE = 1e-9
+
+#: The largest ``samples`` :func:`check_bounds` and :func:`check_bounds_many` take: a check
+#: holds about 340 bytes a sample (the pairs, the model's terms, one set's ratios), so 1e7
+#: samples need about 3.4 GB and tens of seconds; more is a typo, refused before any work.
+MAX_SAMPLES = 10_000_000
 
 _ARGS = "xyzvw"
 
@@ -203,6 +209,7 @@ def check_bounds(
     constants; for the tight ones the worst ratio is within ~1e-6 of 1. (For ``kC2`` a ratio
     near 1 is also reached at ``x = y``, where the inequality reduces to the ``kC1`` one; that
     ``kC2`` itself cannot be lowered is shown by its pair in :func:`attaining_pairs`, ``v = z``.)
+    ``samples``: an integer from 1 to :data:`MAX_SAMPLES` (1e7); ``seed`` an integer >= 0.
     """
     (res,) = check_bounds_many([constants], samples=samples, seed=seed, params=params, face=face)
     return res
@@ -221,9 +228,9 @@ def check_bounds_many(
     """
     f = as_face(face, params=params)
     p = f.params  # the constants and the sampled pairs are those of the face's arm
-    samples = count("samples", samples, 1)
+    samples = count("samples", samples, 1, MAX_SAMPLES)
     seed = count("seed", seed, 0)
-    if constants is None or isinstance(constants, (str, Bounds, TightBounds)):
+    if not isinstance(constants, Iterable) or isinstance(constants, (str, Bounds, TightBounds)):
         raise PelicanError(
             f"constants must be a sequence of constant sets (e.g. ['book', 'tight']), "
             f"got {constants!r}"
