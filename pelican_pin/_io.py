@@ -35,6 +35,14 @@ def output_path(path: Any, what: str = "output file") -> Path:
     if isinstance(path, bool) or not isinstance(path, (str, os.PathLike)) or str(path) == "":
         raise PelicanError(f"{what} must be a file path (str or os.PathLike), got {path!r}")
     target = Path(path).expanduser()
+    try:
+        _check_writable(target, what)
+    except OSError as exc:  # a name too long, a special file system, ...
+        raise PelicanError(f"cannot write {what} {str(target)!r}: {exc.strerror or exc}") from None
+    return target
+
+
+def _check_writable(target: Path, what: str) -> None:
     if target.is_dir():
         raise PelicanError(f"{what} {str(target)!r} is a folder; give a file name inside it")
     folder = target.parent
@@ -47,13 +55,20 @@ def output_path(path: Any, what: str = "output file") -> Path:
         raise PelicanError(f"cannot write {what} {str(target)!r}: the folder is not writable")
     if target.exists() and not os.access(target, os.W_OK):
         raise PelicanError(f"cannot write {what} {str(target)!r}: the file is read-only")
-    return target
+    # What os.access cannot tell (names too long, /proc, full or read-only mounts): the
+    # temporary file write_bytes will use, created and removed now.
+    fd, probe = tempfile.mkstemp(prefix=f".{target.name}.", suffix=".tmp", dir=folder)
+    os.close(fd)
+    os.unlink(probe)
 
 
 def write_bytes(path: Any, data: bytes, what: str = "output file") -> Path:
     """Write ``data`` to ``path`` atomically (checked by :func:`output_path`); returns the path."""
     target = output_path(path, what)
-    fd, tmp = tempfile.mkstemp(prefix=f".{target.name}.", suffix=".tmp", dir=target.parent)
+    try:
+        fd, tmp = tempfile.mkstemp(prefix=f".{target.name}.", suffix=".tmp", dir=target.parent)
+    except OSError as exc:
+        raise PelicanError(f"cannot write {what} {str(target)!r}: {exc.strerror or exc}") from None
     try:
         with os.fdopen(fd, "wb") as fh:
             fh.write(data)

@@ -48,6 +48,8 @@ def _source(params: PelicanParams | None, urdf: str | Path | None) -> tuple[str,
             raise PelicanError(f"params must be a PelicanParams, got {type(params).__name__}")
         return urdf_string(params), None
     path = Path(urdf) if urdf is not None else urdf_path()
+    if path.is_dir():
+        raise PelicanError(f"URDF path {str(path)!r} is a folder; give the path of a .urdf file")
     if not path.is_file():
         raise PelicanError(f"URDF file not found: {path} (give the path of an existing .urdf file)")
     try:

@@ -266,12 +266,12 @@ def parse_params(
                 raise PelicanError(f"parameter file not found: {text!r}")
             found, where = _read_file(path), text
         else:
-            found, where = _read_pairs(text), "NAME=VALUE pairs"
+            found, where = _read_pairs(text), repr(text)
         for name in found:
             if name in values:
                 raise PelicanError(f"parameter {name} is given twice ({origin[name]} and {where})")
             origin[name] = where
-        _check_values(found, f" in {where}")
+        _check_values(found, f" in {where}" if where != repr(text) else "")
         values.update(found)
     return PelicanParams.from_mapping(values, base)
 

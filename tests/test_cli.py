@@ -1,7 +1,9 @@
 """The ``pelican-pin`` command line: entry points, the urdf command, errors."""
 
+import os
 import subprocess
 import sys
+from pathlib import Path
 
 import pytest
 
@@ -92,6 +94,17 @@ def test_urdf_into_a_missing_folder_is_a_clean_error(capsys, tmp_path):
     assert "does not exist" in err and not target.parent.exists()
     assert main(["urdf", "--out", str(tmp_path)]) == 2
     assert "is a folder" in capsys.readouterr().err
+
+
+def test_urdf_where_no_file_can_be_made_is_a_clean_error_before_the_work(capsys, tmp_path):
+    # os.access says yes to both; creating the file would fail (after the work, before)
+    long_name = tmp_path / ("a" * 300 + ".urdf")
+    assert main(["urdf", "--out", str(long_name)]) == 2
+    assert "cannot write URDF file (--out)" in capsys.readouterr().err
+    if Path("/proc").is_dir() and os.access("/proc", os.W_OK):  # Linux: /proc takes no files
+        assert main(["urdf", "--out", "/proc/arm.urdf"]) == 2
+        assert "cannot write URDF file (--out) '/proc/arm.urdf'" in capsys.readouterr().err
+    assert list(tmp_path.iterdir()) == []  # the probe file is gone
 
 
 def test_urdf_is_written_atomically(monkeypatch, tmp_path):

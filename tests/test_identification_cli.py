@@ -102,3 +102,24 @@ def test_the_command_prints_the_report_and_returns_0(record, capsys):
     assert args.func(args) == 0
     out = capsys.readouterr().out
     assert "energy form" in out and out.rstrip("\n") == identify_report(record, form="energy")
+
+
+def test_a_failed_excite_run_keeps_the_old_file(tmp_path):
+    target = tmp_path / "keep.npz"
+    target.write_bytes(b"the previous record")
+    with pytest.raises(PelicanError, match=r"harmonics must be an integer >= 1, got 0"):
+        identify_report(target, excite=True, periods=1, harmonics=0)
+    assert target.read_bytes() == b"the previous record"
+    with pytest.raises(PelicanError, match=r"period must be a number of seconds"):
+        identify_report(target, excite=True, periods=1, period="abc")  # before the simulation
+    assert target.read_bytes() == b"the previous record"
+    text = identify_report(target, excite=True, periods=1)
+    assert text.splitlines()[0].endswith(f"; wrote {target}")
+    assert "simulated 1 period of" in text and "1 period averaged" in text
+    assert text.count("implied l1") == 1  # with its standard error; the verdict says no more
+
+
+def test_the_experiment_s_options_need_excite(record):
+    with pytest.raises(PelicanError, match=r"^periods, seed describe the simulated experiment"):
+        identify_report(record, periods=3, seed=2)
+    assert "physically consistent" in identify_report(record, periods=8, seed=0)  # defaults

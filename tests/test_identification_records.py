@@ -87,3 +87,21 @@ def test_load_npz_refuses_a_single_npy_array(tmp_path):
     np.save(path, np.zeros((3, 2)))
     with pytest.raises(PelicanError, match=r"identification record .* is not an \.npz archive"):
         I.Record.load_npz(path)
+
+
+@pytest.mark.parametrize(
+    ("kwargs", "message"),
+    [
+        ({"kp": True}, r"kp must be two numbers >= 0 \(one per joint\), got True"),
+        ({"kv": (-1.0, 1.0)}, r"kv must be two numbers >= 0"),
+        ({"kp": "ab"}, r"kp must hold real numbers"),
+        ({"kp": (1.0, 2.0, 3.0)}, r"kp must be two numbers"),
+        ({"dt": "0.001"}, r"dt must hold real numbers"),
+        ({"dt": None}, r"dt must"),
+        ({"excitation": None}, r"excitation must be an Excitation .*got NoneType"),
+        ({"periods": 2500}, r"2501 periods of 4,000 steps is 10,004,000 steps; at most 10,000,000"),
+    ],
+)
+def test_the_experiment_s_arguments_are_checked_before_the_run(kwargs, message):
+    with pytest.raises(PelicanError, match=message):
+        I.simulate_excitation(**kwargs)

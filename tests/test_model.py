@@ -171,6 +171,8 @@ def test_missing_file(tmp_path):
         load_model(urdf=missing)
     with pytest.raises(PelicanError, match="not found"):
         load(urdf=missing)
+    with pytest.raises(PelicanError, match=r"URDF path '.*' is a folder; give the path of a"):
+        load_model(urdf=tmp_path)
 
 
 def test_malformed_file(tmp_path):

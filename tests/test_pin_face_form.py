@@ -179,3 +179,56 @@ def test_a_face_whose_parameters_cannot_be_measured_still_has_a_repr():
     assert "not measurable" in repr(face) and "lc2" in repr(face)
     with pytest.raises(PelicanError, match="lc2"):
         face.params
+
+
+SHORT = pelican_pin.urdf_string(pelican_pin.PELICAN.replace(l2=0.1, lc2=0.05))
+
+
+def _shoulder_at(text: str, y: float) -> pin.Model:
+    """The shoulder moved ``y`` metres along base_link's y (in the arm's plane)."""
+    return _model(_joint(text, "shoulder", 'origin xyz="0 0 0"', f'origin xyz="0 {y!r} 0"'))
+
+
+def test_the_form_s_tolerance_is_relative_to_the_arm_s_size():
+    # 1e-9 of the reach l1 + l2 = 0.36 m: 3.6e-10 m. Rounding is ~1e-17 m here.
+    pin_face.PinocchioFace(_shoulder_at(SHORT, 3e-10))
+    with pytest.raises(PelicanError, match=r"the shoulder is at"):
+        pin_face.PinocchioFace(_shoulder_at(SHORT, 4e-10))
+    # a centre of mass off its line by more than 1e-9 of its own link's length (0.1 m)
+    text = SHORT.replace('<origin xyz="0 -0.05 0"', '<origin xyz="2e-10 -0.05 0"', 1)
+    assert text != SHORT
+    with pytest.raises(PelicanError, match=r"link 2's centre of mass is 2e-10 m off"):
+        pin_face.PinocchioFace(_model(text))
+    text = BOOK.replace('<origin xyz="0 -0.0229 0"', '<origin xyz="1e-9 -0.0229 0"', 1)
+    with pytest.raises(PelicanError, match=r"link 2's centre of mass is 1e-09 m off"):
+        pin_face.PinocchioFace(_model(text))
+
+
+def test_inertias_may_be_singular_but_not_indefinite():
+    # a thin rod: no moment about its own axis (ixx = 0) is still positive semi-definite
+    pin_face.PinocchioFace(_model(BOOK.replace('ixx="0.0116"', 'ixx="0"', 1)))
+    with pytest.raises(PelicanError, match=r"link 2's rotational inertia"):
+        pin_face.PinocchioFace(_model(BOOK.replace('ixx="0.0116"', 'ixx="-1e-9"', 1)))
+
+
+def test_an_elbow_on_the_shoulder_s_axis_is_refused():
+    text = _joint(BOOK, "elbow", 'origin xyz="0 -0.26 0"', 'origin xyz="0 0 0.1"')
+    with pytest.raises(PelicanError, match=r"the elbow is on joint 'shoulder''s axis"):
+        pin_face.PinocchioFace(_model(text))
+    text = _joint(BOOK, "tip_joint", 'origin xyz="0 -0.26 0"', 'origin xyz="0 0 0.1"')
+    with pytest.raises(PelicanError, match=r"the tip is on joint 'elbow''s axis"):
+        pin_face.PinocchioFace(_model(text))
+
+
+def test_gravity_slightly_up_the_plane_is_refused():
+    model = load_model()
+    model.gravity.linear = np.array([0.0, 0.0, 0.5])
+    with pytest.raises(PelicanError, match=r"gravity is \[0.0, 0.5, 0.0\]"):
+        pin_face.PinocchioFace(model)
+
+
+def test_a_centre_of_mass_out_of_the_plane_is_allowed():
+    text = BOOK.replace('<origin xyz="0 -0.0229 0"', '<origin xyz="0 -0.0229 0.02"', 1)
+    face = pin_face.PinocchioFace(_model(text))
+    assert face.params.lc2 == 0.0229
+    np.testing.assert_allclose(face.gravity([0.4, 1.1]), analytic.gravity([0.4, 1.1]), atol=1e-12)

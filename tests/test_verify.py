@@ -319,6 +319,26 @@ def test_run_with_params_in_python(tmp_path):
         verify.run(params={"M2": 3.0})
 
 
+def test_a_heavier_arm_verifies_its_generated_urdf_whose_limits_are_the_pelican_s(tmp_path):
+    # (5.7) needs ~218 N m at the shoulder of an m2 = 100 kg arm: the Pelican's motors' 150 N m
+    # are not this arm's, so the peaks are reported, not checked, for the generated URDF
+    report = verify.run(samples=30, params={"m2": 100.0})
+    assert report.ok
+    assert not [c for c in report.checks if c.name.startswith("peak |")]
+    assert (
+        "Pelican's motor limits"
+        in report.extra["skipped"]["(5.7)'s peaks against the joint limits"]
+    )
+    assert report.extra["trajectory"]["peak_torque"][0] > 150.0
+    # a URDF file carries its own limits: there they are checked (and fail)
+    path = tmp_path / "heavy.urdf"
+    write_urdf(path, PELICAN.replace(m2=100.0))
+    from_file = verify.run(urdf=path, samples=30, params={"m2": 100.0})
+    failed = {c.name for c in from_file.checks if not c.ok}
+    assert failed == {"peak |τ1| along (5.7) <= effort limit (shoulder)",
+                      "peak |τ2| along (5.7) <= effort limit (elbow)"}  # fmt: skip
+
+
 def test_samples_beyond_what_a_run_can_hold_are_refused_before_any_work():
     assert verify.MAX_SAMPLES == 10_000_000
     with pytest.raises(PelicanError, match=r"samples must be an integer <= 10,000,000"):

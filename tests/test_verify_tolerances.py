@@ -14,6 +14,8 @@ from typing import get_args
 import numpy as np
 import pytest
 
+from pelican_pin import verify
+from pelican_pin.errors import PelicanError
 from pelican_pin.model import default_model
 from pelican_pin.params import PELICAN, PelicanParams
 from pelican_pin.quantities import FACE_QUANTITIES, Rounding
@@ -127,3 +129,21 @@ def test_random_arms_pass_and_a_one_percent_change_fails(k):
         assert max(c.max_error / c.tolerance for c in bad) > 1e3 or math.isinf(
             max(c.max_error for c in bad)
         ), (p, name)  # by orders of magnitude, not at the edge of a tolerance
+
+
+@pytest.mark.parametrize(
+    "changes", [{"m2": 1e20}, {"l1": 1e308, "m2": 1e308}, {"l1": 1e60, "l2": 1e60}]
+)
+def test_an_arm_beyond_float64_is_refused_before_any_work(changes):
+    # M rounds to singular (λMin = 0) or overflows: no tolerance could be trusted
+    with pytest.raises(
+        PelicanError, match=r"is beyond float64: .*cond\(M\) = λMax/λMin beyond 1e\+14"
+    ):
+        arm_factors(PelicanParams(**dict(BOOK, **changes)))
+    with pytest.raises(PelicanError, match=r"is beyond float64"):
+        verify.run(samples=10, params=changes)
+
+
+def test_an_arm_without_gravity_has_factors():
+    f = arm_factors(PelicanParams(**dict(BOOK, g=0.0)))
+    assert f["regressor"] == 1.0 and f["dynamics"] == 1.0

@@ -254,6 +254,11 @@ def test_cli_picture_at_a_time(saved_runs, tmp_path, monkeypatch):
         (["--q", "nan", "0"], "NaN"),
         (["--size", "0", "600"], "size"),
         (["--from", "no-such-run.npz"], "no-such-run.npz"),
+        (
+            ["--q", "1", "1", "--from", "run.npz"],
+            r"^pelican-pin picture: error: --q and --from both",
+        ),
+        (["--reference", "--from", "run.npz"], r"--reference and --from both say what to draw"),
     ],
 )
 def test_cli_picture_rejects_bad_options(argv, match, tmp_path, monkeypatch, capsys):
@@ -263,6 +268,14 @@ def test_cli_picture_rejects_bad_options(argv, match, tmp_path, monkeypatch, cap
     assert re.search(match, capsys.readouterr().err)
     assert not (tmp_path / "x.png").exists()
     assert not our_servers()
+
+
+def test_cli_picture_is_a_png(tmp_path, monkeypatch, capsys):
+    _fake_chromium(monkeypatch)
+    monkeypatch.chdir(tmp_path)
+    assert main(["picture", "--out", "x.jpg"]) == 2  # Chromium would write PNG bytes in it
+    assert "'x.jpg': a picture is a PNG; give a name ending in .png" in capsys.readouterr().err
+    assert list(tmp_path.iterdir()) == [] and not our_servers()
 
 
 def test_cli_no_trail_draws_no_path(tmp_path):

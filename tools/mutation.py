@@ -558,7 +558,15 @@ TARGETS = [
         "pin-context",
         "pelican_pin/pin_face/context.py",
         python_mutants,
-        _EXISTING("tests/test_pin_face.py", "tests/test_derivatives.py"),
+        _EXISTING(
+            "tests/test_pin_face.py", "tests/test_pin_face_form.py", "tests/test_derivatives.py"
+        ),
+    ),
+    Target(
+        "pin-form",
+        "pelican_pin/pin_face/form.py",
+        python_mutants,
+        _EXISTING("tests/test_pin_face_form.py", "tests/test_pin_face.py"),
     ),
     Target(
         "urdf",

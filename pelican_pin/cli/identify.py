@@ -61,16 +61,25 @@ def identify_report(
     from .. import identification as ident
 
     lines = []
+    _period(period, None)  # a malformed period is refused before any simulation
     if excite:
         output_path(path, "identification record")  # before the simulation, not after
         rec = ident.simulate_excitation(periods=periods, sigma=sigma, quantum=quantum, seed=seed)
+        plural = "period" if periods == 1 else "periods"
         lines.append(
-            f"simulated {periods} periods of the excitation ({ident.EXCITATION.period:g} s, "
+            f"simulated {periods} {plural} of the excitation ({ident.EXCITATION.period:g} s, "
             f"condition number {ident.EXCITATION.condition():.3g}): torque noise sigma = "
-            f"{list(rec.meta['sigma'])} N m, q quantised to {quantum:.3g} rad; wrote "
-            f"{rec.save_npz(path)}"
+            f"{list(rec.meta['sigma'])} N m, q quantised to {quantum:.3g} rad"
         )
     else:
+        given = {"periods": (periods, 8), "sigma": (tuple(sigma), (0.5, 0.05)),
+                 "quantum": (quantum, 2 * math.pi / 2**14), "seed": (seed, 0)}  # fmt: skip
+        unused = [name for name, (value, default) in given.items() if value != default]
+        if unused:
+            raise PelicanError(
+                f"{', '.join(unused)} describe the simulated experiment: give them with "
+                "excite (--excite), or leave them out to identify a recorded run"
+            )
         rec = ident.Record.load_npz(path)
     if rec.q.ndim != 2:
         raise PelicanError(
@@ -93,6 +102,8 @@ def identify_report(
         g=g,
     )
     lines.append(est.summary(reference))
+    if excite:  # written once the identification succeeded: a failed run keeps an old file
+        lines[0] += f"; wrote {rec.save_npz(path)}"
     return "\n".join(lines)
 
 

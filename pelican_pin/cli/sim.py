@@ -34,25 +34,37 @@ def register_cli(subparsers: Any) -> None:
             "computed-torque default to the reference trajectory (5.7)."
         ),
     )
-    p.add_argument("--controller", default="pd-gravity", metavar="NAME", help="controller name")
+    p.add_argument(
+        "--controller", default="pd-gravity", metavar="NAME",
+        help="controller name (default pd-gravity)",
+    )  # fmt: skip
     goal = p.add_mutually_exclusive_group()
     goal.add_argument("--qd", nargs=2, type=float, metavar=("Q1", "Q2"), help="set point, rad")
     goal.add_argument("--reference", action="store_true", help="track the trajectory (5.7)")
     for gain, unit in (("kp", "N m/rad"), ("kv", "N m s/rad"), ("ki", "N m/(rad s)")):
         p.add_argument(
-            f"--{gain}", nargs="+", type=float, metavar="K", help=f"gain, {unit}: 1 or 2 numbers"
-        )
-    p.add_argument("--q0", nargs=2, type=float, default=(0.0, 0.0), metavar=("Q1", "Q2"))
-    p.add_argument("--dq0", nargs=2, type=float, default=(0.0, 0.0), metavar=("V1", "V2"))
+            f"--{gain}", nargs="+", type=float, metavar="K",
+            help=f"gain, {unit}: 1 or 2 numbers (default: the controller's own, "
+            "pelican_pin.control.registry.DEFAULT_GAINS)",
+        )  # fmt: skip
+    p.add_argument(
+        "--q0", nargs=2, type=float, default=(0.0, 0.0), metavar=("Q1", "Q2"),
+        help="initial joint angles, rad (default 0 0: hanging down)",
+    )  # fmt: skip
+    p.add_argument(
+        "--dq0", nargs=2, type=float, default=(0.0, 0.0), metavar=("V1", "V2"),
+        help="initial joint speeds, rad/s (default 0 0)",
+    )  # fmt: skip
     p.add_argument(
         "--t-final", type=float, default=5.0, metavar="T", help="duration, s (default 5)"
     )
     p.add_argument("--dt", type=float, default=1e-3, metavar="DT", help="step, s (default 1e-3)")
-    p.add_argument("--method", default="rk4", help=f"one of {', '.join(METHODS)}")
+    p.add_argument("--method", default="rk4", help=f"one of {', '.join(METHODS)} (default rk4)")
     p.add_argument(
         "--face",
         default="analytic",
-        help="the model integrated: analytic (the closed form) or pinocchio (aba on the URDF)",
+        help="the model integrated: analytic (the closed form, the default) or pinocchio (aba "
+        "on the URDF)",
     )
     p.add_argument(
         "--saturate",
@@ -127,7 +139,8 @@ def simulate_command(args: argparse.Namespace) -> int:
         qd=qd,
     )
     t_final, dt = args.t_final, args.dt
-    steps = math.ceil(t_final / dt) if t_final > 0 and dt > 0 else 0
+    # (a bar for long runs; inf and nan are for simulate to refuse, with its message)
+    steps = t_final / dt if t_final > 0 and dt > 0 else 0.0
     res = sim.simulate(
         ctrl,
         args.q0,

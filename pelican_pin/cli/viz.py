@@ -151,6 +151,14 @@ def _picture_command(args: argparse.Namespace) -> int:
     from ..viz import export, screenshots
 
     target = output_path(args.out, "PNG file")  # first: a bad --out fails before the work
+    given = [o for o, v in (("--q", args.q), ("--reference", args.reference or None),
+                            ("--from", args.source)) if v is not None]  # fmt: skip
+    if len(given) > 1:
+        raise PelicanError(
+            f"{' and '.join(given)} both say what to draw: give one of --q (a pose), "
+            "--reference (the trajectory (5.7)) or --from (a saved simulation)"
+        )
+    q = [0.0, 0.0] if args.q is None else args.q
     size = screenshots.window_size(tuple(args.size))
     trajectory = args.reference or args.source is not None
     if not trajectory and (args.time, args.t_final, args.run) != (None, None, None):
@@ -183,7 +191,7 @@ def _picture_command(args: argparse.Namespace) -> int:
             t = np.union1d(t, [args.time])  # a sample at that very time: the pose is (5.7)'s
         out = export.picture(target, t, reference(t).q, time=args.time, **options)
     else:
-        out = export.picture(target, q=args.q, **options)
+        out = export.picture(target, q=q, **options)
     print(f"wrote {out} ({size[0]} x {size[1]} px)")
     return 0
 
@@ -229,7 +237,11 @@ def _add_source_options(p: argparse.ArgumentParser) -> None:
 def register_cli(subparsers: Any) -> None:
     """Add ``pelican-pin view``, ``pelican-pin animate`` and ``pelican-pin picture``."""
     p = subparsers.add_parser(
-        "view", help="show the arm in a meshcat viewer (web browser) until Ctrl-C"
+        "view",
+        help="show the arm in a meshcat viewer (web browser) until Ctrl-C",
+        description="Show the Pelican at a pose in a meshcat viewer: a meshcat server is "
+        "started on 127.0.0.1 (or --zmq-url names a running one), its URL printed, and the "
+        "viewer kept until Ctrl-C, which stops the server.",
     )
     p.add_argument(
         "--q",
@@ -254,6 +266,9 @@ def register_cli(subparsers: Any) -> None:
         "animate",
         help="write the reference trajectory (5.7), or a saved simulation, as a self-contained "
         "HTML animation",
+        description="Write a self-contained HTML page (no server needed to open it) animating "
+        "the reference trajectory (5.7), or a simulation saved by `pelican-pin simulate --out`, "
+        "sampled at --fps.",
     )
     a.add_argument("--out", required=True, help="HTML file to write, e.g. pelican.html")
     _add_source_options(a)
@@ -268,6 +283,9 @@ def register_cli(subparsers: Any) -> None:
         "picture",
         help="write a PNG of a pose, or of the reference (5.7) or a saved simulation at a time "
         "(needs Chromium)",
+        description="Write a PNG of the arm: at a pose (--q), or along the reference "
+        "trajectory (5.7, --reference) or a saved simulation (--from) at --time, with the "
+        "tip's path; drawn by meshcat in a headless Chromium on 127.0.0.1.",
     )
     c.add_argument("--out", required=True, help="PNG file to write, e.g. arm.png")
     source = c.add_mutually_exclusive_group()
@@ -275,7 +293,7 @@ def register_cli(subparsers: Any) -> None:
         "--q",
         nargs=2,
         type=float,
-        default=[0.0, 0.0],
+        default=None,
         metavar=("Q1", "Q2"),
         help="the pose, joint angles in rad (default 0 0: hanging)",
     )

@@ -101,7 +101,7 @@ class Identification:
             f"condition number of the regressor: {self.condition:.4g}",
             f"residual RMS: {rms} ({'N m per joint' if self.form == 'direct' else 'J'})",
             f"implied l1 = b/θ5 = {l1:.6g} ± {l1_se:.2g} m",
-            f"{self.consistency}",
+            self.consistency.verdict(),  # (its implied l1 is the line above, with its error)
         ]
         return "\n".join(lines)
 
@@ -221,7 +221,8 @@ def identify(
         x = _fourier(mean(source), period, harmonics, order)
         qs = x[0] if dq is None else _fourier(mean(q), period, harmonics, 0)[0]
         taus = mean(tau)
-        method = f"{n // per} periods averaged, Fourier to {harmonics} harmonics"
+        averaged = f"{n // per} period{'' if n // per == 1 else 's'} averaged"
+        method = f"{averaged}, Fourier to {harmonics} harmonics"
     else:
         half = max(3, round(positive_time("smoothing", smoothing) / (2 * h)))
         if n < 2 * half + 11:

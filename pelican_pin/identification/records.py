@@ -21,7 +21,7 @@ import numpy as np
 
 from .. import analytic
 from .._io import output_path, read_npz, write_bytes
-from .._validate import as_float_array, count, params_or_book
+from .._validate import as_float_array, count, params_or_book, positive_time
 from ..errors import PelicanError
 from ..params import PELICAN, PelicanParams
 from .excitation import EXCITATION, Excitation
@@ -103,6 +103,21 @@ class Record:
         return cls(arrays["t"], arrays["q"], arrays["tau"], arrays.get("dq"), meta)
 
 
+#: The longest record :func:`simulate_excitation` makes, in steps of ``dt`` (about 75 bytes a
+#: step while it runs: the desired motion and its feed-forward at every RK4 stage).
+MAX_STEPS = 10_000_000
+
+
+def _gains(name: str, value: Any) -> np.ndarray:
+    """Two gains >= 0, one per joint (not booleans)."""
+    if isinstance(value, (bool, np.bool_)):
+        raise PelicanError(f"{name} must be two numbers >= 0 (one per joint), got {value!r}")
+    arr = as_float_array(name, value)
+    if arr.shape != (2,) or (arr < 0).any():
+        raise PelicanError(f"{name} must be two numbers >= 0 (one per joint), got {value!r}")
+    return arr
+
+
 def simulate_excitation(
     excitation: Excitation = EXCITATION,
     *,
@@ -132,11 +147,25 @@ def simulate_excitation(
     from ..control import FunctionController
 
     arm = params_or_book(params)
+    if not isinstance(excitation, Excitation):
+        raise PelicanError(
+            f"excitation must be an Excitation (e.g. EXCITATION or design_excitation()), "
+            f"got {type(excitation).__name__}"
+        )
     periods, settle = count("periods", periods, 1), count("settle", settle, 0)
+    dt = positive_time("dt", dt)
     steps = excitation.period / dt
-    if not (dt > 0 and abs(steps - round(steps)) < 1e-9 * steps):
+    if not abs(steps - round(steps)) < 1e-9 * steps:
         raise PelicanError(f"dt must divide the period {excitation.period} s, got {dt!r}")
     per = round(steps)
+    if (settle + periods) * per > MAX_STEPS:
+        raise PelicanError(
+            f"{settle + periods} periods of {per:,} steps is {(settle + periods) * per:,} steps; "
+            f"at most {MAX_STEPS:,} (about 1 GB of record and feed-forward): fewer periods or "
+            "a longer dt"
+        )
+    # the PD gains: two numbers >= 0 (one per joint), as the law multiplies them entrywise
+    kp_, kv_ = (_gains(name, k) for name, k in (("kp", kp), ("kv", kv)))
     _noise(sigma, quantum)  # checked before the run
     if nominal is None:
         nominal = dataclasses.replace(PELICAN, m1=1.1 * PELICAN.m1, m2=1.1 * PELICAN.m2)
@@ -145,7 +174,6 @@ def simulate_excitation(
     stages = np.arange(2 * (settle + periods) * per + 1) * (dt / 2)
     qd, dqd, ddqd = excitation(stages)
     tau_ff = analytic.torque(qd, dqd, ddqd, params=nominal)
-    kp_, kv_ = np.asarray(kp, float), np.asarray(kv, float)
 
     def law(t: float, q: np.ndarray, dq: np.ndarray) -> np.ndarray:
         i = round(t / (dt / 2))

@@ -38,11 +38,15 @@ class Consistency:
     margins: dict[str, float]
     implied_l1: float
 
-    def __str__(self) -> str:
-        verdict = "physically consistent" if self.ok else "NOT physically consistent"
+    def verdict(self) -> str:
+        """``"physically consistent"``, or ``"NOT physically consistent (fails: ...)"``."""
+        if self.ok:
+            return "physically consistent"
         failed = [k for k, v in self.margins.items() if not v > 0]
-        why = f" (fails: {', '.join(failed)})" if failed else ""
-        return f"{verdict}{why}; implied l1 = b/θ5 = {self.implied_l1:.6g} m"
+        return "NOT physically consistent" + (f" (fails: {', '.join(failed)})" if failed else "")
+
+    def __str__(self) -> str:
+        return f"{self.verdict()}; implied l1 = b/θ5 = {self.implied_l1:.6g} m"
 
 
 def as_theta(theta: Any) -> np.ndarray:

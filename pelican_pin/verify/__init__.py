@@ -48,6 +48,7 @@ from ..params import PELICAN, STANDARD_GRAVITY, PelicanParams, parse_params
 from ..report import Check, Report
 from .book import book_section, changes
 from .faces import faces_section
+from .tolerances import arm_factors
 
 if TYPE_CHECKING:
     import pinocchio as pin
@@ -155,6 +156,13 @@ _NEED_THE_FACE: dict[Section, str] = {
 }
 
 
+_LIMITS_NOT_THIS_ARMS = (
+    "the URDF generated from params carries the Pelican's motor limits (150 / 15 N m, "
+    "2π rad/s), not this arm's; the peaks are in the report's trajectory entry, and a URDF "
+    "with the arm's own limits (--urdf) is checked against them"
+)
+
+
 def _form_problem(model: pin.Model) -> str:
     """Why the Pinocchio face refuses ``model`` (not of the book's form), or ``""``."""
     from ..pin_face.context import context
@@ -222,6 +230,7 @@ def run(
     if urdf is not None and not isinstance(urdf, (str, Path)):
         raise PelicanError(f"urdf must be a path (str or Path) or None, got {type(urdf).__name__}")
     params = parse_params(params)
+    arm_factors(params)  # an arm beyond float64 is refused before any work
     is_book = params == PELICAN
     if urdf is None:
         model = default_model(None if is_book else params)
@@ -254,6 +263,9 @@ def run(
             if section is _derived_section:
                 extra_args.update(slow=all_proofs, _done=_result(derived) if derived else None)
             checks, extras = section(model, samples, seed, **extra_args)
+            if section is _trajectory_section and urdf is None and not is_book:
+                checks = [c for c in checks if not c.name.startswith("peak |")]
+                skipped["(5.7)'s peaks against the joint limits"] = _LIMITS_NOT_THIS_ARMS
             skipped.update(extras.pop("skipped", {}))
             report.add(*checks)
             report.extra.update(extras)

@@ -26,13 +26,18 @@ a 1 % change of any parameter still exceeds them.
 
 from __future__ import annotations
 
+import math
 from typing import get_args
 
+from ..errors import PelicanError
 from ..params import PELICAN, PelicanParams
 from ..properties import tight_bounds
 from ..quantities import FACE_QUANTITIES, Rounding
 
-__all__ = ["arm_factors", "ratio_factors", "tolerance"]
+__all__ = ["MAX_CONDITION", "arm_factors", "ratio_factors", "tolerance"]
+
+#: The largest ``λMax / λMin`` of ``M`` verify accepts: beyond it ``M⁻¹`` has no correct digit.
+MAX_CONDITION = 1e14
 
 
 def _sizes(p: PelicanParams) -> dict[str, float]:
@@ -50,8 +55,23 @@ def _sizes(p: PelicanParams) -> dict[str, float]:
 
 
 def _ratios(params: PelicanParams) -> dict[str, float]:
-    arm, book = _sizes(params), _sizes(PELICAN)
-    return {k: arm[k] / book[k] for k in arm}
+    book = _sizes(PELICAN)
+    try:
+        arm = _sizes(params)
+        ratios = {k: arm[k] / book[k] for k in arm}
+    except (ArithmeticError, ValueError):  # an overflow, or λMin{M} rounded to 0
+        arm, ratios = {"kappa": math.inf}, {}
+    # (r_G and g / l1 are 0 without gravity)
+    finite = all(math.isfinite(r) and r >= 0.0 for r in ratios.values())
+    if not finite or not arm["kappa"] < MAX_CONDITION:
+        raise PelicanError(
+            f"the arm {params!r} is beyond float64: its inertia matrix, Coriolis or gravity "
+            "terms overflow or round to singular (cond(M) = λMax/λMin beyond "
+            f"{MAX_CONDITION:g}), so no "
+            "comparison of the faces can be trusted; give parameters within a few orders of "
+            "magnitude of Table 5.1's"
+        )
+    return ratios
 
 
 def arm_factors(params: PelicanParams) -> dict[Rounding, float]:

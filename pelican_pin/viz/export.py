@@ -212,6 +212,8 @@ def picture(
     The folder of ``path`` and Chromium are checked first.
     """
     target = output_path(path, "PNG file")
+    if target.suffix.lower() != ".png":  # Chromium writes PNG bytes whatever the name says
+        raise PelicanError(f"{str(target)!r}: a picture is a PNG; give a name ending in .png")
     exe = screenshots.chromium_path(chromium)
     size = screenshots.window_size(size)
     timeout = positive_time("timeout", timeout)
