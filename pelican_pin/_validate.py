@@ -57,7 +57,8 @@ def as_float_array(name: str, value: Any) -> np.ndarray:
 def shape_error(name: str, size: int, shape: tuple[int, ...]) -> PelicanError:
     """The error for an argument ``name`` whose last axis is not ``size`` long, saying what the
     last axis holds: the state ``x = [q, q̇]``, a tip target ``p``, or one value per joint."""
-    holds = {"x": "the state [q1, q2, q̇1, q̇2]", "p": "the tip's x, y"}.get(name)
+    # (x is the state only when 4 long: inequality_ratios' x, y are joint vectors)
+    holds = {("x", 4): "the state [q1, q2, q̇1, q̇2]", ("p", 2): "the tip's x, y"}.get((name, size))
     if holds is None:
         holds = "joint 1, joint 2" if size == 2 else f"{size} values"
     return PelicanError(

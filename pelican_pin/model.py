@@ -59,6 +59,13 @@ def _source(params: PelicanParams | None, urdf: str | Path | None) -> tuple[str,
 
 
 def _check_structure(model: pin.Model, where: str) -> None:
+    for j in range(1, model.njoints):
+        if model.joints[j].shortname().startswith("JointModelRUB"):  # revolute, unbounded
+            raise PelicanError(
+                f"{where} is not a Pelican arm: joint '{model.names[j]}' is continuous "
+                f"(Pinocchio's {model.joints[j].shortname()} takes cos and sin: nq = 2); the "
+                'book\'s joints are type="revolute", with a <limit>'
+            )
     if model.nq != 2 or model.nv != 2:
         raise PelicanError(
             f"{where} is not a Pelican arm: it has nq={model.nq}, nv={model.nv}; "

@@ -106,7 +106,19 @@ def mujoco_model(
         text = path.read_text(encoding="utf-8")
     except (OSError, UnicodeDecodeError) as exc:
         raise PelicanError(f"cannot read URDF file {path}: {exc}") from exc
+    _check_pelican(text, str(path))
     return _build(mujoco, text, str(path), timestep, integrator, **switches)
+
+
+def _check_pelican(text: str, where: str) -> None:
+    """Refuse, as the Pinocchio face does, a URDF that is not a Pelican arm of the book's form
+    (renamed or continuous joints, no tip, a reversed axis, ...): both simulators then read
+    the same arms, and MuJoCo's own messages are left for what only MuJoCo checks."""
+    from .model import _build as build_pinocchio
+    from .pin_face.context import context
+
+    model, _, _ = build_pinocchio(text, where, geometry=False)
+    context(None, model)
 
 
 def _urdf_file(urdf: Any) -> Path:

@@ -427,3 +427,25 @@ def test_a_run_ends_on_t_final(mj, t_final, grid):
     np.testing.assert_array_equal(ours.t, run.t)
     assert np.abs(run.q - ours.q).max() < 1e-12 and np.abs(run.dq - ours.dq).max() < 1e-10
     assert mj.opt.timestep == 1e-3  # the model given is left as it was
+
+
+@pytest.mark.parametrize(
+    ("old", "new", "message"),
+    [
+        ('name="elbow"', 'name="knee"', r"joints \('shoulder', 'knee'\), expected"),
+        ('type="revolute"', 'type="continuous"', r"joint 'shoulder' is continuous"),
+        ('<axis xyz="0 0 1"/>', '<axis xyz="0 0 -1"/>', r"joint 'shoulder' turns about"),
+        ('<link name="tip">', '<link name="end">', r"no frame 'tip'"),
+    ],
+)
+def test_mujoco_reads_the_arms_the_pinocchio_face_reads(tmp_path, old, new, message):
+    # the loaders agree: a URDF the Pinocchio face refuses is refused here too, before MuJoCo
+    from pelican_pin import PelicanError
+
+    text = urdf_path().read_text().replace(old, new, 1)
+    if new == '<link name="end">':
+        text = text.replace('<child link="tip"/>', '<child link="end"/>')
+    path = tmp_path / "variant.urdf"
+    path.write_text(text)
+    with pytest.raises(PelicanError, match=message):
+        mujoco_sim.mujoco_model(path)

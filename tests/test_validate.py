@@ -118,6 +118,8 @@ def test_shape_errors_say_what_the_last_axis_holds():
     assert "(last axis: the tip's x, y)" in str(shape_error("p", 2, (3,)))
     assert "(last axis: joint 1, joint 2)" in str(shape_error("q", 2, ()))
     assert "(last axis: 3 values)" in str(shape_error("z", 3, (1,)))
+    # inequality_ratios' x is a joint vector: not called the state
+    assert "(last axis: joint 1, joint 2)" in str(shape_error("x", 2, (3,)))
     with pytest.raises(
         PelicanError, match=r"^dq must have shape \(\.\.\., 2\) \(last axis: joint 1"
     ):
