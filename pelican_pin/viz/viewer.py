@@ -21,6 +21,7 @@ from typing import TYPE_CHECKING, Any
 import numpy as np
 
 from .. import frames as _frames
+from .._interrupts import held
 from .._io import output_path, write_text
 from .._validate import as_vectors, count, flag, params_or_book, positive
 from ..errors import PelicanError
@@ -107,7 +108,8 @@ class Viewer:
             distance = positive("distance", distance)
         open = flag("open", open)
         meshcat = _import_meshcat()
-        from pinocchio.visualize import MeshcatVisualizer
+        with held():  # its `try: import coal / except:` would swallow a Ctrl-C
+            from pinocchio.visualize import MeshcatVisualizer
 
         from ..model import load
 
