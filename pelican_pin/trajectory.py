@@ -91,10 +91,13 @@ _BOOK = tuple(np.array(v) for v in (OFFSET, AMPLITUDE, OMEGA))
 
 def _motion(tt: np.ndarray, b: np.ndarray, c: np.ndarray, omega: np.ndarray) -> Motion:
     """Eq. (5.7) at times ``tt`` with a trailing axis ``(..., 1)`` (no checks)."""
-    e = np.exp(-2.0 * tt**3)
+    # e^{-2t³} is exactly 0 from t = 7.2 s: the envelope's time stops at 10 s, the same bits,
+    # so that t⁴ e^{-2t³} is 0, not inf · 0 = NaN, at any later time
+    te = np.minimum(tt, 10.0)
+    e = np.exp(-2.0 * te**3)
     s = 1.0 - e
-    ds = 6.0 * tt**2 * e
-    dds = (12.0 * tt - 36.0 * tt**4) * e
+    ds = 6.0 * te**2 * e
+    dds = (12.0 * te - 36.0 * te**4) * e
     sin, cos = np.sin(omega * tt), np.cos(omega * tt)
     f = b + c * sin
     df = c * omega * cos

@@ -393,3 +393,22 @@ def test_time_grid_always_runs_from_0_to_t_final(t_final, dt):
     grid = T.time_grid(t_final=t_final, dt=dt)
     assert grid[0] == 0.0 and grid[-1] == t_final and grid.size >= 2
     assert np.all(np.diff(grid) > 0)
+
+
+def test_the_reference_is_finite_at_any_time():
+    # t⁴ e^{-2t³} overflowed into inf · 0 = NaN from t ~ 1e77 (t² e^{-2t³} from 1e154)
+    b, c, w = np.array(book.B), np.array(book.C), np.array(book.OMEGA)
+    for t in (1e80, 1e160, 1e300):
+        qd, dqd, ddqd = T.reference(t)
+        np.testing.assert_array_equal(qd, b + c * np.sin(w * t))  # the envelope is 1
+        np.testing.assert_array_equal(dqd, c * w * np.cos(w * t))
+        np.testing.assert_array_equal(ddqd, -c * w**2 * np.sin(w * t))
+    # and the same bits as the formula written with t itself wherever that was finite
+    t = np.linspace(0.0, 50.0, 5001)[:, None]
+    e = np.exp(-2.0 * t**3)
+    f, df, ddf = b + c * np.sin(w * t), c * w * np.cos(w * t), -c * w**2 * np.sin(w * t)
+    ds, dds = 6.0 * t**2 * e, (12.0 * t - 36.0 * t**4) * e
+    got = T.reference(t[:, 0])
+    np.testing.assert_array_equal(got.q, (1.0 - e) * f)
+    np.testing.assert_array_equal(got.dq, ds * f + (1.0 - e) * df)
+    np.testing.assert_array_equal(got.ddq, dds * f + 2.0 * ds * df + (1.0 - e) * ddf)
