@@ -29,6 +29,12 @@ def test_bounds_table_by_hand():
     lines = bounds_table(table).splitlines()
     assert len(lines) == 4  # header, rule, two rows; no pairs: no footnote
     assert set(lines[1]) <= {"-", " "}
+    # the ratio and the first worst column are of the recomputed (Table 4.1) constants, which
+    # another arm has without a printed "book" value
+    assert lines[0].split() == [
+        "constant", "unit", "book", "recomputed", "tight", "tight/recomputed",
+        "worst", "recomputed", "worst", "tight",
+    ]  # fmt: skip
     assert lines[2].split() == ["λMin{M}", "kg", "m²", "-", "-", "0.5", "-", "-", "-"]
     assert lines[3].split() == [
         "kM", "kg", "m²", "0.0974", "0.097446", "0.0294", "0.302", "0.3018", "0.999999999",

@@ -22,8 +22,8 @@ _HEADER = (
     "book",
     "recomputed",
     "tight",
-    "tight/book",
-    "worst book",
+    "tight/recomputed",
+    "worst recomputed",
     "worst tight",
 )
 
@@ -37,7 +37,8 @@ def bounds_table(table: Mapping[str, Mapping[str, Any]]) -> str:
     (:func:`pelican_pin.verify.properties.verify_section`).
 
     Columns: the book's printed value, the Table 4.1 formula recomputed, the tight constant,
-    tight / recomputed, and the worst LHS/RHS on the random pairs for the book and tight values.
+    tight / recomputed, and the worst LHS/RHS on the random pairs for the recomputed and tight
+    values.
     """
     rows = [_HEADER]
     for name, e in table.items():
