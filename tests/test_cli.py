@@ -56,7 +56,7 @@ def test_import_stays_light():
 
 
 def test_urdf_set_writes_the_urdf_of_that_arm(capsys, tmp_path):
-    assert main(["urdf", "--set", "m2=3.0", "l1=0.3"]) == 0
+    assert main(["urdf", "--params", "m2=3.0", "l1=0.3"]) == 0
     assert capsys.readouterr().out == urdf_string(PELICAN.replace(m2=3.0, l1=0.3))
     arm = tmp_path / "arm.toml"
     arm.write_text("m2 = 3.0\n", encoding="utf-8")

@@ -14,7 +14,7 @@ from hypothesis import strategies as st
 
 import book
 import pelican_pin._io
-from pelican_pin import AnalyticFace, JointLimits, PelicanError
+from pelican_pin import PELICAN, AnalyticFace, JointLimits, PelicanError
 from pelican_pin import trajectory as T
 from pelican_pin.cli import main
 from pelican_pin.cli.trajectory import plot_reference
@@ -239,6 +239,22 @@ def test_plot_reference_writes_a_png(tmp_path, capsys):
     rgb = img[..., :3].reshape(-1, 3)
     assert rgb.std() > 0.05  # not a blank canvas
     assert len(np.unique((rgb * 255).astype(np.uint8), axis=0)) > 50  # curves, text, anti-aliasing
+
+
+def test_plot_reference_draws_another_arm_s_torques(tmp_path, monkeypatch):
+    seen = {}
+    real = T.required_torque
+
+    def spy(t, **kw):
+        seen.update(kw)
+        return real(t, **kw)
+
+    monkeypatch.setattr(T, "required_torque", spy)
+    assert main(["plot", "reference", "--out", str(tmp_path / "a.png"), "--params", "m2=3.0"]) == 0
+    assert seen["face"] == PELICAN.replace(m2=3.0)
+    with pytest.raises(PelicanError, match="unknown parameter 'M2'"):
+        plot_reference(tmp_path / "b.png", params="M2=3")
+    assert not (tmp_path / "b.png").exists()
 
 
 def test_plot_reference_bad_arguments(tmp_path, capsys):

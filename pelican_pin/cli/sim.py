@@ -112,6 +112,7 @@ def simulate_command(args: argparse.Namespace) -> int:
     from .._io import figure_path, output_path
     from ..control.registry import CONTROLLERS, make_controller
     from ..params import PELICAN, parse_params
+    from .output import arm_name
 
     if args.controller not in CONTROLLERS:
         raise PelicanError(
@@ -161,8 +162,7 @@ def simulate_command(args: argparse.Namespace) -> int:
         hold = round(args.control_period / res.dt)
         print(f"control: sample and hold every {args.control_period:g} s ({hold} steps)")
     if params != PELICAN:
-        changed = {k: v for k, v in params.as_dict().items() if v != PELICAN.as_dict()[k]}
-        print("arm: Table 5.1 with " + ", ".join(f"{k} = {v:g}" for k, v in changed.items()))
+        print(f"arm: {arm_name(params)}")
     print(f"{res.steps} steps of {res.dt:g} s ({res.method}, {res.face} face)")
     print(f"q(T)   = [{res.q[-1, 0]:+.6f}, {res.q[-1, 1]:+.6f}] rad")
     if res.error is not None:
