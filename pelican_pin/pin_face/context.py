@@ -1,7 +1,8 @@
 """One Pinocchio model with its ``Data``, cached, and the per-state loop of the Pinocchio face.
 
 A context is made once per model (and again if the model is changed in place); it checks the
-model is of the book's form (:mod:`.form`) and gives each thread its own ``Data``.
+model is of the book's form (:mod:`.form`). Each thread has its own context, and so its own
+``Data``.
 """
 
 from __future__ import annotations
@@ -36,7 +37,7 @@ class Context:
         self.pin = pin
         self.model = model
         self._snapshot = pin.Model(model)  # to see a model changed in place (inertias, ...)
-        self._local = threading.local()
+        self.data = model.createData()  # this thread's: each thread has its own context
         self.base = model.getFrameId("base_link")
         self.tip = model.getFrameId("tip")
         if model.frames[self.base].parentJoint != 0:
@@ -68,14 +69,6 @@ class Context:
         self._kin_params: PelicanParams | None = None
         self._directions: tuple[np.ndarray, np.ndarray] | None = None
         self._params: PelicanParams | None = None
-
-    @property
-    def data(self) -> pin.Data:
-        """This thread's ``Data`` of the model (Pinocchio's algorithms write into it)."""
-        data = getattr(self._local, "data", None)
-        if data is None:
-            data = self._local.data = self.model.createData()
-        return data
 
     def current(self, model: pin.Model) -> bool:
         """Whether this context is ``model``'s as it is now (not changed since it was made)."""
@@ -137,7 +130,9 @@ class Context:
         return self._kin_params
 
 
-_CACHE: OrderedDict[int, Context] = OrderedDict()
+#: Contexts by model and thread: Pinocchio's algorithms write into the context's ``Data``, so
+#: two threads on one model each have their own.
+_CACHE: OrderedDict[tuple[int, int], Context] = OrderedDict()
 _CACHE_SIZE = 32
 
 
@@ -161,13 +156,14 @@ def context(params: Any, model: Any) -> Context:
                 f"model must be a pinocchio.Model (e.g. pelican_pin.load_model()) or None, "
                 f"got {type(model).__name__}{hint}"
             )
-    ctx = _CACHE.get(id(model))
+    key = (id(model), threading.get_ident())
+    ctx = _CACHE.get(key)
     if ctx is not None and ctx.current(model):
-        _CACHE.move_to_end(id(model))
+        _CACHE.move_to_end(key)
     else:
         _check_structure(model, "model")
         ctx = Context(model)
-        _CACHE[id(model)] = ctx
+        _CACHE[key] = ctx
         if len(_CACHE) > _CACHE_SIZE:
             _CACHE.popitem(last=False)
     if given is not None and not same_arm(ctx.params(), params):
