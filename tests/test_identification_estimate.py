@@ -20,6 +20,7 @@ than 2.5; four times the noise gives three to five times the error.
 
 import math
 import re
+import warnings
 
 import numpy as np
 import pytest
@@ -209,6 +210,68 @@ def test_g_and_max_condition_are_checked_before_any_work():
     np.testing.assert_array_equal(est.theta, ref.theta)
     with pytest.raises(PelicanError, match=r"max_condition = 1\.01"):  # the check still applies
         I.identify(t, q, tau, period=EXC.period, max_condition=1.01)
+
+
+def test_options_the_chosen_path_does_not_use_are_checked_too(monkeypatch):
+    """harmonics (periodic path), smoothing (local path) and interval (energy form) are
+    checked up front whichever path runs: a bad one used to pass silently when unused."""
+
+    def must_not_run(*args, **kwargs):
+        raise AssertionError("looked at the samples before checking the options")
+
+    t, q, _, tau = exact(1)
+    paths = [{}, {"period": EXC.period}, {"form": "energy"}, {"form": "energy", "period": 4.0}]
+    bad = [
+        ({"harmonics": 0}, r"^harmonics must be an integer >= 1, got 0"),
+        ({"harmonics": "x"}, r"^harmonics must be an integer >= 1, got 'x'"),
+        ({"harmonics": 2.0}, r"^harmonics must be an integer >= 1"),
+        ({"harmonics": True}, r"^harmonics must be an integer >= 1"),
+        ({"smoothing": -1}, r"^smoothing must be a number > 0"),
+        ({"smoothing": "x"}, r"^smoothing must hold real numbers"),
+        ({"smoothing": math.nan}, r"^smoothing contains NaN or inf"),
+        ({"interval": -1}, r"^interval must be a number > 0"),
+        ({"interval": None}, r"^interval must hold real numbers"),
+        ({"interval": [0.1, 0.2]}, r"^interval must be a number > 0"),
+        ({"period": "4"}, r"^period must hold real numbers"),
+    ]
+    monkeypatch.setattr(estimate, "_uniform_times", must_not_run)
+    for path in paths:
+        for kw, match in bad:
+            with pytest.raises(PelicanError, match=match):
+                I.identify(t, q, tau, **{**path, **kw})
+    monkeypatch.undo()
+    # unused valid options change nothing: the same estimate as with the defaults
+    ref = I.identify(t, q, tau, period=EXC.period)
+    est = I.identify(t, q, tau, period=EXC.period, smoothing=0.3, interval=np.float32(0.2))
+    np.testing.assert_array_equal(est.theta, ref.theta)
+
+
+def test_numpy_scalars_are_numbers_for_every_option():
+    """A float32 max_condition warned of an overflow (compared with float64's maximum); numpy
+    scalars give the same estimate as the equal Python numbers, without a warning."""
+    t, q, _, tau = exact(1)
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        ref = I.identify(t, q, tau, period=EXC.period, max_condition=1e4, harmonics=20)
+        est = I.identify(
+            t,
+            q,
+            tau,
+            period=np.float32(4.0),
+            max_condition=np.float32(1e4),
+            harmonics=np.int64(20),
+        )
+        inf = I.identify(t, q, tau, period=EXC.period, max_condition=np.float32(math.inf))
+        huge = I.identify(t, q, tau, period=EXC.period, max_condition=10**400)
+        energy = I.identify(
+            t, q, tau, form="energy", interval=np.float64(0.1), smoothing=np.float32(0.1)
+        )
+    np.testing.assert_array_equal(est.theta, ref.theta)
+    np.testing.assert_array_equal(inf.theta, ref.theta)
+    np.testing.assert_array_equal(huge.theta, ref.theta)
+    np.testing.assert_array_equal(energy.theta, I.identify(t, q, tau, form="energy").theta)
+    with pytest.raises(PelicanError, match=r"max_condition = 1\.01"):  # float32 still checked
+        I.identify(t, q, tau, period=EXC.period, max_condition=np.float32(1.01))
 
 
 # --- a period the record does not repeat with ------------------------------------------------

@@ -58,8 +58,72 @@ def test_design_excitation_rejects_bad_options():
         I.design_excitation(harmonics=0, seeds=())
     with pytest.raises(PelicanError, match="period must be a number > 0"):
         I.design_excitation(period=0.0, seeds=())
+    # limits no motion can meet: a valid request that the optimisation cannot satisfy
     with pytest.raises(PelicanError, match="no feasible excitation found"):
-        I.design_excitation(seeds=())
+        I.design_excitation(seeds=(0,), harmonics=1, per_period=3, dq_max=1e-9, tau_max=1e-6)
+
+
+def test_design_excitation_checks_every_argument_before_optimising(monkeypatch):
+    """Bad seeds and limits are refused at once, saying what is accepted (they gave numpy's
+    errors, or 4 s of optimisation and then "no feasible excitation found")."""
+
+    def must_not_run(*args, **kwargs):
+        raise AssertionError("optimised before checking the arguments")
+
+    monkeypatch.setattr("pelican_pin._extras.require", must_not_run)
+    seeds = r"^seeds must be a non-empty sequence of integers >= 0 \(the random starts"
+    cases = [
+        ({"seeds": 5}, seeds),
+        ({"seeds": ()}, seeds),
+        ({"seeds": "012"}, seeds),
+        ({"seeds": None}, seeds),
+        ({"seeds": {1, 2}}, seeds),
+        ({"seeds": [-1]}, r"^seeds\[0\] must be an integer >= 0, got -1"),
+        ({"seeds": [0, 1.5]}, r"^seeds\[1\] must be an integer >= 0, got 1\.5"),
+        ({"seeds": [True]}, r"^seeds\[0\] must be an integer >= 0"),
+        ({"seeds": np.array([0.5])}, r"^seeds\[0\] must be an integer >= 0"),
+    ]
+    for name, unit in (("q_max", "rad"), ("dq_max", "rad/s"), ("tau_max", "N m")):
+        match = rf"^{name} must be a finite number > 0 \({unit}\) or a pair of them \(joint 1"
+        for bad in (
+            "x",
+            "ab",
+            -1,
+            0,
+            math.nan,
+            math.inf,
+            True,
+            None,
+            (1, 2, 3),
+            (0, 0),
+            (1.0, -1.0),
+            (1.0, math.nan),
+            [[1, 2]],
+            (True, True),
+            np.arange(100),
+        ):
+            cases.append(({name: bad}, match))
+    for kw, match in cases:
+        with pytest.raises(PelicanError, match=match):
+            I.design_excitation(**kw)
+    with pytest.raises(PelicanError, match=r"got shape \(100,\)$"):  # not 100 numbers
+        I.design_excitation(tau_max=np.arange(100))
+
+
+def test_design_excitation_takes_limits_as_numbers_or_pairs_and_seeds_as_sequences():
+    """A limit is a number or one per joint; numpy scalars, arrays and ranges are accepted, and
+    give the same excitation as the equal Python values."""
+    kw = {"harmonics": 2, "per_period": 20}
+    ref = I.design_excitation(seeds=(2,), **kw)
+    same = I.design_excitation(
+        seeds=np.array([2]),
+        q_max=(2.6, np.float64(2.6)),
+        dq_max=[0.8 * 2 * math.pi] * 2,
+        tau_max=np.array([120, 12]),
+        **kw,
+    )
+    assert same == ref
+    assert I.design_excitation(seeds=range(2, 3), q_max=np.float64(2.6), **kw) == ref
 
 
 @pytest.mark.slow
@@ -86,6 +150,18 @@ def test_per_period_must_be_a_whole_number_of_samples():
     assert [a.shape for a in EXC.peaks(per_period=1)] == [(2,)] * 3
     assert 1.0 <= EXC.condition(per_period=3) < math.inf
     assert EXC.condition(per_period=np.int64(200)) == EXC.condition()
+
+
+def test_per_period_has_a_maximum_not_a_memory_error():
+    """10**10 samples asked numpy for 75 GB (MemoryError); the counts stop at MAX_SAMPLES."""
+    from pelican_pin.identification.excitation import MAX_SAMPLES
+
+    assert MAX_SAMPLES == 10_000_000
+    calls = [EXC.samples, EXC.peaks, EXC.condition, lambda **kw: I.design_excitation(**kw)]
+    for call in calls:
+        for big in (MAX_SAMPLES + 1, 10**10, np.int64(10**12)):
+            with pytest.raises(PelicanError, match=r"^per_period must be an integer <= 10,000,000"):
+                call(per_period=big)
 
 
 def test_the_condition_number_checks_g():

@@ -105,3 +105,13 @@ def test_load_npz_refuses_a_single_npy_array(tmp_path):
 def test_the_experiment_s_arguments_are_checked_before_the_run(kwargs, message):
     with pytest.raises(PelicanError, match=message):
         I.simulate_excitation(**kwargs)
+
+
+def test_quantum_takes_numpy_scalars_as_every_other_number(clean):
+    a = clean.with_noise(sigma=SIGMA, quantum=np.float32(QUANTUM), seed=3)
+    b = clean.with_noise(sigma=SIGMA, quantum=float(np.float32(QUANTUM)), seed=3)
+    np.testing.assert_array_equal(a.q, b.q)
+    clean.with_noise(sigma=SIGMA, quantum=np.int64(0), seed=3)  # no rounding
+    for bad in (True, "0.01", float("nan"), -1e-3):
+        with pytest.raises(PelicanError, match="quantum must be a resolution >= 0"):
+            clean.with_noise(sigma=SIGMA, quantum=bad)

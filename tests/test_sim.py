@@ -379,3 +379,38 @@ def test_the_grid_is_the_trajectory_s_time_grid():
         res = sim.simulate(PDGravity(KP, KV, QD), [0.0, 0.0], [0.0, 0.0], t_final, dt=dt)
         np.testing.assert_array_equal(res.t, trajectory.time_grid(t_final=t_final, dt=dt))
         assert res.t[-1] == t_final and res.steps == len(res.t) - 1
+
+
+@pytest.mark.parametrize("method", ["rk4", "euler", "dop853"])
+def test_a_desired_motion_whose_batch_does_not_fit_q0_is_named(method):
+    """A qd batch that does not broadcast with q0's gave "the controller failed at t = 0:
+    ValueError: operands could not be broadcast ..."; now the batches, as the direct call."""
+    goal = np.zeros((3, 2)) + QD
+    ctrls = [
+        PDGravity(KP, KV, goal),
+        PD(KP, KV, goal),
+        PID(KP, KV, KI, goal),
+        PDPlus(KP, KV, lambda t: (goal, 0 * goal, 0 * goal)),
+        PDGravity(KP, KV, goal) + control.Passive(),
+    ]
+    for ctrl in ctrls:
+        with pytest.raises(PelicanError, match=r"batch shapes do not match: the desired motion"):
+            ctrl(0.0, np.zeros((4, 2)), np.zeros((4, 2)))  # the direct call's message
+        with pytest.raises(
+            PelicanError,
+            match=r"^batch shapes do not match: the controller's desired motion qd has batch "
+            r"\(3,\), q0 and dq0 \(4,\); they must broadcast together",
+        ):
+            sim.simulate(ctrl, np.zeros((4, 2)), np.zeros((4, 2)), 0.01, method=method)
+    # a qd batch larger than q0's: simulate runs q0's batch, and says which to give
+    with pytest.raises(
+        PelicanError,
+        match=r"^batch shapes do not match: the controller's desired motion qd has batch "
+        r"\(3,\), larger than that of q0 and dq0 \(2, 1\); .* give them the batch \(2, 3\)",
+    ):
+        sim.simulate(PDGravity(KP, KV, goal), np.zeros((2, 1, 2)), [0.0, 0.0], 0.01)
+    # batches that broadcast to q0's still run: one qd per run, or one for all
+    res = sim.simulate(PDGravity(KP, KV, goal), np.zeros((3, 2)), np.zeros((3, 2)), 0.01)
+    assert res.q.shape == (11, 3, 2) and res.qd.shape == (11, 3, 2)
+    res = sim.simulate(PDGravity(KP, KV, goal[:1]), np.zeros((2, 3, 2)), [0.0, 0.0], 0.01)
+    assert res.q.shape == (11, 2, 3, 2)

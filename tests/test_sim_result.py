@@ -150,3 +150,114 @@ def test_load_npz_refuses_what_is_not_an_npz_archive(tmp_path):
             sim.SimResult.load_npz(path)
     with pytest.raises(PelicanError, match="cannot read simulation"):
         sim.SimResult.load_npz(tmp_path / "missing.npz")
+
+
+def test_load_npz_takes_a_path_only():
+    for bad in (None, True, 3, ""):
+        with pytest.raises(PelicanError, match=r"^simulation file must be a file path"):
+            sim.SimResult.load_npz(bad)
+
+
+@pytest.fixture(scope="module")
+def saved_run(tmp_path_factory):
+    """A batch of 3 runs of PID (with a state z and a desired motion qd), as its arrays."""
+    q0, dq0 = near_set_point(np.random.default_rng(5), 3)
+    res = sim.simulate(PID(KP, KV, KI, QD), q0, dq0, 0.02)
+    path = res.save_npz(tmp_path_factory.mktemp("run") / "run.npz")
+    with np.load(path) as data:
+        return res, {k: data[k] for k in data.files}
+
+
+def tampered(tmp_path, arrays, meta=None, **changes):
+    """The run's file with some meta keys (``meta``: {dotted key: value}) or arrays changed."""
+    meta_dict = json.loads(str(arrays["meta"]))
+    for key, value in (meta or {}).items():
+        *outer, last = key.split(".")
+        target = meta_dict
+        for k in outer:
+            target = target[k]
+        target[last] = value
+    path = tmp_path / "tampered.npz"
+    np.savez(path, **{**arrays, **changes, "meta": np.array(json.dumps(meta_dict))})
+    return path
+
+
+@pytest.mark.parametrize(
+    ("key", "value", "match"),
+    [
+        ("dt", "0.001", r"'dt' must be a number > 0 \(s\), got '0\.001'"),
+        ("dt", -1.0, r"'dt' must be a number > 0"),
+        ("dt", None, r"'dt' must be a number > 0"),
+        ("steps", 2.5, r"'steps' must be an integer >= 0, got 2\.5"),
+        ("steps", [20], r"'steps' must be an integer >= 0"),
+        ("method", 4, r"'method' must be a string, got 4"),
+        ("face", None, r"'face' must be a string"),
+        ("controller", {"a": 1}, r"'controller' must be a string"),
+        ("params", [1, 2], r"'params' must be an object of the arm's parameters l1, l2"),
+        ("params", {"l1": 0.26}, r"'params' must be an object of the arm's parameters"),
+        ("params.mass", 1.0, r"'params' must be an object of the arm's parameters"),
+        ("params.l1", "x", r"'params' is not an arm: PelicanParams\.l1 must be a real number"),
+        ("params.m1", -1.0, r"'params' is not an arm: PelicanParams\.m1 must be > 0"),
+        ("limits", "150", r"'limits' must be an object of the pairs effort, velocity"),
+        ("limits.effort", 150, r"'limits' is not valid: JointLimits\.effort takes a pair"),
+        ("limits.effort", [150], r"'limits' is not valid: JointLimits\.effort must be two"),
+        ("limits.lower", [4, 4], r"'limits' is not valid: JointLimits\.lower must be < upper"),
+        ("saturation.limits", [150], r"'saturation\.limits' must be a pair of numbers > 0"),
+        ("saturation.limits", "ab", r"'saturation\.limits' must be a pair of numbers > 0"),
+        ("saturation.applied", 1, r"'saturation\.applied' must be true or false, got 1"),
+        ("saturation.count", [0, 0, 0], r"'saturation\.count' must be a pair of integers >= 0"),
+        ("saturation.count", [0, -1], r"'saturation\.count' must be a pair of integers >= 0"),
+        ("saturation.first_time", ["x", 1], r"'saturation\.first_time' must be a pair of times"),
+        ("saturation.first_time", 0.0, r"'saturation\.first_time' must be a pair of times"),
+    ],
+)
+def test_load_npz_names_a_tampered_meta_entry(tmp_path, saved_run, key, value, match):
+    """Each field gave its own TypeError, IndexError or ValueError; now a PelicanError naming
+    the file and the entry."""
+    path = tampered(tmp_path, saved_run[1], {key: value})
+    with pytest.raises(PelicanError, match=r"tampered\.npz is not a valid simulation file: its "):
+        sim.SimResult.load_npz(path)
+    with pytest.raises(PelicanError, match=rf"its meta key {match}"):
+        sim.SimResult.load_npz(path)
+
+
+def test_load_npz_cross_checks_the_arrays(tmp_path, saved_run):
+    """A short ``work`` array was loaded and failed only later, in power_residual."""
+    res, arrays = saved_run
+    t = arrays["t"].size
+    cases = [
+        ({"work": arrays["work"][:-1]}, rf"'work' must have shape \({t}, 3\).*got \({t - 1}, 3\)"),
+        ({"t": arrays["t"][:-1]}, rf"'q' must have shape \(T, \*batch, 2\) with T = {t - 1}"),
+        ({"t": arrays["t"][:, None]}, r"'t' must have shape \(T,\)"),
+        ({"q": arrays["q"][..., :1]}, r"'q' must have shape \(T, \*batch, 2\)"),
+        ({"dq": arrays["dq"][:, :2]}, rf"'dq' must have shape \({t}, 3, 2\)"),
+        ({"tau_cmd": arrays["tau_cmd"][1:]}, r"'tau_cmd' must have shape"),
+        ({"tau": arrays["tau"][0]}, r"'tau' must have shape"),
+        ({"saturation_runs": np.zeros(4, bool)}, r"'saturation_runs' must have shape \(3,\)"),
+        ({"saturation_runs": np.zeros(3)}, r"'saturation_runs' must hold booleans"),
+        ({"z": arrays["z"][:-1]}, rf"'z' must have shape \({t}, 3, state_dim\)"),
+        ({"qd": arrays["qd"][:2]}, rf"'qd' must have shape \(T, \.\.\., 2\), T = {t}"),
+        ({"qd": np.zeros((t, 2, 2))}, r"'qd' must have shape .* broadcastable to q"),
+        ({"q": arrays["q"].astype(str)}, r"'q' must hold real numbers, got <U"),
+        ({"work": arrays["work"] + 0j}, r"'work' must hold real numbers, got complex128"),
+    ]
+    for changes, match in cases:
+        path = tampered(tmp_path, arrays, **changes)
+        with pytest.raises(PelicanError, match=r"tampered\.npz is not a valid simulation file"):
+            sim.SimResult.load_npz(path)
+        with pytest.raises(PelicanError, match=match):
+            sim.SimResult.load_npz(path)
+    # the untouched arrays load, and give the run's energy balance
+    back = sim.SimResult.load_npz(tampered(tmp_path, arrays))
+    np.testing.assert_array_equal(sim.power_residual(back), sim.power_residual(res))
+    assert back.meta == res.meta and back.saturation.runs.shape == (3,)
+
+
+def test_load_npz_reads_a_single_run_without_state_or_goal(tmp_path):
+    """Batch shape (), no z, no qd: the smallest file, with NaN first times."""
+    res = sim.simulate(lambda t, q, dq: np.zeros(2), [0.1, 0.2], [0.0, 0.0], 0.01)
+    back = sim.SimResult.load_npz(res.save_npz(tmp_path / "one.npz"))
+    assert back.z is None and back.qd is None and back.work.shape == (11,)
+    assert math.isnan(back.saturation.first_time[0])
+    assert back.saturation.runs.shape == res.saturation.runs.shape  # (1,): frozen() of a ()
+    np.testing.assert_array_equal(back.q, res.q)

@@ -16,14 +16,13 @@ rows by the inverse of its residual RMS (two steps).
 from __future__ import annotations
 
 import math
-import sys
 from dataclasses import dataclass
 from typing import Any
 
 import numpy as np
 
 from .. import analytic
-from .._numbers import is_real
+from .._numbers import finite_float, is_real
 from .._validate import as_float_array, count, positive_time
 from ..errors import PelicanError
 from ..params import STANDARD_GRAVITY, PelicanParams
@@ -168,9 +167,10 @@ def identify(
     Args:
         form: ``"direct"`` (``τ = Y θ``) or ``"energy"`` (``Δφᵀ θ = ∫ q̇ᵀ τ dt``, no ``q̈``).
         period: s; the record then covers whole periods of a periodic motion (Fourier
-            differentiation to ``harmonics`` multiples of ``1/period``). None: local
-            polynomial differentiation over ``smoothing`` s.
-        interval: s, the integration windows of the energy form.
+            differentiation to ``harmonics`` multiples of ``1/period``, an integer >= 1).
+            None: local polynomial differentiation over ``smoothing`` s (> 0).
+        interval: s (> 0), the integration windows of the energy form. ``harmonics``,
+            ``smoothing`` and ``interval`` are checked whether the chosen path uses them or not.
         g: gravity, m/s² (the only number ``Y`` reads). ``l2``: passed to
             :func:`~pelican_pin.identification.consistency`.
         max_condition: larger condition numbers raise (a number >= 1, ``math.inf`` to accept
@@ -182,15 +182,22 @@ def identify(
     Raises:
         PelicanError: wrong shapes or lengths, NaN or inf, non-uniform or too few samples, a
             record that is not whole periods or does not repeat with ``period``
-            (:data:`PERIODIC_TOL`), an unknown form, a ``g`` that is not > 0, a
+            (:data:`PERIODIC_TOL`), an unknown form, a ``harmonics``, ``smoothing`` or
+            ``interval`` not as above (used or not), a ``g`` that is not > 0, a
             ``max_condition`` that is not a number >= 1, or an ill-conditioned regressor (the
             data do not excite every parameter, e.g. a constant pose).
     """
-    if form not in FORMS:
+    if not isinstance(form, str) or form not in FORMS:
         raise PelicanError(f"form must be one of {FORMS}, got {form!r}")
     arm = gravity_arm(as_gravity(g))
     l2 = as_length(l2)
     max_condition = _max_condition(max_condition)
+    # every option, used by the chosen path or not, is checked before the samples
+    if period is not None:
+        period = positive_time("period", period)
+    harmonics = count("harmonics", harmonics, 1)
+    smoothing = positive_time("smoothing", smoothing)
+    interval = positive_time("interval", interval)
     t, h = _uniform_times(t)
     n = t.size
     q, tau = _samples("q", q, n), _samples("tau", tau, n)
@@ -198,7 +205,6 @@ def identify(
     source = q if dq is None else dq
     order = (1 if form == "energy" else 2) - (dq is not None)
     if period is not None:
-        period = positive_time("period", period)
         per_float = period / h
         if (
             abs(per_float - round(per_float)) > 1e-6 * per_float
@@ -210,7 +216,6 @@ def identify(
                 f"{per_float:.6g} samples; it has {n} samples of {h:.6g} s"
             )
         per = round(per_float)
-        harmonics = count("harmonics", harmonics, 1)
         if 2 * harmonics + 1 > per:
             raise PelicanError(f"harmonics must be < {per // 2} for {per} samples per period")
         _check_repeats(q, per, period, h)
@@ -224,7 +229,7 @@ def identify(
         averaged = f"{n // per} period{'' if n // per == 1 else 's'} averaged"
         method = f"{averaged}, Fourier to {harmonics} harmonics"
     else:
-        half = max(3, round(positive_time("smoothing", smoothing) / (2 * h)))
+        half = max(3, round(smoothing / (2 * h)))
         if n < 2 * half + 11:
             raise PelicanError(
                 f"too few samples: {n}; local differentiation over {2 * half + 1} samples "
@@ -251,7 +256,11 @@ def _max_condition(value: Any) -> float:
             "max_condition must be a number >= 1 (the largest accepted condition number; "
             f"math.inf accepts any), got {value!r}"
         )
-    return float(value) if value <= sys.float_info.max else math.inf
+    # inf, and numbers beyond float64 (10**400, a longdouble), accept any condition number;
+    # finite_float converts without comparing a float32 against float64's maximum (which
+    # cast the maximum to float32 and warned of an overflow)
+    x = finite_float(value)
+    return math.inf if x is None else x
 
 
 def _check_repeats(q: np.ndarray, per: int, period: float, h: float) -> None:
@@ -302,12 +311,13 @@ def _energy_rows(
     dq: np.ndarray,
     tau: np.ndarray,
     h: float,
-    interval: Any,
+    interval: float,
     arm: PelicanParams,
     periodic: bool,
 ) -> tuple[np.ndarray, np.ndarray]:
-    """Rows ``φ(end) - φ(start)`` and ``∫ q̇ᵀ τ dt`` (Simpson) over windows of ``interval``."""
-    m = 2 * max(1, round(positive_time("interval", interval) / (2 * h)))  # even: Simpson
+    """Rows ``φ(end) - φ(start)`` and ``∫ q̇ᵀ τ dt`` (Simpson) over windows of ``interval``
+    (s, checked > 0)."""
+    m = 2 * max(1, round(interval / (2 * h)))  # even: Simpson
     if periodic:  # the averaged period wraps around: append its first samples
         q, dq, tau = (np.concatenate([v, v[:m]]) for v in (q, dq, tau))
     windows = (len(q) - 1) // m

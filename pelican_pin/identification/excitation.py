@@ -38,6 +38,13 @@ Amplitudes = tuple[tuple[float, ...], tuple[float, ...]]
 #: condition number of its five columns needs (with fewer, the SVD drops a singular value).
 MIN_SAMPLES = 3
 
+#: The most samples per period :meth:`Excitation.samples`, :meth:`~Excitation.condition`,
+#: :meth:`~Excitation.peaks` and :func:`design_excitation` take: a period's motion, torques
+#: and regressor hold about 72 + 32 L bytes a sample for L harmonics (measured: 232 for the
+#: five of :data:`EXCITATION`), so 1e7 samples need about 2.3 GB and some 10 s; more is a
+#: typo, refused before any work (10**10 asked numpy for 75 GB at once).
+MAX_SAMPLES = 10_000_000
+
 
 @dataclass(frozen=True)
 class Excitation:
@@ -76,14 +83,16 @@ class Excitation:
         return Motion(q, dq, ddq)
 
     def samples(self, *, per_period: int = 200) -> np.ndarray:
-        """``per_period`` (an integer >= 1) uniform sample times over one period, s."""
-        per_period = count("per_period", per_period, 1)
+        """``per_period`` (an integer from 1 to :data:`MAX_SAMPLES`) uniform sample times over
+        one period, s."""
+        per_period = count("per_period", per_period, 1, MAX_SAMPLES)
         return np.arange(per_period) * (self.period / per_period)
 
     def condition(self, *, per_period: int = 200, g: float = STANDARD_GRAVITY) -> float:
         """Condition number of ``Y`` stacked over one period of the motion (SI units), at
-        ``per_period`` samples (>= 3: two rows each, five columns); ``g`` > 0, m/s²."""
-        per_period = count("per_period", per_period, MIN_SAMPLES)
+        ``per_period`` samples (>= 3: two rows each, five columns; at most
+        :data:`MAX_SAMPLES`); ``g`` > 0, m/s²."""
+        per_period = count("per_period", per_period, MIN_SAMPLES, MAX_SAMPLES)
         arm = gravity_arm(as_gravity(g))
         q, dq, ddq = self(self.samples(per_period=per_period))
         y = analytic.regressor(q, dq, ddq, params=arm, backend="numpy")
@@ -93,9 +102,9 @@ class Excitation:
         self, *, params: PelicanParams | None = None, per_period: int = 2000
     ) -> ExcitationPeaks:
         """Largest ``|q|``, ``|q̇|``, ``|τ|`` per joint over a period (inverse dynamics of
-        ``params``, None: Table 5.1)."""
+        ``params``, None: Table 5.1) at ``per_period`` samples (1 to :data:`MAX_SAMPLES`)."""
         arm = params_or_book(params)
-        q, dq, ddq = self(self.samples(per_period=per_period))  # checks per_period >= 1
+        q, dq, ddq = self(self.samples(per_period=per_period))  # checks 1 <= per_period <= max
         tau = analytic.torque(q, dq, ddq, params=arm, backend="numpy")
         return ExcitationPeaks(*(np.abs(v).max(axis=0) for v in (q, dq, tau)))
 
@@ -128,31 +137,65 @@ EXCITATION = Excitation(
 )
 
 
+def _limit(name: str, value: Any, unit: str) -> float | np.ndarray:
+    """A limit of :func:`design_excitation`: a finite number > 0, or a pair of them (one per
+    joint, as a float64 array of shape (2,)); else a :class:`PelicanError`."""
+    try:
+        arr: np.ndarray | None = as_float_array(name, value)
+    except PelicanError:  # not numbers, NaN or inf
+        arr = None
+    if arr is not None and arr.shape in ((), (2,)) and (arr > 0).all():
+        return float(arr) if arr.ndim == 0 else arr
+    got = f"shape {arr.shape}" if arr is not None and arr.size > 10 else repr(value)
+    raise PelicanError(
+        f"{name} must be a finite number > 0 ({unit}) or a pair of them (joint 1, joint 2), "
+        f"got {got}"
+    )
+
+
+def _seeds(seeds: Any) -> list[int]:
+    """The random starts of :func:`design_excitation`: a non-empty sequence of integers >= 0."""
+    if isinstance(seeds, np.ndarray) and seeds.ndim == 1:
+        seeds = seeds.tolist()
+    if isinstance(seeds, (str, bytes)) or not isinstance(seeds, Sequence) or not len(seeds):
+        raise PelicanError(
+            "seeds must be a non-empty sequence of integers >= 0 (the random starts, e.g. "
+            f"range(6)), got {seeds!r}"
+        )
+    return [count(f"seeds[{i}]", seed, 0) for i, seed in enumerate(seeds)]
+
+
 def design_excitation(
     *,
     period: float = 4.0,
     harmonics: int = 5,
     params: PelicanParams | None = None,
-    q_max: float = 2.6,
-    dq_max: float = 0.8 * 2 * math.pi,
-    tau_max: Sequence[float] = (120.0, 12.0),
+    q_max: float | Sequence[float] = 2.6,
+    dq_max: float | Sequence[float] = 0.8 * 2 * math.pi,
+    tau_max: float | Sequence[float] = (120.0, 12.0),
     seeds: Sequence[int] = range(6),
     per_period: int = 200,
 ) -> Excitation:
     """Minimise ``log cond(Y)`` over the Fourier coefficients (SLSQP, scipy), from random
-    starts ``seeds``, subject to ``|q| <= q_max``, ``|q̇| <= dq_max``, ``|τ| <= tau_max``
-    (inverse dynamics of ``params``, None: Table 5.1) at ``per_period`` samples (>= 3); the
-    best feasible result.
+    starts ``seeds`` (a non-empty sequence of integers >= 0), subject to ``|q| <= q_max``,
+    ``|q̇| <= dq_max``, ``|τ| <= tau_max`` (inverse dynamics of ``params``, None: Table 5.1)
+    at ``per_period`` samples (3 to :data:`MAX_SAMPLES`); the best feasible result.
+
+    Each limit is a finite number > 0 (rad, rad/s, N m) or a pair of them (joint 1, joint 2).
+    Every argument is checked before the optimisation starts (else a :class:`PelicanError`).
     """
     from .._extras import require
 
-    optimize = require("scipy.optimize", "design_excitation")
     arm = params_or_book(params)
     period, harmonics = positive_time("period", period), count("harmonics", harmonics, 1)
-    per_period = count("per_period", per_period, MIN_SAMPLES)
+    per_period = count("per_period", per_period, MIN_SAMPLES, MAX_SAMPLES)
+    q_lim = _limit("q_max", q_max, "rad")
+    dq_lim = _limit("dq_max", dq_max, "rad/s")
+    tau_lim = _limit("tau_max", tau_max, "N m")
+    starts = _seeds(seeds)
+    optimize = require("scipy.optimize", "design_excitation")
     n = 2 + 4 * harmonics
     t = np.arange(per_period) * (period / per_period)
-    tau_lim = np.asarray(tau_max, dtype=float)
     regressor_arm = gravity_arm(arm.g)
 
     def motion(x: np.ndarray) -> Motion:
@@ -168,15 +211,15 @@ def design_excitation(
         tau = analytic.torque(q, dq, ddq, params=arm, backend="numpy")
         return np.concatenate(
             [
-                (q_max - np.abs(q)).ravel(),
-                (dq_max - np.abs(dq)).ravel(),
+                (q_lim - np.abs(q)).ravel(),
+                (dq_lim - np.abs(dq)).ravel(),
                 (1 - np.abs(tau) / tau_lim).ravel(),
             ]
         )
 
     best: tuple[float, np.ndarray] | None = None
     scale = np.tile(np.arange(1, harmonics + 1), 4)
-    for seed in seeds:
+    for seed in starts:
         rng = np.random.default_rng(seed)
         x0 = np.concatenate([rng.uniform(-0.5, 0.5, 2), rng.normal(0, 0.3, n - 2) / scale])
         res = optimize.minimize(

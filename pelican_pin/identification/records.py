@@ -21,6 +21,7 @@ import numpy as np
 
 from .. import analytic
 from .._io import output_path, read_npz, write_bytes
+from .._numbers import finite_float
 from .._validate import as_float_array, count, params_or_book, positive_time
 from ..errors import PelicanError
 from ..params import PELICAN, PelicanParams
@@ -38,11 +39,10 @@ def _noise(sigma: Any, quantum: Any) -> tuple[np.ndarray, float]:
     sig = as_float_array("sigma", sigma)
     if sig.shape != (2,) or (sig < 0).any():
         raise PelicanError(f"sigma must be two standard deviations >= 0 (N m), got {sigma!r}")
-    if isinstance(quantum, bool) or not (
-        isinstance(quantum, (int, float)) and math.isfinite(quantum) and quantum >= 0
-    ):
+    step = finite_float(quantum)  # a real number (numpy scalars too), not a bool
+    if step is None or not step >= 0:
         raise PelicanError(f"quantum must be a resolution >= 0 (rad), got {quantum!r}")
-    return sig, float(quantum)
+    return sig, step
 
 
 @dataclass(frozen=True, eq=False)

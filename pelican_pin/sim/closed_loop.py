@@ -248,9 +248,11 @@ def _check_controller_output(
     except PelicanError:
         raise
     except Exception as exc:
+        _check_desired_batch(ctrl, q0.shape[:-1])  # numpy's broadcast error, said plainly
         raise PelicanError(f"the controller failed at t = 0: {type(exc).__name__}: {exc}") from exc
     want = q0.shape
     if not fits(u, want):
+        _check_desired_batch(ctrl, q0.shape[:-1])  # torques of a larger batch: qd's
         raise PelicanError(
             f"the controller must return real torques of shape {want} (or broadcastable to "
             f"it), got {u.dtype} shape {u.shape}"
@@ -265,6 +267,34 @@ def _check_controller_output(
             raise PelicanError(
                 f"the controller's state_derivative must have shape {z0.shape}, got {dz.shape}"
             ) from None
+
+
+def _check_desired_batch(ctrl: Controller, batch: tuple[int, ...]) -> None:
+    """After the controller failed at ``t = 0``: raise a :class:`PelicanError` when its desired
+    motion ``qd`` has a batch that does not broadcast to that of ``q0`` and ``dq0`` (the
+    batch simulated), the likely cause; else return (the caller reports the failure)."""
+    try:
+        goal = ctrl.desired(0.0)
+    except Exception:  # the caller reports the controller's own failure
+        return
+    if goal is None:
+        return
+    qd_batch = np.shape(goal[0])[:-1]
+    try:
+        common = np.broadcast_shapes(qd_batch, batch)
+    except ValueError:
+        raise PelicanError(
+            f"batch shapes do not match: the controller's desired motion qd has batch "
+            f"{qd_batch}, q0 and dq0 {batch}; they must broadcast together, qd's batch to "
+            "that of q0 and dq0 (the runs simulated)"
+        ) from None
+    if common != batch:
+        raise PelicanError(
+            f"batch shapes do not match: the controller's desired motion qd has batch "
+            f"{qd_batch}, larger than that of q0 and dq0 {batch}; simulate runs the batch of "
+            f"q0 and dq0, so give them the batch {common} (e.g. np.broadcast_to(q0, "
+            f"{(*common, 2)}))"
+        ) from None
 
 
 def _desired_at(ctrl: Controller, times: np.ndarray, batch: tuple[int, ...]) -> np.ndarray | None:

@@ -8,13 +8,17 @@ from __future__ import annotations
 
 import io
 import json
-from dataclasses import dataclass, field
+import math
+import os
+from collections.abc import Callable
+from dataclasses import dataclass, field, fields
 from pathlib import Path
 from typing import Any
 
 import numpy as np
 
 from .._io import output_path, read_npz, write_bytes
+from .._numbers import finite_float
 from ..errors import PelicanError
 from ..params import PELICAN, PELICAN_LIMITS, JointLimits, PelicanParams
 
@@ -201,7 +205,16 @@ class SimResult:
 
     @classmethod
     def load_npz(cls, path: str | Path) -> SimResult:
-        """Read a run written by :meth:`save_npz` (files that say ``backend`` for ``face`` too)."""
+        """Read a run written by :meth:`save_npz` (files that say ``backend`` for ``face`` too).
+
+        Every entry is checked (the meta settings' types and values, the arrays' shapes
+        against ``t`` and ``q``): a file that is not such a run, or was altered, raises a
+        :class:`PelicanError` naming the file and the entry.
+        """
+        if isinstance(path, bool) or not isinstance(path, (str, os.PathLike)) or str(path) == "":
+            raise PelicanError(
+                f"simulation file must be a file path (str or os.PathLike), got {path!r}"
+            )
         arrays = read_npz(path, "simulation file")
         if "meta" not in arrays:
             raise PelicanError(f"{path} is not a pelican-pin simulation file (no meta entry)")
@@ -210,11 +223,29 @@ class SimResult:
         except ValueError as exc:
             raise PelicanError(f"{path}: its meta entry is not JSON: {exc}") from exc
         _check_entries(path, arrays, meta)
+        _check_arrays(path, arrays)
+        entry = _MetaReader(path)
         sat = meta["saturation"]
         known = {
             *("method", "face", "backend", "dt", "steps"),
             *("params", "limits", "controller", "saturation"),
         }
+        face = "face" if "face" in meta else "backend" if "backend" in meta else None
+        saturation = (
+            entry.pair("saturation.limits", sat["limits"], _positive_number, "numbers > 0 (N m)"),
+            entry.value("saturation.applied", sat["applied"], _switch, "true or false"),
+            entry.pair("saturation.count", sat["count"], _count, "integers >= 0"),
+            entry.pair(
+                "saturation.first_time", sat["first_time"], _time_or_nan, "times >= 0 (s) or NaN"
+            ),
+        )
+        method = entry.value("method", meta["method"], _text, "a string")
+        face_name = "" if face is None else entry.value(face, meta[face], _text, "a string")
+        dt = entry.value("dt", meta["dt"], _positive_number, "a number > 0 (s)")
+        steps = entry.value("steps", meta["steps"], _count, "an integer >= 0")
+        params = entry.params(meta["params"])
+        limits = entry.limits(meta["limits"])
+        controller = entry.value("controller", meta["controller"], _text, "a string")
         return cls(
             t=frozen(arrays["t"]),
             q=frozen(arrays["q"]),
@@ -225,19 +256,19 @@ class SimResult:
             qd=_frozen_or_none(arrays.get("qd")),
             work=frozen(arrays["work"]),
             saturation=Saturation(
-                (float(sat["limits"][0]), float(sat["limits"][1])),
-                bool(sat["applied"]),
-                (int(sat["count"][0]), int(sat["count"][1])),
-                (float(sat["first_time"][0]), float(sat["first_time"][1])),
+                (float(saturation[0][0]), float(saturation[0][1])),
+                bool(saturation[1]),
+                (int(saturation[2][0]), int(saturation[2][1])),
+                (float(saturation[3][0]), float(saturation[3][1])),
                 frozen(arrays["saturation_runs"]),
             ),
-            method=meta["method"],
-            face=meta.get("face", meta.get("backend", "")),
-            dt=float(meta["dt"]),
-            steps=int(meta["steps"]),
-            params=PelicanParams(**meta["params"]),
-            limits=JointLimits(**{k: tuple(v) for k, v in meta["limits"].items()}),
-            controller=meta["controller"],
+            method=method,
+            face=face_name,
+            dt=float(dt),
+            steps=int(steps),
+            params=params,
+            limits=limits,
+            controller=controller,
             meta={k: v for k, v in meta.items() if k not in known},
         )
 
@@ -266,6 +297,147 @@ def _check_entries(path: str | Path, arrays: dict[str, np.ndarray], meta: Any) -
             "simulation file (SimResult.save_npz, pelican-pin simulate --out) holds the arrays "
             f"{', '.join(_ARRAYS)} and a meta entry (JSON) with {', '.join(_META)}"
         )
+
+
+def _not_valid(path: str | Path, entry: str, what: str) -> PelicanError:
+    return PelicanError(
+        f"{path} is not a valid simulation file: {entry} {what}; the file was altered or not "
+        "written by SimResult.save_npz (pelican-pin simulate --out)"
+    )
+
+
+def _check_arrays(path: str | Path, arrays: dict[str, np.ndarray]) -> None:
+    """Raise unless the arrays have the dtypes and shapes of one run: ``t`` (T,), ``q``,
+    ``dq``, ``tau_cmd``, ``tau`` (T, *batch, 2), ``work`` (T, *batch), ``saturation_runs``
+    (batch), ``z`` (T, *batch, state_dim) and ``qd`` (broadcastable to ``q``) if present."""
+    for name in (*_ARRAYS, "z", "qd"):  # (energy is written for readers, not read)
+        value = arrays.get(name)
+        if value is None:
+            continue
+        kinds, what = ("b", "booleans") if name == "saturation_runs" else ("iuf", "real numbers")
+        if value.dtype.kind not in kinds:
+            raise _not_valid(path, f"the array {name!r}", f"must hold {what}, got {value.dtype}")
+    t, q = arrays["t"], arrays["q"]
+    if t.ndim != 1 or t.size == 0:
+        raise _not_valid(path, "the array 't'", f"must have shape (T,), T >= 1, got {t.shape}")
+    if q.ndim < 2 or q.shape[0] != t.size or q.shape[-1] != 2:
+        raise _not_valid(
+            path,
+            "the array 'q'",
+            f"must have shape (T, *batch, 2) with T = {t.size} (as t), got {q.shape}",
+        )
+    batch = q.shape[1:-1]
+    expected: dict[str, tuple[int, ...]] = {
+        "dq": q.shape,
+        "tau_cmd": q.shape,
+        "tau": q.shape,
+        "work": q.shape[:-1],
+        "saturation_runs": batch,
+    }
+    if batch == () and arrays["saturation_runs"].shape == (1,):
+        expected["saturation_runs"] = (1,)  # frozen() (ascontiguousarray) made () one entry
+    for name, shape in expected.items():
+        if arrays[name].shape != shape:
+            raise _not_valid(
+                path,
+                f"the array {name!r}",
+                f"must have shape {shape} (t is {t.shape}, q {q.shape}), got {arrays[name].shape}",
+            )
+    z = arrays.get("z")
+    if z is not None and (z.ndim != q.ndim or z.shape[:-1] != q.shape[:-1]):
+        raise _not_valid(
+            path,
+            "the array 'z'",
+            f"must have shape ({', '.join(map(str, q.shape[:-1]))}, state_dim) (t is "
+            f"{t.shape}, q {q.shape}), got {z.shape}",
+        )
+    qd = arrays.get("qd")
+    if qd is not None:
+        try:
+            fits = (
+                qd.ndim >= 2
+                and qd.shape[0] == t.size
+                and np.broadcast_shapes(qd.shape, q.shape) == q.shape
+            )
+        except ValueError:
+            fits = False
+        if not fits:
+            raise _not_valid(
+                path,
+                "the array 'qd'",
+                f"must have shape (T, ..., 2), T = {t.size}, "
+                f"broadcastable to q {q.shape}, got {qd.shape}",
+            )
+
+
+def _text(value: Any) -> bool:
+    return isinstance(value, str)
+
+
+def _positive_number(value: Any) -> bool:
+    x = finite_float(value)
+    return x is not None and x > 0
+
+
+def _count(value: Any) -> bool:
+    return isinstance(value, int) and not isinstance(value, bool) and value >= 0
+
+
+def _switch(value: Any) -> bool:
+    return isinstance(value, bool)
+
+
+def _time_or_nan(value: Any) -> bool:
+    x = finite_float(value)
+    return (x is not None and x >= 0) or (isinstance(value, float) and math.isnan(value))
+
+
+class _MetaReader:
+    """The settings of a simulation file's meta entry, each checked, named in the error."""
+
+    def __init__(self, path: str | Path) -> None:
+        self.path = path
+
+    def value(self, key: str, value: Any, ok: Callable[[Any], bool], what: str) -> Any:
+        if not ok(value):
+            raise _not_valid(self.path, f"its meta key {key!r}", f"must be {what}, got {value!r}")
+        return value
+
+    def pair(self, key: str, value: Any, ok: Callable[[Any], bool], what: str) -> list[Any]:
+        if not (isinstance(value, list) and len(value) == 2 and all(ok(v) for v in value)):
+            raise _not_valid(
+                self.path,
+                f"its meta key {key!r}",
+                f"must be a pair of {what} (shoulder, elbow), got {value!r}",
+            )
+        return value
+
+    def params(self, value: Any) -> PelicanParams:
+        names = [f.name for f in fields(PelicanParams)]
+        if not (isinstance(value, dict) and sorted(value) == sorted(names)):
+            raise _not_valid(
+                self.path,
+                "its meta key 'params'",
+                f"must be an object of the arm's "
+                f"parameters {', '.join(names)} (numbers), got {value!r}",
+            )
+        try:
+            return PelicanParams(**value)
+        except PelicanError as exc:
+            raise _not_valid(self.path, "its meta key 'params'", f"is not an arm: {exc}") from None
+
+    def limits(self, value: Any) -> JointLimits:
+        names = [f.name for f in fields(JointLimits)]
+        if not (isinstance(value, dict) and sorted(value) == sorted(names)):
+            raise _not_valid(
+                self.path,
+                "its meta key 'limits'",
+                f"must be an object of the pairs {', '.join(names)}, got {value!r}",
+            )
+        try:
+            return JointLimits(**value)
+        except PelicanError as exc:
+            raise _not_valid(self.path, "its meta key 'limits'", f"is not valid: {exc}") from None
 
 
 def energy(result: SimResult) -> np.ndarray:
