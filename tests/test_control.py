@@ -451,3 +451,19 @@ def test_a_valid_desired_motion_is_returned_as_it_was():
         ComputedTorque(KP, KV, ref_5_7)(0.7, q, dq),
         ComputedTorque(KP, KV, lambda t: tuple(np.array(a) for a in ref_5_7(t)))(0.7, q, dq),
     )
+
+
+def test_a_long_wrong_result_is_quoted_in_60_characters():
+    from pelican_pin.control import FunctionController
+
+    long = FunctionController(lambda t, q, dq: "x" * 100, "long")
+    with pytest.raises(PelicanError) as err:
+        long(0.5, [0.1, 0.2], [0.0, 0.0])
+    quoted = repr("x" * 100)[:57] + "..."
+    assert f"returned {quoted} at t = 0.5 s" in str(err.value) and len(quoted) == 60
+    short = FunctionController(lambda t, q, dq: "x" * 58, "short")  # its repr is 60 long
+    with pytest.raises(PelicanError, match="returned '" + "x" * 58 + "' at t = 0.5 s"):
+        short(0.5, [0.1, 0.2], [0.0, 0.0])
+    just_over = FunctionController(lambda t, q, dq: "x" * 59, "61")  # 61 long: cut to 60
+    with pytest.raises(PelicanError, match="returned '" + "x" * 56 + r"\.\.\. at t = 0.5 s"):
+        just_over(0.5, [0.1, 0.2], [0.0, 0.0])

@@ -9,6 +9,7 @@ from hypothesis import strategies as st
 
 from pelican_pin import PelicanError
 from pelican_pin.control import PD, PID, ComputedTorque, PDDesiredGravity, PDGravity, PDPlus, gains
+from pelican_pin.control.gains import desired_motion, gain_matrix
 
 KP = np.array([[40.0, 5.0], [5.0, 30.0]])  # symmetric positive definite, not diagonal
 KV = np.array([[7.0, 1.0], [1.0, 3.0]])
@@ -78,3 +79,44 @@ def test_the_gains_a_law_reads_are_row_major_and_read_only():
     assert PD(KP, KV, QD).gains.tolist() == [40.0, 5.0, 5.0, 30.0, 7.0, 1.0, 1.0, 3.0] + [0.0] * 4
     with pytest.raises(ValueError, match="read-only"):
         pid.gains[0] = 1.0
+
+
+def test_gains_are_symmetric_to_1e_12_of_their_size():
+    # 30 N m/rad gains, off-diagonal entries 1.5e-11 and 4.5e-11 apart (0.5e-12 and 1.5e-12
+    # of the size): rounding of a symmetric matrix is the first, a typo the second
+    ok = np.array([[30.0, 1.0], [1.0 + 1.5e-11, 30.0]])
+    np.testing.assert_allclose(gain_matrix("kp", ok), [[30.0, 1.0], [1.0, 30.0]], atol=1e-10)
+    bad = np.array([[30.0, 1.0], [1.0 + 4.5e-11, 30.0]])
+    with pytest.raises(PelicanError, match="kp must be symmetric"):
+        gain_matrix("kp", bad)
+
+
+def test_a_desired_motion_converted_keeps_its_three_parts():
+    # lists come back as float arrays, each its own (qd, dqd, ddqd), at every call
+    fn, _ = desired_motion(lambda t: ([1.0, 2.0], [3.0, 4.0], [5.0, 6.0]))
+    qd, dqd, ddqd = fn(0.5)
+    assert qd.tolist() == [1.0, 2.0] and dqd.tolist() == [3.0, 4.0] and ddqd.tolist() == [5.0, 6.0]
+    arrays = tuple(np.array(v) for v in ((0.1, 0.2), (0.3, 0.4), (0.5, 0.6)))
+    fn, _ = desired_motion(lambda t: arrays)
+    assert fn(0.5) is arrays  # three float64 arrays: returned as they are
+
+
+def test_a_desired_motion_bad_at_the_start_is_named_at_t_0():
+    with pytest.raises(PelicanError, match=r"at t = 0 s"):
+        desired_motion(lambda t: (np.full(2, np.nan), np.zeros(2), np.zeros(2)))
+
+
+@pytest.mark.parametrize(
+    ("out", "message"),
+    [
+        (
+            (np.zeros(2),) * 4,
+            r"must return a tuple \(qd, dqd, ddqd\) of \(\.\.\., 2\) arrays, got tuple",
+        ),
+        ((np.zeros(3),) * 3, r"qd must have shape \(\.\.\., 2\)"),
+        ((np.zeros(2), np.zeros(2), np.zeros(3)), r"ddqd must have shape \(\.\.\., 2\)"),
+    ],
+)
+def test_a_desired_motion_of_the_wrong_form_is_refused(out, message):
+    with pytest.raises(PelicanError, match=message):
+        desired_motion(lambda t: out)

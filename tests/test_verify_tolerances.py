@@ -73,12 +73,12 @@ def test_the_book_s_tolerances_are_the_registry_s():
 
 
 def test_the_factors_follow_the_arm_s_size():
-    # Every length doubled: reach x2, det J x4; inertias x4 with masses kept, so M and C grow
-    # by 4, ∂g/∂q by 2: the dynamics factor is 4; λMin x4 makes M⁻¹ smaller (factor 1).
-    d = dict(BOOK, **{k: 2 * BOOK[k] for k in LENGTHS}, I1=4 * BOOK["I1"], I2=4 * BOOK["I2"])
+    # Every length tripled, masses kept, inertias x9: M and C grow by 9, ∂g/∂q by 3, so the
+    # dynamics factor is 9; the reach x3, det J x9; λMin x9 makes M⁻¹ smaller (factor 1).
+    d = dict(BOOK, **{k: 3 * BOOK[k] for k in LENGTHS}, I1=9 * BOOK["I1"], I2=9 * BOOK["I2"])
     f = arm_factors(PelicanParams(**d))
-    assert f["length"] == pytest.approx(2.0) and f["area"] == pytest.approx(4.0)
-    assert f["dynamics"] == pytest.approx(4.0)
+    assert f["length"] == pytest.approx(3.0) and f["area"] == pytest.approx(9.0)
+    assert f["dynamics"] == pytest.approx(9.0)
     assert f["inverse"] == f["acceleration"] == f["regressor"] == f["count"] == 1.0
     assert f["angle"] == 1.0  # l1 = l2 still
     # A second link three times the first: IK's amplification (3 + 1/3) / 2
@@ -90,12 +90,32 @@ def test_the_factors_follow_the_arm_s_size():
     assert f["acceleration"] == pytest.approx(10.0)
     # ∂q̈ holds M⁻¹ (x10) twice, once against the dynamics (x0.1): 10 · max(1, 10 · 0.1)
     assert f["acceleration_slope"] == pytest.approx(10.0)
+    # Lengths halved, inertias / 4: M, C x1/4, ∂g/∂q x1/2 (dynamics 1/2), M⁻¹ x4:
+    # acceleration 4 · max(1, 1/2) = 4, its slope 4 · max(1, 4 · 1/2) = 8
+    d = dict(BOOK, **{k: BOOK[k] / 2 for k in LENGTHS}, I1=BOOK["I1"] / 4, I2=BOOK["I2"] / 4)
+    f = arm_factors(PelicanParams(**d))
+    assert f["inverse"] == pytest.approx(4.0) and f["acceleration"] == pytest.approx(4.0)
+    assert f["acceleration_slope"] == pytest.approx(8.0)
     # a shorter first link: the regressor's b column is divided by l1
     assert arm_factors(PelicanParams(**dict(BOOK, l1=0.026, lc1=0.02)))["regressor"] == (
         pytest.approx(10.0)
     )
-    # kM's ratio: b a thousand times smaller, λMax{M} 7 % smaller (it loses 2 b and m2 lc2²)
-    assert 900.0 < ratio_factors(PelicanParams(**dict(BOOK, lc2=0.0229e-3)))["kM"] < 1000.0
+    # kM's ratio: b a thousand times smaller, λMax{M} 7 % smaller (it loses 2 b and m2 lc2²);
+    # the other ratios have no difference of large terms: 1 on any arm
+    thin = ratio_factors(PelicanParams(**dict(BOOK, lc2=0.0229e-3)))
+    assert 900.0 < thin["kM"] < 1000.0
+    assert {n: thin[n] for n in ("lambda_max", "kC1", "kC2", "kg")} == dict.fromkeys(
+        ("lambda_max", "kC1", "kC2", "kg"), 1.0
+    )
+    assert ratio_factors(light)["lambda_min"] == pytest.approx(1.0)  # the same conditioning
+
+
+def test_a_quantity_s_tolerance_is_the_registry_s_times_its_factor():
+    arm = PelicanParams(**dict(BOOK, m2=0.01, I2=1e-5))
+    f = arm_factors(arm)
+    assert f["inverse"] > 1e4  # cond(M) ~ 1e4 and M⁻¹ ~ 1e5 (the book's: 35, 92)
+    for name, q in FACE_QUANTITIES.items():
+        assert tolerance(name, arm) == q.tol * f[q.rounding]
 
 
 def test_an_ill_conditioned_arm_passes_where_the_book_s_tolerances_failed_it():

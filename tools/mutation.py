@@ -452,6 +452,26 @@ EQUIVALENT: list[tuple[str, str, str]] = [
         r"^joint tip_joint <origin rpy",
         "the book's end effector is a point: the orientation of the tip frame is not modelled",
     ),
+    # control/gains.py: the fast path of a desired motion's check returns the tuple it was
+    # given; the slow path (the validators) returns that same tuple for three float64 arrays
+    # whose batches broadcast: skipping the fast path changes the cost, not the result.
+    (
+        "pelican_pin/control/gains.py",
+        r"^and qd\.ndim > 0 \| `0`: 0 -> 1$",
+        "a 1-D qd then takes the slow path, which returns the same tuple (a 0-D one is refused "
+        "by both)",
+    ),
+    (
+        "pelican_pin/control/gains.py",
+        r"^if len\(_TILES\) > 64: \| `64`: 64 -> 65$",
+        "the size of the tiles' cache bounds memory only: a cleared tile is rebuilt the same",
+    ),
+    (
+        "pelican_pin/control/gains.py",
+        r"^scale = max\(float\(np\.abs\(k\)\.max\(\)\), 1e-300\) \| `1e-300`: 1e-300 -> 2e-300$",
+        "the floor only matters for K = 0, which is symmetric either way and then refused as "
+        "not positive definite",
+    ),
 ]
 
 
@@ -464,6 +484,11 @@ EXCUSED: list[tuple[str, str, str]] = [
         "pelican_pin/trajectory.py",
         r"^if t_final / dt > 1e8: .*\| `1e8`: 100000000\.0 -> 100000001\.0$",
         "the exact limit of the 1e8-step guard: a grid at its boundary allocates 0.8 GB",
+    ),
+    (
+        "pelican_pin/verify/tolerances.py",
+        r"^MAX_CONDITION = 1e14 \| `1e14`: 100000000000000\.0 -> 100000000000001\.0$",
+        "the exact limit of cond(M): no arm's conditioning is set to within 1 of 1e14",
     ),
     (
         "pelican_pin/analytic/",
@@ -540,6 +565,13 @@ TARGETS = [
         _NO_NUMBA,
     ),
     Target(
+        "control-gains",
+        "pelican_pin/control/gains.py",
+        python_mutants,
+        _EXISTING("tests/test_control.py", "tests/test_control_gains.py"),
+        _NO_NUMBA,
+    ),
+    Target(
         "trajectory",
         "pelican_pin/trajectory.py",
         python_mutants,
@@ -567,6 +599,12 @@ TARGETS = [
         "pelican_pin/pin_face/form.py",
         python_mutants,
         _EXISTING("tests/test_pin_face_form.py", "tests/test_pin_face.py"),
+    ),
+    Target(
+        "verify-tolerances",
+        "pelican_pin/verify/tolerances.py",
+        python_mutants,
+        _EXISTING("tests/test_verify_tolerances.py"),
     ),
     Target(
         "urdf",

@@ -47,9 +47,9 @@ def _sizes(p: PelicanParams) -> dict[str, float]:
         "I": t.lambda_max,
         "C": p.m2 * p.l1 * p.lc2,
         "G": t.kg,
-        "inv": 1.0 / t.lambda_min,
+        "lmin": t.lambda_min,
         "kappa": t.lambda_max / t.lambda_min,
-        "rho": (p.l1 / p.l2 + p.l2 / p.l1) / 2.0,
+        "rho": p.l1 / p.l2 + p.l2 / p.l1,  # (2 for the book's l1 = l2)
         "R": p.g / p.l1,
     }
 
@@ -81,7 +81,8 @@ def arm_factors(params: PelicanParams) -> dict[Rounding, float]:
         return dict.fromkeys(kinds, 1.0)
     r = _ratios(params)
     dyn = max(r["I"], r["C"], r["G"])
-    inverse = r["inv"] * r["kappa"]
+    inv = 1.0 / r["lmin"]  # M⁻¹'s size: 1 / λMin{M}
+    inverse = inv * r["kappa"]
     acceleration = inverse * max(1.0, dyn)
     raw: dict[Rounding, float] = {
         "length": r["L"],
@@ -91,7 +92,7 @@ def arm_factors(params: PelicanParams) -> dict[Rounding, float]:
         "dynamics": dyn,
         "inverse": inverse,
         "acceleration": acceleration,
-        "acceleration_slope": acceleration * max(1.0, r["inv"] * dyn),
+        "acceleration_slope": acceleration * max(1.0, inv * dyn),
         "regressor": r["R"],
     }
     return {k: max(1.0, raw[k]) for k in kinds}
