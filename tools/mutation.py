@@ -452,6 +452,14 @@ EQUIVALENT: list[tuple[str, str, str]] = [
         r"^joint tip_joint <origin rpy",
         "the book's end effector is a point: the orientation of the tip frame is not modelled",
     ),
+    # trajectory.py: where the envelope's time stops. e^{-2t³} is exactly 0 in float64 from
+    # t = 7.2 s, so any stop past that gives the same bits (a stop before it is killed).
+    (
+        "pelican_pin/trajectory.py",
+        r"^te = np\.minimum\(tt, 10\.0\) \| `10\.0`: 10\.0 -> 11\.0$",
+        "the envelope is exactly 1 (its derivatives 0) from t = 7.2 s: stopping its time at 11 "
+        "s instead of 10 s changes no bit",
+    ),
     # control/gains.py: the fast path of a desired motion's check returns the tuple it was
     # given; the slow path (the validators) returns that same tuple for three float64 arrays
     # whose batches broadcast: skipping the fast path changes the cost, not the result.

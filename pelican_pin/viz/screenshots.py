@@ -78,7 +78,8 @@ def window_size(size: Any) -> tuple[int, int]:
         )
     ):
         raise PelicanError(
-            f"size must be a (width, height) tuple of ints in 16..8192, got {size!r}"
+            "size (--size WIDTH HEIGHT) must be a (width, height) tuple of ints in 16..8192, "
+            f"got {size!r}"
         )
     return int(size[0]), int(size[1])
 

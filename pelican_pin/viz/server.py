@@ -178,7 +178,7 @@ def ask_web_url(zmq_url: str) -> str:
     except zmq.Again:
         raise PelicanError(
             f"no meshcat server answers at {zmq_url} (start one with `meshcat-server`, "
-            "or leave zmq_url unset to let the viewer start its own)"
+            "or leave zmq_url (--zmq-url) unset to let the viewer start its own)"
         ) from None
     except zmq.ZMQError as exc:
         raise PelicanError(f"cannot connect to the meshcat server at {zmq_url!r}: {exc}") from None
