@@ -120,3 +120,23 @@ def test_a_desired_motion_bad_at_the_start_is_named_at_t_0():
 def test_a_desired_motion_of_the_wrong_form_is_refused(out, message):
     with pytest.raises(PelicanError, match=message):
         desired_motion(lambda t: out)
+
+
+@pytest.mark.filterwarnings("ignore:overflow encountered:RuntimeWarning")  # (the slow path's)
+@pytest.mark.parametrize("shape", [(2,), (3, 2)])
+def test_a_desired_motion_s_finiteness_is_checked_for_one_state_and_batches(shape):
+    for k in range(3):  # NaN or inf in each of qd, dqd, ddqd
+        for bad in (np.nan, np.inf):
+            parts = [np.zeros(shape) for _ in range(3)]
+            parts[k][..., 1] = bad
+            fn, _ = desired_motion(
+                lambda t, parts=parts: (
+                    (parts[0], parts[1], parts[2]) if t else (np.zeros(shape),) * 3
+                )
+            )
+            with pytest.raises(PelicanError, match=r"at t = 0\.5 s: .*NaN or inf"):
+                fn(0.5)
+    # finite numbers whose sum overflows are finite: the slow path accepts them as they are
+    huge = (np.full(shape, 1e308), np.full(shape, 1e308), np.zeros(shape))
+    fn, _ = desired_motion(lambda t: huge)
+    assert fn(0.5) is huge

@@ -471,6 +471,17 @@ EQUIVALENT: list[tuple[str, str, str]] = [
     ),
     (
         "pelican_pin/control/gains.py",
+        r"^if qd\.shape == \(2,\): \| `2`: 2 -> 3$",
+        "one state then takes numpy's checks, which give the same verdict (at a higher cost)",
+    ),
+    (
+        "pelican_pin/control/gains.py",
+        r"^return math\.isfinite\(sum\(qd\.tolist\(\)\) \+ .* \| `.*`: \+ -> -$",
+        "a NaN or inf among the terms makes any signed sum of them NaN or inf; finite terms "
+        "are accepted either way (an overflow only sends them to the slow path, which accepts)",
+    ),
+    (
+        "pelican_pin/control/gains.py",
         r"^if len\(_TILES\) > 64: \| `64`: 64 -> 65$",
         "the size of the tiles' cache bounds memory only: a cleared tile is rebuilt the same",
     ),

@@ -4,6 +4,7 @@ checks of what a controller's callables return (desired motions, torques)."""
 from __future__ import annotations
 
 import contextlib
+import math
 from collections.abc import Callable
 from typing import Any
 
@@ -133,12 +134,20 @@ def _desired_output(out: Any, what: str, t: float) -> tuple[np.ndarray, np.ndarr
             and qd.ndim > 0
             and qd.shape[-1] == 2
             and qd.shape == dqd.shape == ddqd.shape
-            and np.isfinite(qd).all()
-            and np.isfinite(dqd).all()
-            and np.isfinite(ddqd).all()
+            and _finite(qd, dqd, ddqd)
         ):
             return out
     return _desired_slow(out, what, t)
+
+
+def _finite(qd: np.ndarray, dqd: np.ndarray, ddqd: np.ndarray) -> bool:
+    """Whether three arrays of one shape hold finite numbers only. For one state, the sum of
+    the six floats (0.4 µs, against 3.4 µs for numpy's three checks): NaN or inf anywhere makes
+    it so; a sum that overflows is not finite either, and the slow path then looks closer
+    (Python floats: an overflow is inf, without numpy's warning)."""
+    if qd.shape == (2,):
+        return math.isfinite(sum(qd.tolist()) + sum(dqd.tolist()) + sum(ddqd.tolist()))
+    return bool(np.isfinite(qd).all() and np.isfinite(dqd).all() and np.isfinite(ddqd).all())
 
 
 def _desired_slow(out: Any, what: str, t: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
