@@ -413,31 +413,26 @@ class _MetaReader:
         return value
 
     def params(self, value: Any) -> PelicanParams:
-        names = [f.name for f in fields(PelicanParams)]
-        if not (isinstance(value, dict) and sorted(value) == sorted(names)):
-            raise _not_valid(
-                self.path,
-                "its meta key 'params'",
-                f"must be an object of the arm's "
-                f"parameters {', '.join(names)} (numbers), got {value!r}",
-            )
-        try:
-            return PelicanParams(**value)
-        except PelicanError as exc:
-            raise _not_valid(self.path, "its meta key 'params'", f"is not an arm: {exc}") from None
+        return self._made(
+            "params", value, PelicanParams, "the arm's parameters {} (numbers)", "is not an arm"
+        )
 
     def limits(self, value: Any) -> JointLimits:
-        names = [f.name for f in fields(JointLimits)]
+        return self._made("limits", value, JointLimits, "the pairs {}", "is not valid")
+
+    def _made(self, key: str, value: Any, cls: Any, holds: str, invalid: str) -> Any:
+        """``cls(**value)`` for the meta key ``key``: an object with exactly ``cls``' fields."""
+        names = [f.name for f in fields(cls)]
         if not (isinstance(value, dict) and sorted(value) == sorted(names)):
             raise _not_valid(
                 self.path,
-                "its meta key 'limits'",
-                f"must be an object of the pairs {', '.join(names)}, got {value!r}",
+                f"its meta key {key!r}",
+                f"must be an object of {holds.format(', '.join(names))}, got {value!r}",
             )
         try:
-            return JointLimits(**value)
+            return cls(**value)
         except PelicanError as exc:
-            raise _not_valid(self.path, "its meta key 'limits'", f"is not valid: {exc}") from None
+            raise _not_valid(self.path, f"its meta key {key!r}", f"{invalid}: {exc}") from None
 
 
 def energy(result: SimResult) -> np.ndarray:
