@@ -12,8 +12,8 @@ Two paths evaluate the same formula function (the sines and cosines are plain ar
 
 ``backend="auto"`` (the default) runs plain numpy until a quantity's numpy work (its states,
 plus :data:`CALL_COST` per call for the overhead) would reach :data:`COMPILE_WORK`: then it
-compiles that quantity (about the cost of that much numpy work on a cold cache, far less from
-the disk cache) and uses the compiled loop for every later call of it, single states included.
+compiles that quantity (1.5-3.5 s on a cold cache, 10-30 times that numpy work; well under
+a second from the disk cache) and uses the compiled loop for every later call of it, single states included.
 So a call of a million states compiles at once, a loop of single states after 1,000 calls, and
 a short script, or ``pelican-pin verify`` (at most 2e5 states per quantity), never waits. The
 environment variable ``PELICAN_PIN_NO_COMPILE=1`` keeps ``"auto"`` on numpy. ``"numba"`` compiles at
@@ -34,7 +34,7 @@ from typing import Any
 import numpy as np
 
 from . import formulas as F
-from ._validate import broadcast_vectors
+from ._validate import allocate, broadcast_vectors
 from .errors import PelicanError
 from .params import PELICAN, PelicanParams
 from .quantities import Quantity
@@ -75,12 +75,21 @@ def constants(params: Any) -> tuple[F.Combinations, np.ndarray]:
     return k, vec
 
 
+#: What a compiled loop raises on arguments it has no version for: ``TypeError``, and numba's
+#: own errors for types it cannot read (a masked array); the general path then says why.
+_DISPATCH_ERRORS: tuple[type[Exception], ...] = (TypeError,)
+
+
 def compile_now(qty: Quantity) -> Any:
     """The compiled loops of ``qty``, compiled (or loaded from the disk cache) if need be."""
+    global _DISPATCH_ERRORS
     fn = _KERNELS.get(qty.name)
     if fn is None:
+        from numba.core.errors import NumbaError
+
         from . import _numba
 
+        _DISPATCH_ERRORS = (TypeError, NumbaError)
         fn = _KERNELS[qty.name] = _numba.kernel(qty)
     return fn
 
@@ -105,11 +114,11 @@ def evaluate(
                     if kern[0](vec, *values, res) == 0:
                         shape = qty.shape
                         return res if len(shape) == 1 else res.reshape(shape) if shape else res[0]
-                elif v0.ndim == 2 and _rows(values):
+                elif v0.ndim == 2 and _rows(values) and (out is None or type(out) is np.ndarray):
                     res = np.empty((len(v0), *qty.shape)) if out is None else out
                     if kern[1](vec, *values, res) == 0:  # rows (n, size): it checks the shapes
                         return res
-            except TypeError:  # not float64 arrays, or out of another rank or dtype
+            except _DISPATCH_ERRORS:  # not float64 arrays, or out of another rank or dtype
                 pass
     return _general(qty, values, params, out, workers, backend)
 
@@ -146,9 +155,13 @@ def _general(qty, values, params, out, workers, backend):
     if out is not None:
         _check_out(out, shape)
     n = math.prod(batch)
-    flats = [np.ascontiguousarray(a).reshape(-1) for a in arrays]
+    flats = allocate(
+        lambda: [np.ascontiguousarray(a).reshape(-1) for a in arrays],
+        batch,
+        qty.ncomp + sum(qty.sizes),
+    )
     overlap = out is not None and any(np.may_share_memory(out, f) for f in flats)
-    res = np.empty(shape) if out is None or overlap else out
+    res = allocate(lambda: np.empty(shape), batch, qty.ncomp) if out is None or overlap else out
     if n:
         _run(qty, k, vec, flats, res.reshape(-1), n, int(workers), backend)
     if res is not out and out is not None:
@@ -159,7 +172,7 @@ def _general(qty, values, params, out, workers, backend):
 
 def _check_out(out: Any, shape: tuple[int, ...]) -> None:
     got = type(out).__name__
-    if isinstance(out, np.ndarray):
+    if type(out) is np.ndarray:
         c, w = out.flags.c_contiguous, out.flags.writeable
         if out.dtype == np.float64 and out.shape == shape and c and w:
             return
@@ -227,7 +240,8 @@ def _numpy_block(qty: Quantity, k: F.Combinations, cols, out2: np.ndarray) -> No
 
 def _sincos_wide(x: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     """:func:`~pelican_pin.formulas.sincos` within its range, numpy's beyond it."""
-    s, c = F.sincos(x)
+    with np.errstate(over="ignore", invalid="ignore"):  # the polynomial at angles it discards
+        s, c = F.sincos(x)
     far = ~(np.abs(x) <= F.LIMIT)
     return np.where(far, np.sin(x), s), np.where(far, np.cos(x), c)
 

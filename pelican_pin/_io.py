@@ -12,6 +12,7 @@ from __future__ import annotations
 import io
 import os
 import tempfile
+import zipfile
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
@@ -30,21 +31,31 @@ __all__ = [
 ]
 
 
-def output_path(path: Any, what: str = "output file") -> Path:
-    """``path`` as a :class:`Path` whose folder exists and is writable; else :class:`PelicanError`."""
+def output_path(path: Any, what: str = "output file", suffixes: tuple[str, ...] = ()) -> Path:
+    """``path`` as a :class:`Path` whose folder exists and is writable, ending in one of
+    ``suffixes`` if given; else :class:`PelicanError`."""
     if isinstance(path, bool) or not isinstance(path, (str, os.PathLike)) or str(path) == "":
         raise PelicanError(f"{what} must be a file path (str or os.PathLike), got {path!r}")
     target = Path(path).expanduser()
     try:
         _check_writable(target, what)
+        if target.is_symlink():  # the file it points to is written (the link is kept)
+            _check_writable(Path(os.path.realpath(target)), what)
     except OSError as exc:  # a name too long, a special file system, ...
         raise PelicanError(f"cannot write {what} {str(target)!r}: {exc.strerror or exc}") from None
+    if suffixes and target.suffix.lower() not in suffixes:
+        raise PelicanError(f"{what} {str(target)!r} must end in {' or '.join(suffixes)}")
     return target
 
 
 def _check_writable(target: Path, what: str) -> None:
     if target.is_dir():
         raise PelicanError(f"{what} {str(target)!r} is a folder; give a file name inside it")
+    if target.exists() and not target.is_file():  # replacing it would destroy it (/dev/null)
+        raise PelicanError(
+            f"cannot write {what} {str(target)!r}: it is not a regular file (a device, a pipe "
+            "or a socket), which an atomic write would replace; give the name of a file"
+        )
     folder = target.parent
     if not folder.is_dir():
         raise PelicanError(
@@ -63,8 +74,11 @@ def _check_writable(target: Path, what: str) -> None:
 
 
 def write_bytes(path: Any, data: bytes, what: str = "output file") -> Path:
-    """Write ``data`` to ``path`` atomically (checked by :func:`output_path`); returns the path."""
-    target = output_path(path, what)
+    """Write ``data`` to ``path`` atomically (checked by :func:`output_path`); returns the path.
+
+    A symbolic link is followed: the file it points to is replaced, the link kept."""
+    given = output_path(path, what)
+    target = Path(os.path.realpath(given)) if given.is_symlink() else given
     try:
         fd, tmp = tempfile.mkstemp(prefix=f".{target.name}.", suffix=".tmp", dir=target.parent)
     except OSError as exc:
@@ -85,7 +99,7 @@ def write_bytes(path: Any, data: bytes, what: str = "output file") -> Path:
         if os.path.exists(tmp):
             os.unlink(tmp)
         raise
-    return target
+    return given
 
 
 def write_text(path: Any, text: str, what: str = "output file") -> Path:
@@ -95,6 +109,22 @@ def write_text(path: Any, text: str, what: str = "output file") -> Path:
 
 #: Image formats the figure writers accept, by suffix (matplotlib's format names).
 FIGURE_FORMATS = {".png": "png", ".pdf": "pdf", ".svg": "svg"}
+
+
+def distinct(**files: Any) -> None:
+    """Raise when two of the named files (``option=path``; None: not given) are one file: an
+    output written over an input, or two outputs over each other."""
+    seen: dict[str, str] = {}
+    for option, path in files.items():
+        if path is None:
+            continue
+        key = os.path.realpath(Path(path).expanduser())
+        if key in seen:
+            raise PelicanError(
+                f"{seen[key]} and {option} name the same file {str(path)!r}: give another name "
+                f"for {option}"
+            )
+        seen[key] = option
 
 
 def figure_path(path: Any, what: str = "figure") -> Path:
@@ -131,5 +161,7 @@ def read_npz(path: Any, what: str) -> dict[str, np.ndarray]:
     try:
         with np.load(path, allow_pickle=False) as data:
             return {k: data[k] for k in data.files}
-    except (OSError, ValueError) as exc:
-        raise PelicanError(f"cannot read {what} {str(path)!r}: {exc}") from exc
+    except (OSError, ValueError, zipfile.BadZipFile, EOFError) as exc:  # (truncated: BadZipFile)
+        raise PelicanError(
+            f"cannot read {what} {str(path)!r}: {exc} (a damaged or truncated .npz?)"
+        ) from exc

@@ -20,6 +20,7 @@ from __future__ import annotations
 
 import hashlib
 import inspect
+import logging
 import types
 from pathlib import Path
 from typing import Any
@@ -28,7 +29,10 @@ from . import formulas as F
 from .errors import PelicanError
 from .quantities import Quantity
 
-__all__ = ["kernel", "require"]
+__all__ = ["kernel", "njit", "require"]
+
+_LOG = logging.getLogger("pelican_pin")
+_UNCACHED: list[str] = []  # the functions compiled without the disk cache (warned once)
 
 try:
     import numba as nb
@@ -224,6 +228,26 @@ def kernel(qty: Quantity) -> tuple[Any, Any]:
 def _jit(fn: Any, kind: str, qty: Quantity, sig: Any) -> Any:
     # A plain name: the disk cache keys functions by qualified name and closure contents.
     fn.__qualname__ = fn.__name__ = f"{kind}_{'_'.join(qty.args)}"
-    fn = nb.njit(sig, nogil=True, cache=True, error_model="numpy", fastmath=_FASTMATH)(fn)
+    fn = njit(fn, sig, fastmath=_FASTMATH)
     fn.disable_compile()
     return fn
+
+
+def njit(fn: Any, sig: Any, **options: Any) -> Any:
+    """``fn`` compiled for ``sig`` (``nogil``, numpy's error model) and cached on disk, or, where
+    numba finds no writable cache folder (a read-only install with no writable home, and no
+    ``NUMBA_CACHE_DIR``), compiled for this process only, with one warning."""
+    options = {"nogil": True, "error_model": "numpy", **options}
+    try:
+        return nb.njit(sig, cache=True, **options)(fn)
+    except RuntimeError as exc:  # numba: "cannot cache function ...: no locator available"
+        if "cannot cache" not in str(exc):
+            raise
+    if not _UNCACHED:
+        _LOG.warning(
+            "numba cannot write its disk cache (no writable __pycache__ beside pelican_pin, "
+            "~/.cache or NUMBA_CACHE_DIR): the loops are compiled for this process only, "
+            "seconds each; set NUMBA_CACHE_DIR to a writable folder to keep them"
+        )
+    _UNCACHED.append(fn.__name__)
+    return nb.njit(sig, cache=False, **options)(fn)

@@ -129,7 +129,7 @@ def stage(law: Callable[..., Any] = L.given, rs: int = 0) -> tuple[Any, Any, Any
         for mode in (0, 1, 2):
             loop = _make(_numba._stamp() + laws, mode, law, rs)
             loop.__qualname__ = loop.__name__ = f"stage{mode}_{law.__name__}_{rs}"
-            fn = nb.njit(sig, nogil=True, cache=True, error_model="numpy")(loop)
+            fn = _numba.njit(loop, sig)
             _KERNELS[law.__name__, rs, mode] = fn
         found = [_KERNELS[law.__name__, rs, mode] for mode in (0, 1, 2)]
     return found[0], found[1], found[2]

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import math
 from typing import Any
 
 import numpy as np
@@ -11,6 +12,7 @@ from .errors import PelicanError
 from .params import PELICAN, PELICAN_LIMITS, JointLimits, PelicanParams
 
 __all__ = [
+    "allocate",
     "as_float_array",
     "as_vectors",
     "broadcast_vectors",
@@ -31,25 +33,33 @@ def as_float_array(name: str, value: Any) -> np.ndarray:
 
     Integers and float32 are upcast to float64 (the documented rule: every result is float64).
     """
-    if isinstance(value, np.ndarray):
+    if type(value) is np.ndarray:
         arr = value
+    elif isinstance(value, np.ma.MaskedArray):  # its entries under the mask are not data
+        if np.ma.getmaskarray(value).any():
+            raise PelicanError(
+                f"{name} is a masked array with masked entries; give the entries to use as a "
+                "plain array (numpy.ma.compressed, or filled with numbers you choose)"
+            )
+        arr = np.asarray(value.data)
     else:
         try:
-            arr = np.asarray(value)
+            arr = np.asarray(value)  # also a plain ndarray from a subclass (np.matrix, ...)
         except (ValueError, TypeError) as exc:  # ragged lists and the like
             raise PelicanError(
                 f"{name} must be a numeric array, got {type(value).__name__}: {exc}"
             ) from exc
     kind = arr.dtype.kind
     if kind not in "iuf":
-        what = {"b": "boolean", "c": "complex", "O": "object", "U": "string", "S": "bytes"}.get(
-            kind, str(arr.dtype)
-        )
-        raise PelicanError(f"{name} must hold real numbers (int or float), got a {what} array")
+        what = {"b": "a boolean", "c": "a complex", "O": "an object", "U": "a string",
+                "S": "a bytes"}.get(kind, f"a {arr.dtype}")  # fmt: skip
+        raise PelicanError(f"{name} must hold real numbers (int or float), got {what} array")
     arr = arr.astype(np.float64, copy=False)
     # The sum is finite when every entry is (no temporary array); if not, look entry by entry
     # (finite entries may still overflow the sum).
     if not np.isfinite(arr.sum()) and not np.isfinite(arr).all():
+        if arr.ndim == 0:  # one number: it has no entries
+            raise PelicanError(f"{name} must be a finite number, got {float(arr)!r}")
         raise PelicanError(f"{name} contains NaN or inf; every entry must be finite")
     return arr
 
@@ -91,6 +101,21 @@ def broadcast_vectors(
             f"batch shapes do not match: {shapes}; the leading axes must be equal or broadcastable"
         ) from None
     return [np.broadcast_to(a, (*batch, a.shape[-1])) for a in arrays]
+
+
+def allocate(make: Any, batch: tuple[int, ...], per_state: int) -> Any:
+    """``make()``, the arrays of a ``batch`` of states (``per_state`` floats each), or a
+    :class:`PelicanError` saying how much memory it needed, where numpy's ``MemoryError``
+    would come from deep inside the call (a broadcast of (1e5, 1) with (1, 1e5) states)."""
+    try:
+        return make()
+    except MemoryError:
+        n = math.prod(batch)
+        raise PelicanError(
+            f"the batch of shape {batch} ({n:,} states) needs about "
+            f"{n * per_state * 8 / 1e9:.3g} GB for its inputs and results, more than this "
+            "machine can allocate: split it into smaller batches (or pass dask arrays)"
+        ) from None
 
 
 def check_params(params: Any) -> None:

@@ -1,7 +1,7 @@
 """What a *face* is: the model's quantities behind one typed interface, and :func:`as_face`.
 
 A face evaluates every quantity of :data:`pelican_pin.quantities.FACE_QUANTITIES` for one arm:
-:class:`pelican_pin.AnalyticFace` with the book's closed form (eqs. 5.1-5.4),
+:class:`pelican_pin.AnalyticFace` with the book's closed form (Sects. 5.1-5.3),
 :class:`pelican_pin.PinocchioFace` with Pinocchio on a URDF. Both are :class:`Face`, so code
 written against a face (verify, properties, control, sim, identification) runs on either, and
 ``verify`` compares them quantity by quantity. Every method takes batched arrays ``(..., n)``
@@ -16,6 +16,7 @@ from typing import TYPE_CHECKING, Any, Literal, NamedTuple, Protocol, runtime_ch
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
+from ._names import did_you_mean
 from .errors import PelicanError
 from .params import PelicanParams
 
@@ -37,7 +38,7 @@ class IKSolutions(NamedTuple):
 
 @runtime_checkable
 class Face(Protocol):
-    """The quantities of the Pelican, by their names in the book (eqs. 5.1-5.4, Sect. 5.2)."""
+    """The quantities of the Pelican, by their names in the book (Sects. 5.1-5.3)."""
 
     name: str
 
@@ -46,7 +47,7 @@ class Face(Protocol):
         """The arm's parameters (Table 5.1's symbols); a Pinocchio face measures its model's."""
         ...
 
-    # kinematics (5.1), (5.2), Sect. 5.2
+    # kinematics, Sects. 5.1 and 5.2
     def fk(self, q: ArrayLike) -> Array: ...
     def jacobian(self, q: ArrayLike) -> Array: ...
     def jacobian_dot(self, q: ArrayLike, dq: ArrayLike) -> Array: ...
@@ -128,7 +129,10 @@ def as_face(
             return AnalyticFace(params)
         if face == "pinocchio":
             return PinocchioFace(model, params=params)
-        raise PelicanError(f"face must be 'analytic' or 'pinocchio' when a name, got {face!r}")
+        raise PelicanError(
+            "face must be None, 'analytic', 'pinocchio', a PelicanParams, or a face, got "
+            f"{face!r}{did_you_mean(face, ('analytic', 'pinocchio'))}"
+        )
     # The package's faces first: the protocol check reads every member, and a Pinocchio face
     # measures its ``params`` only when they are read (a model not of the book's form has none).
     if isinstance(face, (AnalyticFace, PinocchioFace, Face)):  # in this order

@@ -2,7 +2,7 @@
 
 One plain function per quantity, pure arithmetic on the parameter combinations ``k``
 (:func:`combinations`) and the sines and cosines ``t`` of the joint angles (:class:`Angles`),
-named and ordered like eqs. (5.1)-(5.4). Velocity-like arguments are pairs ``(v1, v2)``.
+named like the book's (Sects. 5.1-5.3), kinematics first. Velocity-like arguments are pairs ``(v1, v2)``.
 Matrices come back as their entries in row-major order (``M11, M12, M21, M22``), vectors as
 their components, energies as one value.
 
@@ -184,7 +184,7 @@ def jacobian_dot(k: Combinations, t: Angles, dq: tuple[Any, Any]) -> tuple[Any, 
 
 
 def det_jacobian(k: Combinations, t: Angles) -> Any:
-    """``det J(q) = l1 l2 sin q2``, zero when stretched out or bent over (Fig. 5.4)."""
+    """``det J(q) = l1 l2 sin q2``, zero when stretched out or bent over (the latter: Fig. 5.4)."""
     return k.l1 * k.l2 * t.s2
 
 
@@ -192,7 +192,7 @@ def det_jacobian(k: Combinations, t: Angles) -> Any:
 
 
 def inertia(k: Combinations, t: Angles) -> tuple[Any, Any, Any, Any]:
-    """Inertia matrix ``M(q)`` (5.3)."""
+    """Inertia matrix ``M(q)`` ((5.3)-(5.4), Sect. 5.3.2)."""
     M11 = k.a + 2 * k.b * t.c2
     M12 = k.d + k.b * t.c2
     M21 = M12
@@ -211,7 +211,7 @@ def inertia_dot(k: Combinations, t: Angles, dq: tuple[Any, Any]) -> tuple[Any, A
 
 
 def coriolis(k: Combinations, t: Angles, dq: tuple[Any, Any]) -> tuple[Any, Any, Any, Any]:
-    """Centrifugal and Coriolis matrix ``C(q, q̇)`` from the Christoffel symbols (5.3)."""
+    """Centrifugal and Coriolis matrix ``C(q, q̇)`` from the Christoffel symbols (5.6)."""
     dq1, dq2 = dq
     h = k.b * t.s2
     C11 = -h * dq2
@@ -222,7 +222,7 @@ def coriolis(k: Combinations, t: Angles, dq: tuple[Any, Any]) -> tuple[Any, Any,
 
 
 def coriolis_exercise(k: Combinations, t: Angles, dq: tuple[Any, Any]) -> tuple[Any, Any, Any, Any]:
-    """The chapter exercise's ``C``: the same ``C q̇`` as (5.3), but ``½Ṁ - C`` not skew."""
+    """The chapter exercise's ``C``: the same ``C q̇`` as (5.3)-(5.4), but ``½Ṁ - C`` not skew."""
     dq1, dq2 = dq
     h = k.b * t.s2
     C11 = -2 * h * dq2
@@ -233,7 +233,7 @@ def coriolis_exercise(k: Combinations, t: Angles, dq: tuple[Any, Any]) -> tuple[
 
 
 def gravity(k: Combinations, t: Angles) -> tuple[Any, Any]:
-    """Gravity torques ``g(q) = ∂U/∂q`` (5.4)."""
+    """Gravity torques ``g(q) = ∂U/∂q`` ((5.3)-(5.4); ``g(q)`` of the compact form, Sect. 5.3.2)."""
     g1 = k.k1 * t.s1 + k.k2 * t.s12
     g2 = k.k2 * t.s12
     return g1, g2
@@ -314,7 +314,7 @@ def lagrangian(k: Combinations, t: Angles, dq: tuple[Any, Any]) -> Any:
 
 
 def gravity_dq(k: Combinations, t: Angles) -> tuple[Any, Any, Any, Any]:
-    """``∂g/∂q`` of (5.4): ``[[k1 cos q1 + k2 cos q12, k2 cos q12], [k2 cos q12, k2 cos q12]]``."""
+    """``∂g/∂q`` of (5.3)-(5.4): ``[[k1 cos q1 + k2 cos q12, k2 cos q12], [k2 cos q12, k2 cos q12]]``."""
     G11 = k.k1 * t.c1 + k.k2 * t.c12
     G12 = k.k2 * t.c12
     return G11, G12, G12, G12
@@ -323,7 +323,7 @@ def gravity_dq(k: Combinations, t: Angles) -> tuple[Any, Any, Any, Any]:
 def coriolis_torque_dq(
     k: Combinations, t: Angles, dq: tuple[Any, Any]
 ) -> tuple[Any, Any, Any, Any]:
-    """``∂(C(q, q̇) q̇)/∂q`` of (5.3): ``C q̇ = h [-(2 q̇1 q̇2 + q̇2²), q̇1²]``, ``∂h/∂q2 = b cos q2``."""
+    """``∂(C(q, q̇) q̇)/∂q`` of (5.3)-(5.4): ``C q̇ = h [-(2 q̇1 q̇2 + q̇2²), q̇1²]``, ``∂h/∂q2 = b cos q2``."""
     dq1, dq2 = dq
     h_q2 = k.b * t.c2
     return 0.0, -h_q2 * (2 * dq1 * dq2 + dq2 * dq2), 0.0, h_q2 * dq1 * dq1
@@ -332,7 +332,7 @@ def coriolis_torque_dq(
 def coriolis_torque_dv(
     k: Combinations, t: Angles, dq: tuple[Any, Any]
 ) -> tuple[Any, Any, Any, Any]:
-    """``∂(C(q, q̇) q̇)/∂q̇ = 2 C(q, q̇)``: the Christoffel ``C`` of (5.3) is linear in ``q̇`` and
+    """``∂(C(q, q̇) q̇)/∂q̇ = 2 C(q, q̇)``: the Christoffel ``C`` of (5.6) is linear in ``q̇`` and
     ``C(q, v) w = C(q, w) v`` (its symbols are symmetric), so ``C q̇`` is a quadratic form."""
     C11, C12, C21, C22 = coriolis(k, t, dq)
     return 2 * C11, 2 * C12, 2 * C21, 2 * C22
@@ -361,7 +361,7 @@ def torque_dv(k: Combinations, t: Angles, dq: tuple[Any, Any]) -> tuple[Any, Any
 
 
 def inertia_inverse(k: Combinations, t: Angles) -> tuple[Any, Any, Any, Any]:
-    """``M(q)⁻¹`` (5.3), the 2×2 inverse in closed form; it is also ``∂q̈/∂τ``."""
+    """``M(q)⁻¹`` ((5.3)-(5.4)), the 2×2 inverse in closed form; it is also ``∂q̈/∂τ``."""
     M11, M12, M21, M22 = inertia(k, t)
     det = M11 * M22 - M12 * M21
     return M22 / det, -M12 / det, -M21 / det, M11 / det

@@ -47,7 +47,12 @@ def _source(params: PelicanParams | None, urdf: str | Path | None) -> tuple[str,
         if not isinstance(params, PelicanParams):
             raise PelicanError(f"params must be a PelicanParams, got {type(params).__name__}")
         return urdf_string(params), None
-    path = Path(urdf) if urdf is not None else urdf_path()
+    if urdf is not None and (isinstance(urdf, bool) or not isinstance(urdf, (str, os.PathLike))):
+        raise PelicanError(
+            f"urdf must be the path of a URDF file (a str or an os.PathLike) or None (the shipped "
+            f"file), got {type(urdf).__name__} {urdf!r}"
+        )
+    path = Path(urdf).expanduser() if urdf is not None else urdf_path()
     if path.is_dir():
         raise PelicanError(f"URDF path {str(path)!r} is a folder; give the path of a .urdf file")
     if not path.is_file():
@@ -58,13 +63,34 @@ def _source(params: PelicanParams | None, urdf: str | Path | None) -> tuple[str,
         raise PelicanError(f"cannot read URDF file {path}: {exc}") from exc
 
 
+_REVOLUTE = {"JointModelRX", "JointModelRY", "JointModelRZ", "JointModelRevoluteUnaligned"}
+
+#: The smallest link mass Pinocchio's inertia algebra holds: below about 1e-15 kg it adds
+#: machine epsilon to masses it divides by, and a link's centre of mass moves (m = 1e-16 kg:
+#: lc1 read as 0.0199 m instead of 0.0983 m).
+MIN_MASS = 1e-14
+
+
 def _check_structure(model: pin.Model, where: str) -> None:
     for j in range(1, model.njoints):
-        if model.joints[j].shortname().startswith("JointModelRUB"):  # revolute, unbounded
+        kind = model.joints[j].shortname()
+        if kind.startswith("JointModelRUB"):  # revolute, unbounded
             raise PelicanError(
                 f"{where} is not a Pelican arm: joint '{model.names[j]}' is continuous "
-                f"(Pinocchio's {model.joints[j].shortname()} takes cos and sin: nq = 2); the "
+                f"(Pinocchio's {kind} takes cos and sin: nq = 2); the "
                 'book\'s joints are type="revolute", with a <limit>'
+            )
+        if kind not in _REVOLUTE:  # prismatic, helical, ...
+            raise PelicanError(
+                f"{where} is not a Pelican arm of the book's form: joint '{model.names[j]}' is "
+                f"a {kind}; the book's two joints are revolute"
+            )
+        mass = float(model.inertias[j].mass)
+        if 0.0 < mass < MIN_MASS:
+            raise PelicanError(
+                f"{where}: the link of joint '{model.names[j]}' has mass {mass:g} kg, below "
+                f"{MIN_MASS:g} kg, which Pinocchio's inertia algebra does not hold (its centre "
+                "of mass would move); use units in which the masses are larger"
             )
     if model.nq != 2 or model.nv != 2:
         raise PelicanError(
@@ -202,8 +228,11 @@ def load_model(params: PelicanParams | None = None, urdf: str | Path | None = No
 def load(params: PelicanParams | None = None, urdf: str | Path | None = None) -> pin.RobotWrapper:
     """A ``pinocchio.RobotWrapper`` (model, collision and visual models) of the Pelican.
 
-    Same arguments and errors as :func:`load_model`. Geometry is primitives only, so no
-    ``package_dirs`` are needed.
+    Same arguments and errors as :func:`load_model`. The shipped and generated URDFs' geometry
+    is primitives only, so no ``package_dirs`` are needed; a file of your own with meshes
+    (``package://`` or relative URIs) is refused with the parser's reason: load it with
+    ``pinocchio.RobotWrapper.BuildFromURDF(path, package_dirs)``, or use :func:`load_model`,
+    which reads no geometry.
     """
     import pinocchio as pin
 
@@ -218,6 +247,8 @@ def default_model(params: PelicanParams | None = None) -> pin.Model:
 
     Shared between callers: do not modify it (copy it with ``pinocchio.Model(model)``).
     """
+    if params is not None and not isinstance(params, PelicanParams):  # (before the cache's hash)
+        raise PelicanError(f"params must be a PelicanParams, got {type(params).__name__}")
     return _cached_model(params)
 
 

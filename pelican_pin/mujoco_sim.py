@@ -12,10 +12,14 @@ measured on the MuJoCo model. Needs the optional extra ``sim`` (``pip install 'p
 
 from __future__ import annotations
 
+import contextlib
 import copy
 import functools
+import logging
 import os
 import re
+import threading
+from collections.abc import Iterator
 from pathlib import Path
 from typing import Any
 
@@ -23,6 +27,7 @@ import numpy as np
 from numpy.typing import ArrayLike
 
 from ._extras import require
+from ._names import did_you_mean
 from ._validate import as_vectors, flag, limits_or_book, params_or_book, positive_time
 from .errors import PelicanError
 from .face import differences, same_arm
@@ -33,6 +38,7 @@ from .trajectory import time_grid
 __all__ = ["mujoco_model", "mujoco_simulate"]
 
 _INTEGRATORS = ("rk4", "euler", "implicit", "implicitfast")
+_LOG = logging.getLogger(__name__)
 
 #: The URDF links marked with a site of the same name by :func:`mujoco_model` (MuJoCo fuses
 #: them into ``world`` and ``link2``): the book frame, for ``g``, and the tip, for ``l2``.
@@ -98,7 +104,8 @@ def mujoco_model(
     }
     if not isinstance(integrator, str) or integrator not in _INTEGRATORS:
         raise PelicanError(
-            f"unknown MuJoCo integrator {integrator!r}; known: {', '.join(_INTEGRATORS)}"
+            f"unknown MuJoCo integrator {integrator!r}{did_you_mean(integrator, _INTEGRATORS)}; "
+            f"known: {', '.join(_INTEGRATORS)}"
         )
     timestep = positive_time("timestep", timestep)
     path = urdf_path() if urdf is None else _urdf_file(urdf)
@@ -311,6 +318,56 @@ def _check_model(mujoco: Any, model: Any) -> None:
         )
 
 
+_WARNINGS_LOCK = threading.Lock()
+_BAD_STATE = ("mjWARN_BADQPOS", "mjWARN_BADQVEL", "mjWARN_BADQACC")
+
+
+@contextlib.contextmanager
+def _mujoco_warnings(mujoco: Any) -> Iterator[list[str]]:
+    """MuJoCo's warnings during the block, as a list, instead of its default handler's
+    printing to stdout and appending to ``MUJOCO_LOG.TXT`` in the working directory.
+
+    The handler is process-wide: the runs of :func:`mujoco_simulate` take turns, and the
+    handler found (None: MuJoCo's own) is put back after each."""
+    caught: list[str] = []
+    with _WARNINGS_LOCK:
+        previous = mujoco.get_mju_user_warning()
+        mujoco.set_mju_user_warning(caught.append)
+        try:
+            yield caught
+        finally:
+            mujoco.set_mju_user_warning(previous)
+
+
+def _check_run(
+    mujoco: Any,
+    d: Any,
+    warned: list[str],
+    ts: np.ndarray,
+    qs: np.ndarray,
+    vs: np.ndarray,
+    dt: float,
+) -> None:
+    """Raise when the run up to ``ts[-1]`` blew up, as :func:`pelican_pin.sim.simulate`
+    does: MuJoCo found a NaN, inf or huge value (its autoreset, which would restart from
+    ``q = 0`` silently, is off), or a joint speed passed :data:`pelican_pin._rk4.MAX_SPEED`.
+    Other warnings are logged."""
+    from ._rk4 import MAX_SPEED
+
+    bad = [w for w in _BAD_STATE if d.warning[int(getattr(mujoco.mjtWarning, w))].number]
+    wrong = ~(np.isfinite(qs).all(1) & (np.abs(vs) <= MAX_SPEED).all(1))  # NaN fails too
+    if bad or wrong.any():
+        at = float(ts[np.argmax(wrong)] if wrong.any() else ts[-1])
+        found = f"MuJoCo: {warned[0]}" if bad else f"a joint speed passed {MAX_SPEED:g} rad/s"
+        raise PelicanError(
+            f"the MuJoCo run diverged at t = {at:.6g} s ({found}): the torque or the initial "
+            f"speed is too large for the timestep {dt:g} s; use a smaller one "
+            "(mujoco_model(timestep=...)) or a smaller tau or dq0"
+        )
+    for text in warned:
+        _LOG.warning("MuJoCo: %s", text)
+
+
 def mujoco_simulate(
     q0: ArrayLike,
     dq0: ArrayLike,
@@ -364,17 +421,24 @@ def mujoco_simulate(
         raise PelicanError(f"model.opt.timestep must be a number > 0 (seconds), got {dt!r}")
     ts = time_grid(t_final=t_final, dt=dt)
     n = len(ts) - 1
-    last = m
-    if abs((ts[-1] - ts[-2]) - dt) > 1e-9 * dt:  # a shorter last step, on a copy of the model
-        last = copy.copy(m)
+    run = copy.copy(m)  # the model given is not changed
+    run.opt.disableflags |= int(mujoco.mjtDisableBit.mjDSBL_AUTORESET)  # a blow-up stays one
+    last = run
+    if abs((ts[-1] - ts[-2]) - dt) > 1e-9 * dt:  # a shorter last step
+        last = copy.copy(run)
         last.opt.timestep = float(ts[-1] - ts[-2])
-    d = mujoco.MjData(m)
+    d = mujoco.MjData(run)
     d.qpos[:], d.qvel[:], d.qfrc_applied[:] = q0a, dq0a, taua
     qs, vs = np.empty((n + 1, 2)), np.empty((n + 1, 2))
     qs[0], vs[0] = d.qpos, d.qvel
-    for k in range(1, n + 1):
-        mujoco.mj_step(m if k < n else last, d)
-        qs[k], vs[k] = d.qpos, d.qvel
+    k = 0
+    with _mujoco_warnings(mujoco) as warned:
+        for k in range(1, n + 1):
+            mujoco.mj_step(run if k < n else last, d)
+            qs[k], vs[k] = d.qpos, d.qvel
+            if warned:
+                break
+    _check_run(mujoco, d, warned, ts[: k + 1], qs[: k + 1], vs[: k + 1], dt)
     applied = np.broadcast_to(taua, qs.shape)
     monitor = SaturationMonitor(limits, ())
     for k in range(n + 1):

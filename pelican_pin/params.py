@@ -2,7 +2,6 @@
 
 from __future__ import annotations
 
-import difflib
 import json
 import math
 import os
@@ -13,6 +12,7 @@ from typing import Any
 
 import numpy as np
 
+from ._names import did_you_mean
 from ._numbers import finite_float, is_real
 from .errors import PelicanError
 
@@ -87,14 +87,28 @@ class PelicanParams:
                     f"beyond the end of its link ({link} = {getattr(self, link)!r} m); "
                     f"need 0 < {lc} <= {link}"
                 )
+        m1, m2, l1, lc1, lc2, g = self.m1, self.m2, self.l1, self.lc1, self.lc2, self.g
+        terms = {  # the model's coefficients (inertias m l², gravity terms m l g): float64?
+            "m1 lc1²": m1 * lc1 * lc1, "m2 l1²": m2 * l1 * l1, "m2 lc2²": m2 * lc2 * lc2,
+            "m2 l1 lc2": m2 * l1 * lc2, "(m1 lc1 + m2 l1) g": (m1 * lc1 + m2 * l1) * g,
+            "I1 + I2 + m1 lc1² + m2 (l1 + lc2)²": self.I1 + self.I2 + m1 * lc1 * lc1
+            + m2 * (l1 + lc2) * (l1 + lc2),
+        }  # fmt: skip
+        for what, value in terms.items():
+            if not math.isfinite(value):
+                raise PelicanError(
+                    f"PelicanParams: {what} overflows float64 for {self!r}; the model's "
+                    "coefficients must be finite (give the arm in units that keep them so)"
+                )
 
     def replace(self, **changes: float) -> PelicanParams:
         """A copy with some parameters changed (validated like a new instance)."""
         unknown = set(changes) - {f.name for f in fields(self)}
         if unknown:
+            names = [f.name for f in fields(self)]
+            hint = did_you_mean(min(unknown), names) if len(unknown) == 1 else ""
             raise PelicanError(
-                f"unknown PelicanParams field(s) {sorted(unknown)}; "
-                f"known: {[f.name for f in fields(self)]}"
+                f"unknown PelicanParams field(s) {sorted(unknown)}{hint}; known: {names}"
             )
         return PelicanParams(**{**self.as_dict(), **changes})
 
@@ -145,20 +159,13 @@ def _check_values(values: Any, where: str) -> None:
     for name, value in values.items():
         if name not in _PARAM_NAMES:
             raise PelicanError(
-                f"unknown parameter {name!r}{where}{_did_you_mean(name)}; {_ACCEPTED}"
+                f"unknown parameter {name!r}{where}{did_you_mean(name, _PARAM_NAMES)}; {_ACCEPTED}"
             )
         if not is_real(value):
             raise PelicanError(
                 f"parameter {name}{where} must be a number, got {value!r} "
                 f"({type(value).__name__}); {_ACCEPTED}"
             )
-
-
-def _did_you_mean(name: str) -> str:
-    close = difflib.get_close_matches(str(name), _PARAM_NAMES, n=1, cutoff=0.5)
-    lower = [n for n in _PARAM_NAMES if n.lower() == str(name).lower()]
-    match = lower or close
-    return f" (did you mean {match[0]!r}?)" if match else ""
 
 
 def _read_file(path: Path) -> dict[str, Any]:

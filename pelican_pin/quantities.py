@@ -81,11 +81,11 @@ _Q, _D = ("q",), ("q", "dq")
 _QDA, _QDT, _XT = ("q", "dq", "ddq"), ("q", "dq", "tau"), ("x", "tau")
 _M22 = (2, 2)
 
-#: Every quantity both faces provide, in the order of the book (5.1)-(5.4), then derivatives.
+#: Every quantity both faces provide, in the book's order (Sects. 5.1-5.3), then derivatives.
 FACE_QUANTITIES: dict[str, Quantity] = {
     q.name: q
     for q in (
-        # kinematics (5.1), (5.2), Sect. 5.2
+        # kinematics, Sects. 5.1 and 5.2
         _entry(
             "fk", "kinematics", F.fk, _Q, (2,), 1e-13,
             "m; |p| <= 0.52 m, rounding ~1e-16 m", "length",

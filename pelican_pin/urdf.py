@@ -10,7 +10,8 @@ and the default ``-z`` gravity of every URDF consumer is the book's ``-g ŷ``.
 Units are SI: lengths in m, masses in kg, inertias in kg m² about each link's centre of mass,
 angles in rad, efforts in N m, velocities in rad/s. Table 5.1's numbers are written in the
 shortest text that reads back as the same double (``0.0983``, not ``0.09830000000000001``), so
-a consumer reads them bit-exact. yourdfpy writes each number with ``str``; zeros, which it
+a consumer's parser reads them bit-exact (what it computes from them may round: Pinocchio,
+merging the massless tip into link 2, can move a centre of mass by an ulp). yourdfpy writes each number with ``str``; zeros, which it
 writes ``0.0`` (and ``-0.0`` for the zero pitch it recovers from a rotation matrix with
 ``atan2``), are written ``0``. The writer keeps no comments: the header comment of the file
 (the source, the frames, what the inertias and the collision layers are) is added to its XML

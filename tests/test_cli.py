@@ -1,6 +1,7 @@
 """The ``pelican-pin`` command line: entry points, the urdf command, errors."""
 
 import os
+import re
 import subprocess
 import sys
 from pathlib import Path
@@ -188,3 +189,119 @@ def test_the_library_log_is_shown_for_the_command_only(capsys):
     assert main(["urdf"]) == 0
     assert (log.level, log.handlers) == before  # nothing left behind in the caller's process
     capsys.readouterr()
+
+
+@pytest.mark.parametrize("word", ["-1e-3", "-2.5E+1", "-.5", "-3.", "-inf", "-NaN", "-1"])
+def test_a_negative_number_with_an_exponent_is_a_value_not_an_option(word):
+    import numpy as np
+
+    from pelican_pin.cli import build_parser
+
+    args = build_parser().parse_args(["simulate", "--dt", word])
+    np.testing.assert_equal(args.dt, float(word))  # argparse alone: "-1e-3" an unknown option
+    args = build_parser().parse_args(["picture", "--q", word, "0.5", "--out", "a.png"])
+    np.testing.assert_equal(args.q, [float(word), 0.5])
+
+
+def test_a_negative_dt_is_refused_by_the_check_not_by_the_parser(capsys):
+    assert main(["simulate", "--dt", "-1e-3"]) == 2
+    assert "dt must be a number > 0 (seconds), got -0.001" in capsys.readouterr().err
+    with pytest.raises(SystemExit):  # a word that is neither stays an unknown option
+        main(["simulate", "--dt", "-e3"])
+
+
+@pytest.mark.parametrize(
+    "argv, message",
+    [
+        # animate wrote its page over the run it read, and exited 0
+        (["animate", "--from", "{run}", "--out", "{run}"], r"HTML file .* must end in \.html"),
+        (["animate", "--from", "{page}", "--out", "{page}"],
+         r"--from and --out name the same file"),
+        (["picture", "--from", "{run}", "--out", "{run}"], r"--from and --out name the same file"),
+        # simulate wrote the run, then the figure over it ("wrote same.png" twice)
+        (["simulate", "--out", "{dir}/same.png", "--plot", "{dir}/same.png"],
+         r"simulation file \(--out\) .*same\.png' must end in \.npz"),
+        (["simulate", "--out", "{dir}/run.txt"], r"must end in \.npz"),
+        (["identify", "--excite", "--out", "{dir}/r.txt"], r"identification record .* \.npz"),
+        (["verify", "--urdf", "{urdf}", "--json", "{dir}/./arm.urdf"],
+         r"--urdf and --json name the same file"),
+    ],
+)  # fmt: skip
+def test_an_output_is_never_written_over_an_input_or_another_output(
+    argv, message, tmp_path, capsys
+):
+    import numpy as np
+
+    from pelican_pin import sim
+    from pelican_pin.control import make_controller
+
+    run = sim.simulate(make_controller("pd"), [0, 0], [0, 0], 0.01).save_npz(tmp_path / "run.npz")
+    page = tmp_path / "page.html"
+    page.write_text("a page")
+    urdf = tmp_path / "arm.urdf"
+    urdf.write_text(urdf_string(PELICAN))
+    before = {p: p.read_bytes() for p in (run, page, urdf)}
+    names = {"run": run, "page": page, "urdf": urdf, "dir": tmp_path}
+    assert main([a.format(**names) for a in argv]) == 2
+    err = capsys.readouterr().err
+    assert re.search(message, err), err
+    assert {p: p.read_bytes() for p in before} == before
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["arm.urdf", "page.html", "run.npz"]
+    assert np.load(run)["t"].size == 11
+
+
+def test_a_write_keeps_a_link_and_never_replaces_a_device_or_a_pipe(tmp_path):
+    """The atomic write renamed its file over whatever was there: write_urdf('/dev/null'), as
+    root, replaced the device with a plain file, and a symbolic link with a copy."""
+    import stat
+
+    from pelican_pin import write_urdf
+
+    real = tmp_path / "real.urdf"
+    real.write_text("old")
+    link = tmp_path / "link.urdf"
+    link.symlink_to(real.name)
+    assert write_urdf(link) == link
+    assert link.is_symlink() and real.read_text() == urdf_string(PELICAN)
+    dangling = tmp_path / "dangling.urdf"
+    dangling.symlink_to("new.urdf")
+    write_urdf(dangling)
+    assert dangling.is_symlink() and (tmp_path / "new.urdf").read_text() == urdf_string(PELICAN)
+    fifo = tmp_path / "fifo"
+    os.mkfifo(fifo)
+    for target in (fifo, Path("/dev/null")):
+        with pytest.raises(pelican_pin.PelicanError, match=r"it is not a regular file \(a device"):
+            write_urdf(target)
+    assert stat.S_ISFIFO(fifo.stat().st_mode) and stat.S_ISCHR(os.stat("/dev/null").st_mode)
+    assert sorted(p.name for p in tmp_path.iterdir()) == [
+        "dangling.urdf", "fifo", "link.urdf", "new.urdf", "real.urdf",
+    ]  # fmt: skip
+
+
+@pytest.mark.parametrize("encoding", ["ascii", "latin-1"])
+def test_a_terminal_that_cannot_encode_the_symbols_gets_question_marks(encoding):
+    """PYTHONIOENCODING=ascii: verify died printing λ (exit 1, its "a check failed"), and
+    identify --help on θ."""
+    env = {**os.environ, "PYTHONIOENCODING": encoding}
+    out = subprocess.run(
+        [sys.executable, "-m", "pelican_pin", "identify", "--help"],
+        capture_output=True, env=env, timeout=120, check=False,
+    )  # fmt: skip
+    assert out.returncode == 0, out.stderr.decode(errors="replace")
+    assert b"identification of ? = [a, b, d, m1 lc1" in out.stdout  # θ, written as ?
+
+
+def test_the_streams_are_left_alone_where_they_encode_the_symbols():
+    import io
+
+    from pelican_pin.cli import _plain_streams
+
+    ascii_out = io.TextIOWrapper(io.BytesIO(), encoding="ascii")
+    utf8_out = io.TextIOWrapper(io.BytesIO(), encoding="utf-8")
+    saved = sys.stdout, sys.stderr
+    try:
+        sys.stdout, sys.stderr = ascii_out, utf8_out
+        _plain_streams()
+    finally:
+        sys.stdout, sys.stderr = saved
+    assert (ascii_out.errors, utf8_out.errors) == ("replace", "strict")

@@ -467,3 +467,38 @@ def test_a_long_wrong_result_is_quoted_in_60_characters():
     just_over = FunctionController(lambda t, q, dq: "x" * 59, "61")  # 61 long: cut to 60
     with pytest.raises(PelicanError, match="returned '" + "x" * 56 + r"\.\.\. at t = 0.5 s"):
         just_over(0.5, [0.1, 0.2], [0.0, 0.0])
+
+
+def _every_controller():
+    from pelican_pin.control import GravityCompensation, Passive
+
+    return [
+        PD(30.0, [7.0, 3.0], [0.3, 0.1]),
+        PDGravity(30.0, [7.0, 3.0], [0.3, 0.1]),
+        PDDesiredGravity(30.0, [7.0, 3.0], [0.3, 0.1]),
+        PID(30.0, [7.0, 3.0], [70.0, 100.0], [0.3, 0.1]),
+        ComputedTorque(100.0, 20.0),
+        PDPlus(30.0, [7.0, 3.0]),
+        Passive(),
+        GravityCompensation(),
+        PD(30.0, [7.0, 3.0], [0.3, 0.1]) + GravityCompensation(),
+    ]
+
+
+@pytest.mark.parametrize("ctrl", _every_controller(), ids=lambda c: type(c).__name__)
+def test_a_controller_pickles_to_the_same_law_read_only(ctrl):
+    """Its desired motion was a closure (desired_motion.<locals>.const): no controller with a
+    set point or the reference could be sent to a worker process."""
+    import pickle
+
+    twin = pickle.loads(pickle.dumps(ctrl))
+    rng = np.random.default_rng(2)
+    q, dq = rng.uniform(-2, 2, (2, 5, 2))
+    z = None if ctrl.state_dim == 0 else rng.uniform(-1, 1, (5, ctrl.state_dim))
+    for t in (0.0, 1.3):
+        np.testing.assert_array_equal(twin.evaluate(t, q, dq, z), ctrl.evaluate(t, q, dq, z))
+    frozen = [v for v in vars(twin).values() if isinstance(v, np.ndarray)]
+    assert all(not a.flags.writeable for a in frozen)
+    goal = twin.desired(0.0)
+    if getattr(ctrl, "regulation", False):
+        assert not goal[0].flags.writeable  # a set point stays read-only

@@ -873,3 +873,54 @@ def test_auto_compiles_a_loop_of_single_states_after_the_calls_cost_its_work(rng
     assert "potential_energy" not in _engine._KERNELS  # still on numpy
     A.potential_energy(q)
     assert "potential_energy" in _engine._KERNELS  # this call's work reached COMPILE_WORK
+
+
+@pytest.mark.filterwarnings("ignore:the matrix subclass:PendingDeprecationWarning")
+def test_the_compiled_fast_path_hands_what_it_cannot_read_to_the_checks():
+    """Once compiled, one state with a masked array raised numba's NumbaTypeError (not a
+    TypeError); an np.matrix as out= was written by the compiled path and refused by numpy's."""
+    A.precompile("coriolis", "torque")
+    q = np.array([0.1, 0.2])
+    got = A.coriolis(q, np.ma.masked_array([0.3, 0.4], mask=[False, False]))
+    np.testing.assert_array_equal(got, A.coriolis(q, np.array([0.3, 0.4])))
+    zeros = np.zeros((5, 2))
+    for backend in ("auto", "numpy", "numba"):
+        with pytest.raises(PelicanError, match=r"^out must be a writeable, .* got matrix$"):
+            A.torque(zeros, zeros, zeros, out=np.matrix(np.empty((5, 2))), backend=backend)
+
+
+def test_huge_angles_and_targets_raise_no_numpy_warning(recwarn):
+    import warnings
+
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        g = A.gravity([1e300, 0.5], backend="numpy")  # sincos's polynomial overflowed
+        np.testing.assert_allclose(g, A.gravity([1e300, 0.5], backend="numba"), rtol=1e-12)
+        sol = A.ik([[1e200, 0.0], [0.2, 0.1]], on_unreachable="nan")
+        assert np.isnan(sol.q_pos[0]).all() and np.isfinite(sol.q_pos[1]).all()
+        with pytest.raises(PelicanError, match="unreachable"):
+            A.ik([1e200, 0.0])
+
+
+def test_without_a_writable_cache_folder_the_loops_compile_for_the_process(tmp_path):
+    """A read-only install with no writable home: numba raised "cannot cache function ...: no
+    locator available" from every compiled call (and from identify --excite's simulation)."""
+    script = tmp_path / "nocache.py"
+    script.write_text(
+        "import logging, sys\n"
+        "logging.basicConfig(stream=sys.stdout, format='%(levelname)s %(message)s')\n"
+        "import numba.core.caching as caching\n"
+        "caching.CacheImpl._locator_classes = []  # no folder numba may write\n"
+        "import numpy as np\n"
+        "from pelican_pin import analytic\n"
+        "q = np.random.default_rng(0).uniform(-3, 3, (1000, 2))\n"
+        "a, b = analytic.fk(q, backend='numba'), analytic.fk(q, backend='numpy')\n"
+        "print('diff', float(np.abs(a - b).max()))\n"
+    )
+    out = subprocess.run(
+        [sys.executable, str(script)], capture_output=True, text=True, timeout=300, check=False
+    )
+    assert out.returncode == 0, out.stderr
+    lines = out.stdout.splitlines()
+    assert lines[0].startswith("WARNING numba cannot write its disk cache") and len(lines) == 2
+    assert float(lines[1].split()[1]) < 1e-15

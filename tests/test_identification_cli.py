@@ -123,3 +123,64 @@ def test_the_experiment_s_options_need_excite(record):
     with pytest.raises(PelicanError, match=r"^periods, seed describe the simulated experiment"):
         identify_report(record, periods=3, seed=2)
     assert "physically consistent" in identify_report(record, periods=8, seed=0)  # defaults
+
+
+def test_from_and_out_name_the_record_as_the_other_commands_do(record, tmp_path, capsys):
+    from pelican_pin.cli import main
+
+    assert main(["identify", "--from", str(record), "--form", "energy"]) == 0
+    assert capsys.readouterr().out.rstrip("\n") == identify_report(record, form="energy")
+    run = tmp_path / "run.npz"
+    assert main(["identify", "--excite", "--out", str(run), "--periods", "1"]) == 0
+    assert run.is_file() and f"; wrote {run}" in capsys.readouterr().out
+    assert main(["identify", "--excite", "--periods", "1", "--seed", "3"]) == 0  # in memory
+    out = capsys.readouterr().out
+    assert "simulated 1 period of" in out and "wrote" not in out
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["run.npz"]
+
+
+@pytest.mark.parametrize(
+    "argv, message",
+    [
+        (["r.npz", "--from", "s.npz"], r"RUN\.npz and --from both name the record: give one"),
+        (["--from", "s.npz", "--out", "o.npz", "--excite"], r"--from and --out both name"),
+        (["--excite", "--from", "s.npz"], r"--excite simulates the record and --from reads one"),
+        (["--out", "o.npz"], r"--out writes the simulated record: give it with --excite"),
+        ([], r"identify needs a record: --from RUN\.npz, or --excite to simulate one"),
+    ],
+)
+def test_a_record_named_twice_or_not_at_all_is_refused(argv, message, tmp_path, capsys):
+    from pelican_pin.cli import main
+
+    args = parser().parse_args(["identify", *argv])
+    with pytest.raises(PelicanError, match=message):
+        args.func(args)
+    assert main(["identify", *argv]) == 2
+    assert "pelican-pin identify: error:" in capsys.readouterr().err
+
+
+@pytest.mark.parametrize(
+    "options, message",
+    [
+        ({"harmonics": 5000}, r"^harmonics must be < 2000 for 4000 samples per period$"),
+        ({"harmonics": 0}, r"^harmonics must be an integer >= 1, got 0$"),
+        ({"smoothing": 0.0}, r"^smoothing must be a number > 0 \(seconds\), got 0\.0$"),
+        ({"form": "power"}, r"^form must be one of"),
+    ],
+)
+def test_excite_checks_the_identification_s_options_before_simulating(
+    options, message, monkeypatch
+):
+    """Before: 11 s of simulation (40 periods), then the error."""
+
+    def must_not_run(*args, **kwargs):
+        raise AssertionError("simulated before checking the options")
+
+    monkeypatch.setattr(I, "simulate_excitation", must_not_run)
+    with pytest.raises(PelicanError, match=message):
+        identify_report(None, excite=True, periods=40, **options)
+
+
+def test_one_experiment_option_is_named_in_the_singular(record):
+    with pytest.raises(PelicanError, match=r"^seed describes the simulated experiment: give it "):
+        identify_report(record, seed=2)

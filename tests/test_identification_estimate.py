@@ -228,7 +228,7 @@ def test_options_the_chosen_path_does_not_use_are_checked_too(monkeypatch):
         ({"harmonics": True}, r"^harmonics must be an integer >= 1"),
         ({"smoothing": -1}, r"^smoothing must be a number > 0"),
         ({"smoothing": "x"}, r"^smoothing must hold real numbers"),
-        ({"smoothing": math.nan}, r"^smoothing contains NaN or inf"),
+        ({"smoothing": math.nan}, r"^smoothing must be a finite number, got nan$"),
         ({"interval": -1}, r"^interval must be a number > 0"),
         ({"interval": None}, r"^interval must hold real numbers"),
         ({"interval": [0.1, 0.2]}, r"^interval must be a number > 0"),
@@ -334,3 +334,16 @@ def test_the_period_check_lets_sensor_noise_and_tiny_period_errors_through(sense
     # a motion with a longer true period: 8 s is a period of the 4 s excitation too
     est = I.identify(sensed.t, sensed.q, sensed.tau, period=2 * EXC.period)
     assert est.relative_error(THETA).max() < 0.01
+
+
+def test_a_record_whose_last_step_is_short_is_told_to_drop_it():
+    """A run saved with record_every = 7 keeps its final state 2 ms after the one before: the
+    message said only that the steps range from 0.002 to 0.007 s."""
+    t = np.r_[np.arange(0.0, 5.0, 0.007), 5.0]
+    q = np.zeros((t.size, 2))
+    with pytest.raises(PelicanError, match=r"all but the last are 0\.007 s, the last 0\.002 s, "
+                       r"as in a run recorded every n steps.*drop that sample \(t\[:-1\]"):  # fmt: skip
+        I.identify(t, q, q)
+    t[3] += 1e-3
+    with pytest.raises(PelicanError, match=r"; its steps range from 0\.002 to 0\.008 s$"):
+        I.identify(t, q, q)

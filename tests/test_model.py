@@ -9,7 +9,16 @@ import pytest
 
 import book
 import pelican_pin
-from pelican_pin import PELICAN, PelicanError, PelicanParams, load, load_model, urdf_string
+from pelican_pin import (
+    PELICAN,
+    PelicanError,
+    PelicanParams,
+    load,
+    load_model,
+    urdf_path,
+    urdf_string,
+)
+from pelican_pin.model import default_model
 
 # Hand-evaluated Table 5.1 formulas (book constants only, nothing from the package).
 M11_Q0 = (
@@ -284,3 +293,48 @@ def test_valid_urdfs_pass_the_xml_check(tmp_path, capfd, model):
     )
     assert load_model(urdf=tagged) == model
     assert capfd.readouterr().err == ""
+
+
+def test_masses_pinocchio_cannot_hold_are_refused():
+    """Below about 1e-15 kg Pinocchio's inertia algebra moved link 1's centre of mass from
+    0.0983 m to 0.0199 m, silently: the face's gravity torques were 40 % off."""
+    tiny = PELICAN.replace(m1=1e-16, m2=1e-16, I1=1e-19, I2=1e-19)
+    with pytest.raises(PelicanError, match=r"^generated URDF: the link of joint 'shoulder' has "
+                       r"mass 1e-16 kg, below 1e-14 kg"):  # fmt: skip
+        load_model(params=tiny)
+    small = PELICAN.replace(m1=1e-13, m2=1e-13, I1=1e-16, I2=1e-16)
+    model = load_model(params=small)  # held exactly from here up
+    assert [float(model.inertias[j].lever[1]) for j in (1, 2)] == [-PELICAN.lc1, -PELICAN.lc2]
+
+
+@pytest.mark.parametrize(
+    "call, message",
+    [
+        (lambda: load_model(urdf=b"x.urdf"), r"^urdf must be the path of a URDF file .* got bytes"),
+        (lambda: load_model(urdf=3), r"^urdf must be the path of a URDF file .* got int 3"),
+        (lambda: default_model({"m2": 3}), r"^params must be a PelicanParams, got dict$"),
+    ],
+)
+def test_loaders_name_an_argument_of_the_wrong_type(call, message):
+    with pytest.raises(PelicanError, match=message):  # were TypeErrors from deep inside
+        call()
+
+
+def test_a_path_with_a_tilde_is_the_home_folder_s(tmp_path, monkeypatch):
+    monkeypatch.setenv("HOME", str(tmp_path))
+    (tmp_path / "arm.urdf").write_text(urdf_path().read_text())
+    assert load_model(urdf="~/arm.urdf").nq == 2  # "URDF file not found: ~/arm.urdf" before
+    assert load(urdf="~/arm.urdf").model.nq == 2
+
+
+def test_a_prismatic_joint_is_refused_at_load(tmp_path):
+    text = (
+        urdf_path()
+        .read_text()
+        .replace(
+            '<joint name="shoulder" type="revolute">', '<joint name="shoulder" type="prismatic">'
+        )
+    )
+    (tmp_path / "p.urdf").write_text(text)
+    with pytest.raises(PelicanError, match=r"joint 'shoulder' is a JointModelP.; the book's two"):
+        load_model(urdf=tmp_path / "p.urdf")

@@ -285,6 +285,8 @@ def test_mujoco_helpers_reject_bad_input():
 
     with pytest.raises(PelicanError, match="unknown MuJoCo integrator"):
         mujoco_sim.mujoco_model(integrator="rk45")
+    with pytest.raises(PelicanError, match=r"'RK4' \(did you mean 'rk4'\?\); known: "):
+        mujoco_sim.mujoco_model(integrator="RK4")
     with pytest.raises(PelicanError, match="timestep must be a number > 0"):
         mujoco_sim.mujoco_model(timestep=0.0)
     with pytest.raises(PelicanError, match="cannot read URDF file"):
@@ -449,3 +451,36 @@ def test_mujoco_reads_the_arms_the_pinocchio_face_reads(tmp_path, old, new, mess
     path.write_text(text)
     with pytest.raises(PelicanError, match=message):
         mujoco_sim.mujoco_model(path)
+
+
+@pytest.mark.parametrize(
+    "dq0, tau, at",
+    [
+        ([0.0, 0.0], [1e300, 1e300], 0.001),  # MuJoCo's huge acceleration, in the first step
+        ([1e7, 0.0], [0.0, 0.0], 0.0),  # past MAX_SPEED from the start
+        ([0.0, 0.0], [1e6, 0.0], 0.004),  # a torque too large for a 1 ms step
+    ],
+)
+def test_a_run_that_blows_up_is_reported_not_reset_to_zero(
+    dq0, tau, at, tmp_path, monkeypatch, capfd
+):
+    """Before: MuJoCo's autoreset restarted such runs from q = 0 at rest, and the result ended
+    at q = (0, 0) with no error; MuJoCo printed a warning and wrote MUJOCO_LOG.TXT here."""
+    from pelican_pin import PelicanError
+
+    monkeypatch.chdir(tmp_path)
+    mine = []
+    mujoco.set_mju_user_warning(mine.append)  # a handler of the user's own is put back
+    try:
+        m = mujoco_sim.mujoco_model()
+        flags = m.opt.disableflags
+        with pytest.raises(PelicanError, match=rf"^the MuJoCo run diverged at t = {at:g} s \("):
+            mujoco_sim.mujoco_simulate([0.0, 0.0], dq0, 1.0, tau=tau, model=m)
+        assert m.opt.disableflags == flags  # the model given is not changed
+        assert mujoco.get_mju_user_warning() is not None and not mine
+    finally:
+        mujoco.set_mju_user_warning(None)
+    assert list(tmp_path.iterdir()) == [] and capfd.readouterr().out == ""
+    assert mujoco.get_mju_user_warning() is None
+    calm = mujoco_sim.mujoco_simulate([0.0, 0.0], [0.0, 0.0], 0.1, tau=[1.0, 0.0])
+    assert np.isfinite(calm.q).all() and calm.q[-1, 0] > 0.0  # a sane run is unchanged

@@ -249,3 +249,18 @@ def test_joint_limits_reject_bools_and_non_numbers_in_a_pair(value):
 def test_joint_limits_accept_any_positive_effort_and_speed():
     small = JointLimits(effort=(0.5, 0.25), velocity=(0.5, 0.75))  # below 1 is still > 0
     assert small.effort == (0.5, 0.25) and small.velocity == (0.5, 0.75)
+
+
+@pytest.mark.parametrize(
+    "changes, term",
+    [
+        ({"l1": 1e200, "l2": 1e200, "lc1": 1e200, "lc2": 1e200}, "m1 lc1²"),
+        ({"g": 1e308, "m1": 1e10}, r"\(m1 lc1 \+ m2 l1\) g"),
+        ({"I1": 1e308, "I2": 1e308}, r"I1 \+ I2 \+ m1 lc1² \+ m2 \(l1 \+ lc2\)²"),
+    ],
+)
+def test_an_arm_whose_coefficients_overflow_is_refused(changes, term):
+    """Finite parameters whose m l² overflow float64 passed, and the analytic face, bounds()
+    and tight_bounds() then raised Python's OverflowError (a float's ** overflows)."""
+    with pytest.raises(PelicanError, match=rf"^PelicanParams: {term} overflows float64 for "):
+        PELICAN.replace(**changes)

@@ -73,7 +73,7 @@ REFUSED = {
     ),
     "damping": (
         _joint(BOOK, "elbow", 'damping="0"', 'damping="3"'),
-        r"its joints have damping \[0.0, 3.0\]; the book's model \(5.3\) has none",
+        r"its joints have damping \[0.0, 3.0\]; the book's model \(Sect. 5.3\) has none",
     ),
 }
 

@@ -154,22 +154,30 @@ def test_tight_closed_forms_written_out():
 
 @pytest.mark.parametrize(
     "params",
-    [PELICAN, PelicanParams(l1=0.5, l2=0.4, lc1=0.2, lc2=0.1, m1=3, m2=2, I1=0.05, I2=0.02)],
-    ids=["table-5.1", "other-arm"],
+    [
+        PELICAN,
+        PelicanParams(l1=0.5, l2=0.4, lc1=0.2, lc2=0.1, m1=3, m2=2, I1=0.05, I2=0.02),
+        # M large against its change: central differences gave kM 2.3 times too large
+        PELICAN.replace(lc1=1e-12, lc2=1e-12),
+        PELICAN.replace(m2=1e-9),
+        # every term tiny: the squares of the 2x2 norms underflowed to kM = kC = kg = 0
+        PELICAN.replace(m1=1e-300, m2=1e-300, I1=1e-300, I2=1e-300),
+    ],
+    ids=["table-5.1", "other-arm", "lc-1e-12", "m2-1e-9", "masses-1e-300"],
 )
 def test_tight_closed_form_equals_the_numerical_search(params):
     exact = P.tight_bounds(params=params)
     found = P.search_bounds(params=params)
     for name in NAMES:
-        # The search's finite differences are accurate to ~1e-10 relative (stated: 1e-9).
-        assert getattr(found, name) == pytest.approx(getattr(exact, name), rel=1e-9), name
+        # the face's own derivatives and a refinement to ~1e-12: a few ulps on any arm
+        assert getattr(found, name) == pytest.approx(getattr(exact, name), rel=1e-12), name
 
 
 def test_tight_search_on_the_pinocchio_face(pin_face):
     exact = P.tight_bounds()
     found = P.search_bounds(face=pin_face, grid=33)  # a coarse grid: the refinement does the rest
-    for name in NAMES:
-        assert getattr(found, name) == pytest.approx(getattr(exact, name), rel=1e-8), name
+    for name in NAMES:  # (Pinocchio's derivatives: 3e-14 relative)
+        assert getattr(found, name) == pytest.approx(getattr(exact, name), rel=1e-12), name
 
 
 def test_tight_constants_are_attained():
@@ -345,7 +353,7 @@ def test_bound_constants_take_zero_ints_and_numpy_scalars():
 
 @pytest.mark.filterwarnings("ignore:overflow:RuntimeWarning", "ignore:invalid:RuntimeWarning")
 def test_constants_that_overflow_are_refused_with_their_origin():
-    huge = PELICAN.replace(m1=1e300, I1=1e308, I2=1e308)  # valid parameters, M overflows
+    huge = PELICAN.replace(I1=8e307, I2=8e307)  # valid parameters (M finite), the bounds overflow
     with pytest.raises(
         PelicanError,
         match=r"Bounds\.lambda_max .* got inf: the constant of the Table 4\.1 formulas is not a valid bound",

@@ -164,3 +164,24 @@ def test_face_is_keyword_only():
         P.skew_residual(np.zeros(2), np.zeros(2), PELICAN)
     with pytest.raises(TypeError):
         P.exercise_witness(PELICAN)
+
+
+@pytest.mark.parametrize(
+    "fn",
+    [
+        P.skew_residual,
+        P.christoffel_identity_residual,
+        P.exercise_quadratic_form,
+        P.exercise_product_residual,
+    ],
+    ids=lambda f: f.__name__,
+)
+def test_the_identities_take_params_as_the_other_functions_do(fn):
+    """They took face= only: params= (the README's convention) was a TypeError."""
+    arm = PELICAN.replace(m2=3.0, lc2=0.1)
+    q, dq = np.random.default_rng(3).uniform(-2, 2, (2, 20, 2))
+    np.testing.assert_array_equal(fn(q, dq, params=arm), fn(q, dq, face=arm))
+    with pytest.raises(PelicanError, match=r"m2 = 3\.0 vs 2\.0458"):
+        fn(q, dq, face=arm, params=PELICAN)
+    ratios = P.inequality_ratios(P.tight_bounds(params=arm), q, q[::-1], dq, dq, dq, params=arm)
+    assert max(float(r.max()) for r in ratios.values()) <= 1.0 + 1e-9

@@ -188,3 +188,41 @@ def test_check_bounds_many_wants_a_sequence(bad):
         P.check_bounds_many(P.bounds(), samples=10)
     assert [r.ok for r in P.check_bounds_many(("book", "tight"), samples=100)] == [True, True]
     assert [r.ok for r in P.check_bounds_many(iter(["book"]), samples=100)] == [True]
+
+
+# Arms whose M is large against its change: M(x) z - M(y) z rounds in ulps of M. The check's
+# verdict used the book's tolerance, 1e-9, and called valid tight constants violated.
+@pytest.mark.parametrize(
+    "changes", [{"lc2": 1e-6}, {"lc2": 1e-9}, {"m2": 1e-6, "I2": 1e-9}]
+)  # fmt: skip
+def test_the_verdict_allows_the_rounding_of_the_arm(changes):
+    from pelican_pin.properties.sampling import ratio_tolerances
+
+    arm = PELICAN.replace(**changes)
+    check = P.check_bounds(params=arm, constants="tight", samples=20_000)
+    assert check.kM > 1.0 + P.RATIO_TOLERANCE  # rounding alone (the constant is exact)
+    assert check.ok and check.tolerances == ratio_tolerances(arm)
+    assert check.kM - 1.0 < check.tolerances["kM"] < 0.1
+    # one rule: verify's factors are these tolerances over the book's
+    from pelican_pin.verify.tolerances import ratio_factors
+
+    assert ratio_factors(arm) == {k: t / P.RATIO_TOLERANCE for k, t in check.tolerances.items()}
+    # and the tight constants are still attained (the pairs are no more than 1e-5 rad apart)
+    assert min(v for v in check.ratios().values() if v is not None) > 1.0 - 1e-6
+
+
+@pytest.mark.parametrize("changes", [{"m2": 1e-9}, {"lc1": 1e-12, "lc2": 1e-12}])
+def test_an_arm_whose_inequalities_float64_cannot_sample_is_refused(changes):
+    arm = PELICAN.replace(**changes)
+    with pytest.raises(PelicanError, match=r"float64 rounds the kM inequality's ratios by up to "
+                       r"[\d.]+, more than 0\.1, so a sampled check cannot tell"):  # fmt: skip
+        P.check_bounds(params=arm, samples=100)
+    from pelican_pin import verify
+
+    with pytest.raises(PelicanError, match=r"cannot tell whether it holds"):
+        verify.run(params=arm, samples=10)
+
+
+def test_the_book_s_verdict_is_unchanged():
+    check = P.check_bounds(constants="tight", samples=20_000)
+    assert check.tolerances == dict.fromkeys(check.tolerances, P.RATIO_TOLERANCE) and check.ok

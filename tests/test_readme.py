@@ -148,3 +148,37 @@ def test_python_block_runs(block, session, monkeypatch):
     session["failed"] = None
     left = _our_servers()
     assert not left, f"the block on line {block.first} left meshcat servers running: {left}"
+
+
+# --- the shell blocks: every pelican-pin command parses as written ------------------------
+
+
+def _commands() -> list[tuple[int, list[str]]]:
+    import shlex
+
+    found = []
+    for f in fences(README.read_text(encoding="utf-8")):
+        if f.info not in ("sh", "bash", "console", "shell"):
+            continue
+        for k, line in enumerate(f.content.splitlines(), start=f.first + 1):
+            words = shlex.split(line, comments=True)
+            if words[:1] == ["pelican-pin"]:
+                found.append((k, words[1:]))
+    return found
+
+
+def test_the_readme_shows_pelican_pin_commands():
+    assert len(_commands()) >= 15
+
+
+@pytest.mark.parametrize("line, argv", _commands(), ids=[f"line-{k}" for k, _ in _commands()])
+def test_every_command_of_the_readme_parses(line, argv, capsys):
+    """Parsed only (the commands that run are tested in test_cli and the like): an option
+    renamed or dropped fails here, with the README's line."""
+    from pelican_pin.cli import build_parser
+
+    try:
+        args = build_parser().parse_args(argv)
+    except SystemExit:
+        pytest.fail(f"README.md line {line}: {' '.join(argv)}: {capsys.readouterr().err}")
+    assert callable(args.func)

@@ -6,6 +6,7 @@ Pelican of chapter 5), not merely that a run finishes. Seeds are fixed; toleranc
 """
 
 import math
+import re
 
 import numpy as np
 import pytest
@@ -296,14 +297,21 @@ def test_options_are_keyword_only():
 @pytest.mark.parametrize(
     "kwargs, match",
     [
-        ({"method": "rk45"}, "unknown method 'rk45'; known methods: rk4, euler, dop853"),
-        ({"face": "mujoco"}, "face must be 'analytic' or 'pinocchio' when a name, got 'mujoco'"),
+        (
+            {"method": "rk45"},
+            "unknown method 'rk45' (did you mean 'rk4'?); known methods: rk4, euler, dop853",
+        ),
+        (
+            {"face": "mujoco"},
+            "face must be None, 'analytic', 'pinocchio', a PelicanParams, or a face, got 'mujoco'",
+        ),
+        ({"face": "Pinocchio"}, "got 'Pinocchio' (did you mean 'pinocchio'?)"),
         ({"face": 3}, "face must be None, 'analytic', 'pinocchio', a PelicanParams, or a face"),
         ({"dt": 0.0}, "dt must be a number > 0"),
         ({"dt": -1e-3}, "dt must be a number > 0"),
         ({"t_final": 0.0}, "t_final must be a number > 0"),
-        ({"t_final": math.inf}, "t_final contains NaN or inf"),
-        ({"q0": [0.0, 0.0, 0.0]}, r"q0 must have shape \(\.\.\., 2\)"),
+        ({"t_final": math.inf}, "t_final must be a finite number, got inf"),
+        ({"q0": [0.0, 0.0, 0.0]}, "q0 must have shape (..., 2)"),
         ({"q0": np.zeros((3, 2)), "dq0": np.zeros((4, 2))}, "batch shapes do not match"),
         ({"record_every": 0}, "record_every must be an integer >= 1"),
         ({"params": "pelican"}, "params must be a PelicanParams"),
@@ -314,20 +322,20 @@ def test_options_are_keyword_only():
         ({"limits": (150.0, 15.0)}, "limits must be a JointLimits"),
         ({"rtol": 0.0}, "rtol must be a finite number > 0"),
         ({"dq0": [0.0, math.nan]}, "dq0 contains NaN or inf"),
-        ({"controller": lambda t, q, dq: np.zeros(3)}, r"controller must return real torques"),
+        ({"controller": lambda t, q, dq: np.zeros(3)}, "controller must return real torques"),
         ({"controller": lambda t, q, dq: q * np.nan}, "returned NaN or inf"),
         ({"saturate": "False"}, "saturate must be True or False, got 'False'"),
         ({"saturate": 0}, "saturate must be True or False, got 0"),
         ({"saturate": None}, "saturate must be True or False, got None"),
         ({"progress": "yes"}, "progress must be True or False, got 'yes'"),
-        ({"t_final": 1e9}, r"t_final / dt = 1e\+12 time steps is too many \(max 1e8\)"),
+        ({"t_final": 1e9}, "t_final / dt = 1e+12 time steps is too many (max 1e8)"),
     ],
 )
 def test_bad_input(kwargs, match):
     args = {"controller": PDGravity(KP, KV, QD), "q0": [0.0, 0.0], "dq0": [0.0, 0.0]}
     args.update(kwargs)
     args.setdefault("t_final", 0.1)
-    with pytest.raises(PelicanError, match=match):
+    with pytest.raises(PelicanError, match=match if match.startswith("^") else re.escape(match)):
         sim.simulate(**args)
 
 
@@ -336,7 +344,7 @@ def test_bad_input(kwargs, match):
     [
         (0.0, "control_period must be a number > 0"),
         (-1e-3, "control_period must be a number > 0"),
-        (math.nan, "control_period contains NaN or inf"),
+        (math.nan, "control_period must be a finite number, got nan"),
         ("fast", "control_period must hold real numbers"),
         (1.5e-3, r"whole number of steps dt = 0.001 s.*use e.g. 0.001, 0.002 s"),
         (5e-4, "whole number of steps dt = 0.001 s"),
@@ -414,3 +422,20 @@ def test_a_desired_motion_whose_batch_does_not_fit_q0_is_named(method):
     assert res.q.shape == (11, 3, 2) and res.qd.shape == (11, 3, 2)
     res = sim.simulate(PDGravity(KP, KV, goal[:1]), np.zeros((2, 3, 2)), [0.0, 0.0], 0.01)
     assert res.q.shape == (11, 2, 3, 2)
+
+
+@pytest.mark.parametrize("method", ["rk4", "euler", "dop853"])
+@pytest.mark.parametrize("when", [0.5, 0.995])  # in a stage, and at the end (t_final)
+def test_a_controller_that_raises_later_is_named_with_its_time(method, when):
+    """Before: a ZeroDivisionError from the controller after t = 0 escaped as it was, while
+    at t = 0 the same failure was a PelicanError."""
+
+    def u(t, q, dq):
+        return np.zeros(2) if t < when else 1 / 0
+
+    with pytest.raises(PelicanError, match=r"^the controller failed at t = [\d.]+ s: "
+                       r"ZeroDivisionError: division by zero$") as info:  # fmt: skip
+        sim.simulate(u, [0.0, 0.0], [0.0, 0.0], 1.0, dt=0.01, method=method)
+    t = float(re.search(r"t = ([\d.]+) s", str(info.value)).group(1))
+    assert when <= t <= 1.0
+    assert isinstance(info.value.__cause__, ZeroDivisionError)

@@ -1,5 +1,6 @@
 """The command ``pelican-pin simulate`` (pelican_pin.cli.sim): output, files, checks first."""
 
+import re
 import sys
 
 import numpy as np
@@ -113,7 +114,7 @@ def test_cli_face_and_no_saturate(capsys):
     assert main([*argv, "--saturate"]) == 0
     assert "torque clipped" in capsys.readouterr().out
     assert main(["simulate", "--t-final", "0.05", "--face", "mujoco"]) == 2
-    assert "face must be 'analytic' or 'pinocchio'" in capsys.readouterr().err
+    assert "face must be None, 'analytic', 'pinocchio', a PelicanParams" in capsys.readouterr().err
 
 
 def test_cli_help_names_the_options_like_simulate(capsys):
@@ -123,3 +124,17 @@ def test_cli_help_names_the_options_like_simulate(capsys):
     for option in ("--t-final", "--dt", "--method", "--face", "--control-period", "--params"):
         assert option in text
     assert "--no-saturate" in text and "--backend" not in text
+
+
+@pytest.mark.parametrize("face", ["analytic", "pinocchio"])
+def test_cli_the_controller_s_model_is_the_arm_simulated(face, capsys):
+    """Before: the controller kept Table 5.1's model, so computed torque on an arm with
+    l1 = 0.5 ended 0.29 rad off its set point instead of converging."""
+    argv = ["simulate", "--controller", "computed-torque", "--qd", "1.5708", "0", "--params",
+            "l1=0.5", "m2=3.0", "--t-final", "5", "--face", face]  # fmt: skip
+    assert main(argv) == 0
+    out = capsys.readouterr().out
+    assert "(simulated, and the controller's model)" in out
+    line = next(x for x in out.splitlines() if x.startswith("q~(T)"))
+    errors = [float(v) for v in re.findall(r"[-+]\d\.\d+e[-+]\d+", line.split(";")[0])]
+    assert len(errors) == 2 and max(map(abs, errors)) < 1e-8, line

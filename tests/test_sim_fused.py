@@ -8,6 +8,8 @@ the fused passes do not, so they differ from both by an ulp or so, and a saturat
 can grow an ulp into a visible difference.
 """
 
+import math
+
 import numpy as np
 import pytest
 
@@ -17,9 +19,11 @@ from pelican_pin.control import PD, PID, ComputedTorque, PDDesiredGravity, PDGra
 
 @pytest.fixture(autouse=True)
 def numpy_step(monkeypatch):
-    """The numpy step as the reference: no compiled loop of the analytic face is used."""
+    """The numpy step as the reference: no compiled loop of the analytic face is used (its
+    calls never reach the work that compiles; PELICAN_PIN_NO_COMPILE would also keep the
+    simulator off the compiled passes these tests are about)."""
     monkeypatch.setattr(_engine, "_KERNELS", {})
-    monkeypatch.setattr(_engine, "NO_COMPILE", True)
+    monkeypatch.setattr(_engine, "COMPILE_WORK", math.inf)
 
 
 FUSED_CONTROLLERS = [
@@ -172,3 +176,22 @@ def test_a_run_blowing_up_while_finite_is_reported_as_diverged(monkeypatch, fuse
         sim.simulate(ctrl, np.zeros((2, 2)), [0.0, 0.0], 0.5, dt=0.05, saturate=False)
     fine = sim.simulate(ctrl, np.zeros((2, 2)), [0.0, 0.0], 0.5, dt=1e-3, saturate=False)
     assert np.abs(fine.dq).max() < 10.0  # the same loop at a step it can take
+
+
+def test_no_compile_keeps_every_run_on_numpy(monkeypatch):
+    """PELICAN_PIN_NO_COMPILE=1 kept the analytic face on numpy, but a large RK4 run still
+    compiled its passes (and, where numba could not cache, failed)."""
+    from pelican_pin import _engine
+    from pelican_pin.sim import fused
+
+    def must_not_fuse(*args, **kwargs):
+        raise AssertionError("compiled passes built under PELICAN_PIN_NO_COMPILE=1")
+
+    monkeypatch.setattr(sim, "FUSE_AT", 0)
+    monkeypatch.setattr(_engine, "NO_COMPILE", True)
+    monkeypatch.setattr(fused, "FusedRK4", must_not_fuse)
+    ctrl = PDGravity(30.0, [7.0, 3.0], [0.3, 0.1])
+    run = sim.simulate(ctrl, [0.1, 0.0], [0.0, 0.0], 0.05)
+    monkeypatch.setattr(_engine, "NO_COMPILE", False)
+    monkeypatch.setattr(sim, "FUSE_AT", 10**12)
+    np.testing.assert_array_equal(run.q, sim.simulate(ctrl, [0.1, 0.0], [0.0, 0.0], 0.05).q)

@@ -240,6 +240,9 @@ def test_load_npz_cross_checks_the_arrays(tmp_path, saved_run):
         ({"qd": np.zeros((t, 2, 2))}, r"'qd' must have shape .* broadcastable to q"),
         ({"q": arrays["q"].astype(str)}, r"'q' must hold real numbers, got <U"),
         ({"work": arrays["work"] + 0j}, r"'work' must hold real numbers, got complex128"),
+        # a run backwards in time loaded, and animate failed with an IndexError
+        ({"t": arrays["t"][::-1].copy()}, r"'t' must increase, got t\[0\] = 0\.02 s, t\[1\] ="),
+        ({"t": np.r_[arrays["t"][:-1], np.nan]}, rf"'t' must hold finite times, got t\[{t - 1}\]"),
     ]
     for changes, match in cases:
         path = tampered(tmp_path, arrays, **changes)
@@ -261,3 +264,30 @@ def test_load_npz_reads_a_single_run_without_state_or_goal(tmp_path):
     assert math.isnan(back.saturation.first_time[0])
     assert back.saturation.runs.shape == res.saturation.runs.shape  # (1,): frozen() of a ()
     np.testing.assert_array_equal(back.q, res.q)
+
+
+def test_load_npz_names_a_truncated_file(tmp_path, saved_run):
+    """A file cut in half still starts as a zip archive: numpy raised zipfile.BadZipFile."""
+    from pelican_pin.identification import Record
+
+    whole = tampered(tmp_path, saved_run[1]).read_bytes()
+    cut = tmp_path / "cut.npz"
+    cut.write_bytes(whole[: len(whole) // 2])
+    with pytest.raises(PelicanError, match=r"^cannot read simulation file .*cut\.npz.*truncated"):
+        sim.SimResult.load_npz(cut)
+    with pytest.raises(PelicanError, match=r"^cannot read identification record .*truncated"):
+        Record.load_npz(cut)
+
+
+def test_a_pickled_run_stays_read_only(saved_run):
+    """Sent to or from a worker process, a run came back with writeable arrays."""
+    import pickle
+
+    res, _ = saved_run
+    back = pickle.loads(pickle.dumps(res))
+    for name in ("t", "q", "dq", "tau_cmd", "tau", "work", "z", "qd"):
+        a, b = getattr(back, name), getattr(res, name)
+        np.testing.assert_array_equal(a, b)
+        assert not a.flags.writeable, name
+    assert not back.saturation.runs.flags.writeable
+    np.testing.assert_array_equal(sim.power_residual(back), sim.power_residual(res))

@@ -18,6 +18,8 @@ def test_latex():
     assert symbolic.latex(symbolic.derive().M[1, 1]) == r"I_{2} + l_{c2}^{2} m_{2}"
     with pytest.raises(PelicanError, match="unknown"):
         symbolic.latex("Q")
+    with pytest.raises(PelicanError, match=r"^latex: unknown \['m'\] \(did you mean 'M'\?\)"):
+        symbolic.latex("m")
 
 
 def test_latex_takes_names_and_sympy_objects_in_a_list_or_tuple():

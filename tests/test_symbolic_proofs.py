@@ -169,6 +169,8 @@ def test_optional_formulas_are_proven_when_present(monkeypatch):
 def test_unknown_proof_name():
     with pytest.raises(PelicanError, match="no proof named"):
         symbolic.prove(["nonsense"])
+    with pytest.raises(PelicanError, match=r"no proof named \['torqe'\] \(did you mean 'torque'"):
+        symbolic.prove("torqe")
 
 
 def test_one_name_is_a_list_of_one():

@@ -148,3 +148,67 @@ def test_ints_too_large_for_a_float_are_not_finite_numbers():
     with pytest.raises(PelicanError, match=r"^tol must be a finite number >= 0, got 1000"):
         tolerance(10**400)
     assert positive("x", 10**300) == 1e300 and tolerance(np.float32(0.5)) == 0.5
+
+
+# Array subclasses: numpy.ma keeps its data under the mask (the check's sum skipped it, and the
+# engine read it); np.matrix keeps two dimensions through every slice (frames'
+# velocity_world_to_book gave [[1, 1, 1]] for [[1, 2, 3, 4, 5, 6]], then freed a bad pointer).
+def _public_calls():
+    import pelican_pin as pp
+    from pelican_pin import analytic, frames, trajectory
+
+    pino = pp.PinocchioFace()
+    return {
+        "analytic.fk": lambda a: analytic.fk(a),
+        "analytic.coriolis": lambda a: analytic.coriolis([0.1, 0.2], a),
+        "pin_face.kinetic_energy": lambda a: pino.kinetic_energy([0.1, 0.2], a),
+        "frames.velocity_book_to_world": lambda a: frames.velocity_book_to_world(a),
+        "frames.points_book_to_world": lambda a: frames.points_book_to_world(a),
+        "trajectory.reference": lambda a: trajectory.reference(a.ravel()),
+    }
+
+
+@pytest.mark.parametrize("call", sorted(_public_calls()))
+def test_a_masked_array_with_masked_entries_is_refused(call):
+    fn = _public_calls()[call]
+    masked = np.ma.masked_array([[0.3, np.nan]], mask=[[0, 1]])
+    with pytest.raises(PelicanError, match=r"is a masked array with masked entries; give the"):
+        fn(masked)
+    plain = np.array([[0.3, 0.7]])
+    unmasked = np.ma.masked_array(plain, mask=[[0, 0]])
+    got, want = fn(unmasked), fn(plain)
+    assert type(got) is type(want) and not isinstance(got, np.ma.MaskedArray)
+    np.testing.assert_array_equal(np.asarray(got), np.asarray(want))
+
+
+@pytest.mark.filterwarnings("ignore:the matrix subclass:PendingDeprecationWarning")
+def test_a_matrix_is_read_as_the_plain_array_it_holds():
+    from pelican_pin import analytic, frames
+
+    v = np.matrix([[1.0, 2.0, 3.0, 4.0, 5.0, 6.0]])
+    got = frames.velocity_world_to_book(v)
+    assert type(got) is np.ndarray
+    np.testing.assert_array_equal(got, frames.velocity_world_to_book(np.asarray(v)))
+    np.testing.assert_array_equal(got, [[1.0, 3.0, -5.0]])  # (x, z, -y): world to book
+    j = np.matrix(np.arange(12.0).reshape(6, 2))
+    np.testing.assert_array_equal(frames.jacobian_world_to_book(j), [[0, 1], [4, 5], [-8, -9]])
+    p = np.matrix([[0.2, -0.3]])
+    assert analytic.ik(p).q_pos.shape == analytic.fk(p).shape == (1, 2)
+
+
+def test_the_error_says_an_object_array():
+    with pytest.raises(PelicanError, match=r"got an object array$"):
+        as_float_array("q", np.zeros(2, object))
+    with pytest.raises(PelicanError, match=r"got a complex array$"):
+        as_float_array("q", [1j, 0])
+
+
+def test_a_batch_too_large_to_allocate_says_how_large():
+    import pelican_pin as pp
+    from pelican_pin import analytic
+
+    q, dq = np.zeros((100_000, 1, 2)), np.zeros((1, 100_000, 2))  # broadcast: 1e10 states
+    for fn in (analytic.coriolis, pp.PinocchioFace().coriolis):
+        with pytest.raises(PelicanError, match=r"^the batch of shape \(100000, 100000\) "
+                           r"\(10,000,000,000 states\) needs about 640 GB"):  # fmt: skip
+            fn(q, dq)

@@ -152,7 +152,7 @@ def test_random_arms_pass_and_a_one_percent_change_fails(k):
 
 
 @pytest.mark.parametrize(
-    "changes", [{"m2": 1e20}, {"l1": 1e308, "m2": 1e308}, {"l1": 1e60, "l2": 1e60}]
+    "changes", [{"m2": 1e20}, {"I1": 8e307, "I2": 8e307}, {"l1": 1e60, "l2": 1e60}]
 )
 def test_an_arm_beyond_float64_is_refused_before_any_work(changes):
     # M rounds to singular (λMin = 0) or overflows: no tolerance could be trusted
@@ -167,3 +167,31 @@ def test_an_arm_beyond_float64_is_refused_before_any_work(changes):
 def test_an_arm_without_gravity_has_factors():
     f = arm_factors(PelicanParams(**dict(BOOK, g=0.0)))
     assert f["regressor"] == 1.0 and f["dynamics"] == 1.0
+
+
+#: Arms three decades from the book's whose kM checks failed on rounding alone (ratios up to
+#: 9.7 times the grown tolerance, from pairs 3e-8 rad apart): 4 of 90 arms of this seed. On two
+#: of them (14, 80) the rounding stays within 2.5 % and 4.5 %: they pass; on the other two (4,
+#: 58) it would reach 22 % and 215 %, past MAX_RATIO_TOLERANCE (10 %): they are refused.
+_ARMS_3 = _random_arms(90, 3.0, seed=11)
+ARMS_3 = [_ARMS_3[k] for k in (14, 80)]
+
+
+@pytest.mark.parametrize("k", range(len(ARMS_3)))
+def test_arms_three_decades_out_pass_with_pairs_no_closer_than_m_s_rounding(k, monkeypatch):
+    import pelican_pin.properties.sampling as sampling
+
+    p = ARMS_3[k]
+    assert sampling._closest(p) == 1e-5 and sampling._closest(PELICAN) == 0.0
+    model = default_model(p)
+    failed = [c.name for c in _numeric_checks(model, p) if not c.ok]
+    assert [n for n in failed if not any(s in n for s in DEMANDS)] == [], (p, failed)
+    monkeypatch.setattr(sampling, "_closest", lambda params: 0.0)  # the pairs as before
+    failed = [c.name for c in _numeric_checks(model, p) if not c.ok]
+    assert "kM inequality, tight constant: worst LHS/RHS" in failed
+
+
+@pytest.mark.parametrize("k", [4, 58])
+def test_arms_whose_km_float64_cannot_sample_are_refused_before_any_work(k):
+    with pytest.raises(PelicanError, match=r"float64 rounds the kM inequality's ratios by up to "):
+        verify.run(samples=10, params=_ARMS_3[k])

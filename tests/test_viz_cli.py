@@ -102,6 +102,15 @@ def test_cli_animate_writes_the_reference_trajectory(tmp_path, capsys):
     t = np.linspace(0.0, 2.0, 21)
     qd = trajectory.reference(t)[0]
     assert np.allclose([k["value"] for k in keys], book_point(qd, book.L1, book.L2), atol=1e-12)
+    # --reference, as picture takes it, names the default: the same page
+    again = tmp_path / "again.html"
+    assert (
+        main(["animate", "--reference", "--out", str(again), "--t-final", "2", "--fps", "10"]) == 0
+    )
+    (same,) = [
+        c for c in commands(again.read_text(encoding="utf-8")) if c["type"] == "set_animation"
+    ]
+    assert same == anim
 
 
 @pytest.mark.parametrize(
@@ -111,6 +120,7 @@ def test_cli_animate_writes_the_reference_trajectory(tmp_path, capsys):
         ["animate", "--out", "x.html", "--t-final", "-1"],
         ["animate", "--out", "x.html", "--t-final", "1e6"],
         ["animate", "--out", os.path.join("no-such-folder", "x.html")],
+        ["animate", "--out", "x.html", "--reference", "--from", "run.npz"],
     ],
 )
 def test_cli_animate_rejects_bad_options(argv, tmp_path, monkeypatch):

@@ -626,6 +626,31 @@ TARGETS = [
         _EXISTING("tests/test_verify_tolerances.py"),
     ),
     Target(
+        "names",
+        "pelican_pin/_names.py",
+        python_mutants,
+        _EXISTING("tests/test_names.py", "tests/test_params.py"),
+        _NO_NUMBA,
+    ),
+    Target(
+        "frozen",
+        "pelican_pin/_frozen.py",
+        python_mutants,
+        _EXISTING("tests/test_frozen.py", "tests/test_sim_result.py", "tests/test_control.py"),
+        _NO_NUMBA,
+    ),
+    Target(
+        "properties-sampling",
+        "pelican_pin/properties/sampling.py",
+        python_mutants,
+        _EXISTING(
+            "tests/test_properties_sampling.py",
+            "tests/test_properties.py",
+            "tests/test_verify_tolerances.py",
+        ),
+        _NO_NUMBA,
+    ),
+    Target(
         "urdf",
         "urdf/pelican.urdf",
         urdf_mutants,

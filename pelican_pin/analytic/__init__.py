@@ -13,17 +13,23 @@ keyword-only: ``params=`` (a :class:`~pelican_pin.PelicanParams`; None, the defa
 5.1) and, for all but :func:`ik`, :func:`is_singular` and :func:`base_parameters`:
 
 - ``out=``: a writeable, C-contiguous float64 array of the result's shape to write into (it is
-  returned); anything else raises :class:`PelicanError`. It may overlap an input.
+  returned); anything else raises :class:`PelicanError`. It may overlap an input. A call that
+  raises (a NaN in an input, say) may have written part of it.
 - ``workers=``: threads sharing a large batch (default 1); the numbers do not depend on it.
 - ``backend=``: ``"auto"`` (default): a quantity is compiled by numba (cached on disk) once its
-  calls have covered about a million states (one large call, or 5,000 single states; see
+  calls have covered about a million states (one large call, or 1,000 single-state calls; see
   :mod:`pelican_pin._engine`), and from then on every call of it, single states included, runs
   the compiled loop; before that, and with ``"numpy"``, the same formula runs on numpy arrays
   without compiling. :func:`precompile` compiles ahead. ``"numba"`` compiles at once. The
   compiled loops fuse multiply-adds, so they agree with the numpy path to an ulp or so of the
   terms (tests bound it by 1e-13 of the largest entry); on either path a single state gives the
-  bits it has inside any batch. The sines and cosines are :func:`pelican_pin.formulas.sincos`
+  bits it has inside any batch (a compiled batch holding an angle beyond 1e6 rad runs on the
+  numpy path as a whole). The sines and cosines are :func:`pelican_pin.formulas.sincos`
   (within 2 ulps of the C library's for ``|q| <= 1e6`` rad; beyond that numpy's own are used).
+
+Inputs must be finite (NaN and inf raise :class:`PelicanError`); finite inputs so large that a
+result overflows float64 (joint speeds past about 1e150 rad/s) give ``inf`` or NaN entries, as
+float64 arithmetic does, here and on the Pinocchio face.
 
 The derivatives of the model (``torque_dq``, ``forward_dynamics_dq``, ``state_derivative_dx``,
 ...), the regressor ``τ = Y θ`` and :func:`base_parameters` (the ``derivatives`` group of the
@@ -38,6 +44,7 @@ numbers as contiguous ones (they are copied to contiguous memory first).
 from __future__ import annotations
 
 from .._engine import compile_now as _compile_now
+from .._names import did_you_mean
 from ..errors import PelicanError
 from ..quantities import QUANTITIES as _Q
 from .analytic_face import AnalyticFace
@@ -118,6 +125,7 @@ def precompile(*names: str) -> None:
     """Compile (or load from numba's disk cache) the loops of ``names``, default all, now."""
     unknown = [n for n in names if n not in _Q]
     if unknown:
-        raise PelicanError(f"unknown quantities {unknown}; known: {', '.join(_Q)}")
+        hint = did_you_mean(unknown[0], _Q) if len(unknown) == 1 else ""
+        raise PelicanError(f"unknown quantities {unknown}{hint}; known: {', '.join(_Q)}")
     for name in names or tuple(_Q):
         _compile_now(_Q[name])

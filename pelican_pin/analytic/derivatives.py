@@ -69,7 +69,7 @@ def gravity_dq(
     workers: int = 1,
     backend: Backend = "auto",
 ) -> np.ndarray:
-    """``∂g/∂q`` (5.4), symmetric (``g = ∂U/∂q``), shape (..., 2, 2)."""
+    """``∂g/∂q`` (5.3)–(5.4), symmetric (``g = ∂U/∂q``), shape (..., 2, 2)."""
     return _evaluate(_Q["gravity_dq"], (q,), arm(params), out, workers, backend)
 
 
@@ -174,7 +174,7 @@ def base_parameters(*, params: PelicanParams | None = None) -> np.ndarray:
 
     ``a = m1 lc1² + m2 (l1² + lc2²) + I1 + I2`` (kg m²), ``b = m2 l1 lc2`` (kg m²),
     ``d = m2 lc2² + I2`` (kg m²), then the first moments (kg m) whose product with ``g`` gives
-    the gravity torques (5.4). :func:`regressor` times ``θ`` is :func:`torque`; see
+    the gravity torques (5.3)–(5.4). :func:`regressor` times ``θ`` is :func:`torque`; see
     :mod:`pelican_pin.identification` for why these five, and which arms they describe.
     """
     return np.array(_F.base_parameters(params_or_book(params)), dtype=float)

@@ -1,4 +1,5 @@
-"""Kinematics of the Pelican, batched: direct (5.1), Jacobians, singularities, inverse (5.2)."""
+"""Kinematics of the Pelican, batched: direct (Sect. 5.1), Jacobians, singularities, inverse
+(Sect. 5.2)."""
 
 from __future__ import annotations
 
@@ -22,7 +23,7 @@ def _vec(a1: np.ndarray, a2: np.ndarray) -> np.ndarray:
     return np.stack(np.broadcast_arrays(a1, a2), -1)
 
 
-# --- kinematics (5.1) -------------------------------------------------------------------------
+# --- kinematics (Sect. 5.1) -------------------------------------------------------------------
 
 
 def fk(
@@ -70,7 +71,7 @@ def det_jacobian(
     workers: int = 1,
     backend: Backend = "auto",
 ) -> np.ndarray:
-    """``det J(q) = l1 l2 sin q2``: zero when stretched out or bent over (Fig. 5.4); shape (...)."""
+    """``det J(q) = l1 l2 sin q2``: zero when stretched out or bent over (Fig. 5.4's pose); shape (...)."""
     return _evaluate(_Q["det_jacobian"], (q,), arm(params), out, workers, backend)
 
 
@@ -109,8 +110,9 @@ def ik(
     p = as_vectors("p", p)
     x, y = p[..., 0], p[..., 1]
     l1, l2 = params.l1, params.l2
-    c = (x * x + y * y - l1 * l1 - l2 * l2) / (2.0 * l1 * l2)
-    bad = np.abs(c) > 1.0 + tol
+    with np.errstate(over="ignore", invalid="ignore"):  # a target 1e200 m away: unreachable
+        c = (x * x + y * y - l1 * l1 - l2 * l2) / (2.0 * l1 * l2)
+    bad = ~(np.abs(c) <= 1.0 + tol)
     if on_unreachable == "raise" and np.any(bad):
         r = np.hypot(x, y)[bad].ravel()[0]
         where = "" if p.ndim == 1 else f" (first of {int(np.count_nonzero(bad))} bad targets)"
@@ -124,8 +126,9 @@ def ik(
     # r = 6e-8 m, fk(ik(p)) was off by 1e-10 m); this form keeps them. Within tol outside,
     # the negative factors are clipped to zero: the target is projected onto the boundary.
     r = np.hypot(x, y)
-    outer = np.maximum((l1 + l2 - r) * (l1 + l2 + r), 0.0)
-    inner = np.maximum((r - abs(l1 - l2)) * (r + abs(l1 - l2)), 0.0)
+    with np.errstate(over="ignore", invalid="ignore"):  # (rows beyond reach become NaN below)
+        outer = np.maximum((l1 + l2 - r) * (l1 + l2 + r), 0.0)
+        inner = np.maximum((r - abs(l1 - l2)) * (r + abs(l1 - l2)), 0.0)
     q2 = 2.0 * np.arctan2(np.sqrt(outer), np.sqrt(inner))
     base = np.arctan2(x, -y)
     out = []

@@ -11,8 +11,10 @@ from __future__ import annotations
 import argparse
 import importlib
 import logging
+import re
 import sys
 from collections.abc import Sequence
+from typing import Any
 
 from .. import __version__
 from ..errors import PelicanError
@@ -25,8 +27,24 @@ __all__ = ["main"]
 _CLI_MODULES = ("verify", "viz", "trajectory", "sim", "identify", "urdf", "latex")
 
 
+class _Parser(argparse.ArgumentParser):
+    """argparse, with ``-1e-3``, ``-2.5E+1`` and ``-inf`` read as values, as ``-1`` already is.
+
+    Python 3.11's argparse takes a negative number written with an exponent for an option
+    (``--dt -1e-3``: "expected one argument"); no option of ours starts with a digit, so a
+    word that reads as a negative number is always a value. Sub-parsers inherit the class.
+    """
+
+    def __init__(self, *args: Any, **kwargs: Any) -> None:
+        super().__init__(*args, **kwargs)
+        self._negative_number_matcher = _NEGATIVE_NUMBER
+
+
+_NEGATIVE_NUMBER = re.compile(r"^-(\d+\.?\d*|\.\d+)([eE][-+]?\d+)?$|^-(inf|infinity|nan)$", re.I)
+
+
 def build_parser() -> argparse.ArgumentParser:
-    parser = argparse.ArgumentParser(
+    parser = _Parser(
         prog="pelican-pin",
         description="The CICESE Pelican arm (Kelly, Santibanez and Loria, ch. 5) on Pinocchio.",
     )
@@ -51,7 +69,21 @@ class _Stderr(logging.Handler):
         print(self.format(record), file=sys.stderr, flush=True)
 
 
+def _plain_streams() -> None:
+    """On a terminal or pipe that cannot encode the model's symbols (λ, θ, q̇: an ASCII or
+    Latin-1 locale), print them as ``?`` rather than fail mid-report with UnicodeEncodeError
+    (which ``verify`` would have reported as exit 1, "a check failed")."""
+    for stream in (sys.stdout, sys.stderr):
+        try:
+            "λθq̇²".encode(stream.encoding or "ascii")
+        except (UnicodeEncodeError, LookupError):
+            reconfigure = getattr(stream, "reconfigure", None)
+            if reconfigure is not None:
+                reconfigure(errors="replace")
+
+
 def main(argv: Sequence[str] | None = None) -> int:
+    _plain_streams()
     parser = build_parser()
     args = parser.parse_args(argv)
     log, handler = logging.getLogger("pelican_pin"), _Stderr()

@@ -1,4 +1,4 @@
-"""``pelican-pin identify RUN.npz``: estimate the base parameters θ from a recorded run.
+"""``pelican-pin identify --from RUN.npz``: estimate the base parameters θ from a recorded run.
 
 The library (:mod:`pelican_pin.identification`) is imported when the command runs, not when
 the parser is built.
@@ -7,6 +7,7 @@ the parser is built.
 from __future__ import annotations
 
 import argparse
+import inspect
 import math
 from collections.abc import Sequence
 from pathlib import Path
@@ -37,7 +38,7 @@ def _period(period: float | str | None, recorded: Any) -> float | None:
 
 
 def identify_report(
-    path: str | Path,
+    path: str | Path | None,
     *,
     excite: bool = False,
     periods: int = 8,
@@ -50,20 +51,28 @@ def identify_report(
     smoothing: float = 0.1,
     use_dq: bool = False,
 ) -> str:
-    """What ``pelican-pin identify RUN.npz`` prints.
+    """What ``pelican-pin identify --from RUN.npz`` (or ``--excite [--out RUN.npz]``) prints.
 
     With ``excite``, first simulate :data:`~pelican_pin.identification.EXCITATION`
-    (:func:`~pelican_pin.identification.simulate_excitation`) and write the record to ``path``.
+    (:func:`~pelican_pin.identification.simulate_excitation`) and write the record to ``path``
+    (None: keep it in memory); without, read the record from ``path``.
     ``period``: seconds, ``"auto"`` (the record's own period, from its ``meta``, if it has
     one, else local differentiation) or ``"none"``/None (local). The arm in the record's
     ``meta`` (``params``), if any, is the reference of the error column.
     """
     from .. import identification as ident
+    from ..identification import records
+    from ..identification.estimate import check_options
 
     lines = []
     _period(period, None)  # a malformed period is refused before any simulation
-    if excite:
-        output_path(path, "identification record")  # before the simulation, not after
+    if excite:  # the options the simulated record will meet, checked before simulating it
+        seconds = _period(period, ident.EXCITATION.period)
+        dt = inspect.signature(records.simulate_excitation).parameters["dt"].default  # its step
+        per = None if seconds is None else round(seconds / dt)
+        check_options(form, harmonics, smoothing, per)
+        if path is not None:
+            output_path(path, "identification record", (".npz",))  # before the simulation
         rec = ident.simulate_excitation(periods=periods, sigma=sigma, quantum=quantum, seed=seed)
         plural = "period" if periods == 1 else "periods"
         lines.append(
@@ -77,8 +86,13 @@ def identify_report(
         unused = [name for name, (value, default) in given.items() if value != default]
         if unused:
             raise PelicanError(
-                f"{', '.join(unused)} describe the simulated experiment: give them with "
+                f"{', '.join(unused)} {'describes' if len(unused) == 1 else 'describe'} the "
+                f"simulated experiment: give {'it' if len(unused) == 1 else 'them'} with "
                 "excite (--excite), or leave them out to identify a recorded run"
+            )
+        if path is None:
+            raise PelicanError(
+                "identify needs a record: --from RUN.npz, or --excite to simulate one"
             )
         rec = ident.Record.load_npz(path)
     if rec.q.ndim != 2:
@@ -102,15 +116,29 @@ def identify_report(
         g=g,
     )
     lines.append(est.summary(reference))
-    if excite:  # written once the identification succeeded: a failed run keeps an old file
+    if excite and path is not None:  # written once the identification succeeded
         lines[0] += f"; wrote {rec.save_npz(path)}"
     return "\n".join(lines)
+
+
+def _record_path(args: argparse.Namespace) -> str | None:
+    """The one record file of ``RUN.npz``, ``--from`` and ``--out``, refused when they clash."""
+    given = [(n, v) for n, v in (("RUN.npz", args.run), ("--from", args.source),
+                                 ("--out", args.out)) if v is not None]  # fmt: skip
+    if len(given) > 1:
+        raise PelicanError(f"{' and '.join(n for n, _ in given)} both name the record: give one")
+    name, path = given[0] if given else (None, None)
+    if args.excite and name == "--from":
+        raise PelicanError("--excite simulates the record and --from reads one: give one of them")
+    if not args.excite and name == "--out":
+        raise PelicanError("--out writes the simulated record: give it with --excite")
+    return path
 
 
 def _identify_command(args: argparse.Namespace) -> int:
     print(
         identify_report(
-            args.run,
+            _record_path(args),
             excite=args.excite,
             periods=args.periods,
             sigma=tuple(args.sigma),
@@ -127,7 +155,7 @@ def _identify_command(args: argparse.Namespace) -> int:
 
 
 def register_cli(subparsers: Any) -> None:
-    """Add ``pelican-pin identify RUN.npz [--excite] [--form direct|energy] ...``."""
+    """Add ``pelican-pin identify (--from RUN.npz | --excite [--out RUN.npz]) [--form ...] ...``."""
     p = subparsers.add_parser(
         "identify",
         help="estimate the base parameters θ from a recorded run (t, q, tau)",
@@ -135,18 +163,26 @@ def register_cli(subparsers: Any) -> None:
         "a run file (.npz with t, q, tau and optionally dq; `pelican-pin simulate --out` files "
         "work). Prints the estimate, its standard errors, the regressor's condition number and "
         "whether positive masses and inertias produce it; with --excite, first simulates the "
-        "excitation experiment with sensor noise and writes RUN.npz.",
+        "excitation experiment with sensor noise (and writes it to --out).",
     )
-    p.add_argument("run", metavar="RUN.npz", help="run to identify (written first with --excite)")
+    p.add_argument(
+        "run", nargs="?", metavar="RUN.npz",
+        help="the same as --from RUN.npz (or, with --excite, --out RUN.npz)",
+    )  # fmt: skip
+    p.add_argument(
+        "--from", dest="source", metavar="RUN.npz",
+        help="the run to identify: a `pelican-pin simulate --out` or `identify --out` file",
+    )  # fmt: skip
     p.add_argument("--excite", action="store_true", help="simulate the excitation experiment first")
+    p.add_argument("--out", metavar="RUN.npz", help="--excite: write the simulated record here")
     p.add_argument("--periods", type=int, default=8, metavar="P", help="--excite: periods (8)")
     p.add_argument(
         "--sigma", nargs=2, type=float, default=(0.5, 0.05), metavar=("S1", "S2"),
-        help="--excite: torque noise, N m",
+        help="--excite: torque noise, N m (0.5 0.05)",
     )  # fmt: skip
     p.add_argument(
         "--quantum", type=float, default=2 * math.pi / 2**14, metavar="RAD",
-        help="--excite: position resolution, rad",
+        help="--excite: position resolution, rad (2π/2¹⁴ = 3.83e-4)",
     )  # fmt: skip
     p.add_argument("--seed", type=int, default=0, help="--excite: noise seed (0)")
     p.add_argument(
@@ -155,7 +191,8 @@ def register_cli(subparsers: Any) -> None:
     )  # fmt: skip
     p.add_argument(
         "--period", default="auto", metavar="T|auto|none",
-        help="period of a periodic record, s; auto: the file's own",
+        help="period of a periodic record, s (auto: the file's own; none, or a file without "
+        "one: local differentiation)",
     )  # fmt: skip
     p.add_argument("--harmonics", type=int, default=20, help="Fourier harmonics kept (20)")
     p.add_argument(

@@ -12,6 +12,7 @@ import argparse
 import math
 from typing import Any
 
+from .._names import did_you_mean
 from ..errors import PelicanError
 
 __all__ = ["register_cli"]
@@ -109,21 +110,23 @@ def simulate_command(args: argparse.Namespace) -> int:
 
     from .. import sim
     from .._extras import require
-    from .._io import figure_path, output_path
+    from .._io import distinct, figure_path, output_path
     from ..control.registry import CONTROLLERS, make_controller
     from ..params import PELICAN, parse_params
     from .output import arm_name
 
     if args.controller not in CONTROLLERS:
         raise PelicanError(
-            f"unknown controller {args.controller!r}; known controllers: {', '.join(CONTROLLERS)}"
+            f"unknown controller {args.controller!r}{did_you_mean(args.controller, CONTROLLERS)}"
+            f"; known controllers: {', '.join(CONTROLLERS)}"
         )
     # Everything that can fail without simulating is checked first: outputs, extras, params.
-    out = output_path(args.out, "simulation file (--out)") if args.out else None
+    out = output_path(args.out, "simulation file (--out)", (".npz",)) if args.out else None
     fig = None
     if args.plot:
         fig = figure_path(args.plot, "figure (--plot)")
         require("matplotlib", "simulate --plot")
+    distinct(**{"--out": out, "--plot": fig})
     params = parse_params(args.params)
     _, needs_set_point = CONTROLLERS[args.controller]
     if args.qd is not None:
@@ -138,6 +141,7 @@ def simulate_command(args: argparse.Namespace) -> int:
         kv=_gain_arg("kv", args.kv),
         ki=_gain_arg("ki", args.ki),
         qd=qd,
+        face=params,  # the controller's model is the arm simulated
     )
     t_final, dt = args.t_final, args.dt
     # (a bar for long runs; inf and nan are for simulate to refuse, with its message)
@@ -162,7 +166,7 @@ def simulate_command(args: argparse.Namespace) -> int:
         hold = round(args.control_period / res.dt)
         print(f"control: sample and hold every {args.control_period:g} s ({hold} steps)")
     if params != PELICAN:
-        print(f"arm: {arm_name(params)}")
+        print(f"arm: {arm_name(params)} (simulated, and the controller's model)")
     print(f"{res.steps} steps of {res.dt:g} s ({res.method}, {res.face} face)")
     print(f"q(T)   = [{res.q[-1, 0]:+.6f}, {res.q[-1, 1]:+.6f}] rad")
     if res.error is not None:

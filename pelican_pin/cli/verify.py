@@ -6,7 +6,7 @@ import argparse
 import sys
 from typing import Any
 
-from .._io import output_path, write_text
+from .._io import distinct, output_path, write_text
 from ..errors import PelicanError
 from ..params import PELICAN, parse_params
 from ..verify import run
@@ -18,6 +18,8 @@ __all__ = ["register_cli"]
 def _command(args: argparse.Namespace) -> int:
     # Checked before the work: the JSON file's folder and the parameters.
     json_path = output_path(args.json, "the JSON report") if args.json not in (None, "-") else None
+    files = [p for p in args.params or () if "=" not in p]  # a parameter file
+    distinct(**{"--urdf": args.urdf, "--params": files[0] if files else None, "--json": json_path})
     params = parse_params(args.params)
     report = run(
         urdf=args.urdf,

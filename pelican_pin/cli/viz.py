@@ -17,7 +17,7 @@ from typing import Any, NamedTuple
 
 import numpy as np
 
-from .._io import output_path, write_text
+from .._io import distinct, output_path, write_text
 from .._validate import positive, positive_time
 from ..errors import PelicanError
 from ..params import PelicanParams
@@ -100,7 +100,13 @@ def _animate_command(args: argparse.Namespace) -> int:
     from ..viz import export
     from ..viz.inputs import MAX_FRAMES, decimate, resample, trajectory
 
-    target = output_path(args.out, "HTML file")  # first: a bad --out fails before the work
+    target = output_path(args.out, "HTML file", (".html", ".htm"))  # first: before the work
+    distinct(**{"--from": args.source, "--out": target})
+    if args.reference and args.source is not None:
+        raise PelicanError(
+            "--reference and --from both say what to animate: give one of --reference (the "
+            "trajectory (5.7), the default) or --from (a saved simulation)"
+        )
     fps = positive("--fps", args.fps)
     options = export.page_options(
         frames=args.frames,
@@ -151,6 +157,7 @@ def _picture_command(args: argparse.Namespace) -> int:
     from ..viz import export, screenshots
 
     target = output_path(args.out, "PNG file")  # first: a bad --out fails before the work
+    distinct(**{"--from": args.source, "--out": target})
     given = [o for o, v in (("--q", args.q), ("--reference", args.reference or None),
                             ("--from", args.source)) if v is not None]  # fmt: skip
     if len(given) > 1:
@@ -271,6 +278,11 @@ def register_cli(subparsers: Any) -> None:
         "sampled at --fps.",
     )
     a.add_argument("--out", required=True, help="HTML file to write, e.g. pelican.html")
+    a.add_argument(
+        "--reference",
+        action="store_true",
+        help="the reference trajectory (5.7), as picture takes it (the default without --from)",
+    )
     _add_source_options(a)
     a.add_argument("--fps", type=float, default=30.0, help="samples per second (default 30)")
     _add_look_options(a, "workspace")

@@ -16,6 +16,7 @@ import numpy as np
 from numpy.typing import ArrayLike
 
 from .. import _laws as laws
+from .._frozen import unpickle_frozen
 from .._validate import as_vectors, broadcast_vectors
 from ..errors import PelicanError
 from ..face import FaceLike, as_face
@@ -46,9 +47,8 @@ _NONE = (0.0, 0.0)  # a pair the law does not read: no integral state, no torque
 
 
 def _pair(a: np.ndarray) -> tuple[Any, Any]:
-    """The columns of ``a`` (..., 2): the pair a law of :mod:`pelican_pin._laws` reads.
-
-    One state gives two floats: arithmetic on numpy's 0-d arrays costs ~1 µs an operation."""
+    """The columns of ``a`` (..., 2): the pair a law of :mod:`pelican_pin._laws` reads. One
+    state gives two floats: arithmetic on numpy's 0-d arrays costs ~1 µs an operation."""
     if a.ndim == 1:
         x0, x1 = a.tolist()
         return x0, x1
@@ -106,6 +106,9 @@ class Controller:
 
     state_dim: int = 0
     name: str = "controller"
+
+    def __setstate__(self, state: dict[str, Any]) -> None:
+        unpickle_frozen(self, state)  # the gains and set points read-only again
 
     def __call__(
         self, t: float, q: ArrayLike, dq: ArrayLike, z: ArrayLike | None = None
@@ -213,7 +216,8 @@ def as_controller(u: Controller | Callable[..., Any]) -> Controller:
 
 
 class Sum(Controller):
-    """The sum of two controllers' torques; the state is ``[z_a, z_b]``."""
+    """The sum of two controllers' torques; the state is ``[z_a, z_b]``. Its desired motion
+    (what :attr:`SimResult.error` is measured against) is the first part's that has one."""
 
     def __init__(self, a: Controller, b: Controller) -> None:
         self.a, self.b = a, b
@@ -229,9 +233,7 @@ class Sum(Controller):
         if z is None:
             return None, None
         na = self.a.state_dim
-        za = z[..., :na] if na else None
-        zb = z[..., na:] if self.b.state_dim else None
-        return za, zb
+        return (z[..., :na] if na else None), (z[..., na:] if self.b.state_dim else None)
 
     def evaluate(
         self, t: float, q: np.ndarray, dq: np.ndarray, z: np.ndarray | None = None
@@ -250,9 +252,8 @@ class Sum(Controller):
         return np.concatenate(parts, axis=-1)
 
     def initial_state(self, batch_shape: tuple[int, ...]) -> np.ndarray:
-        return np.concatenate(
-            [self.a.initial_state(batch_shape), self.b.initial_state(batch_shape)], axis=-1
-        )
+        parts = [self.a.initial_state(batch_shape), self.b.initial_state(batch_shape)]
+        return np.concatenate(parts, axis=-1)
 
     def desired(self, t: float) -> tuple[np.ndarray, np.ndarray, np.ndarray] | None:
         return self.a.desired(t) or self.b.desired(t)

@@ -72,26 +72,48 @@ def desired_motion(qd: ArrayLike | Desired | None = None) -> tuple[Desired, bool
     :class:`PelicanError` naming the time).
     """
     if qd is None:
-        from ..trajectory import book_reference
-
-        def fn(t: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-            if t < 0.0:  # (the controllers have checked that t is one finite number)
-                raise PelicanError(f"t must be >= 0 s (eq. (5.7) starts at t = 0), got {t:.6g}")
-            return book_reference(t)
-
+        fn: Desired = _Reference()
         _check_desired(fn, "the reference trajectory (5.7)")
         return fn, False
     if callable(qd):
         _check_desired(qd, "qd")
-        return _checked(qd, "qd"), False
-    pos = _const_vector("qd", qd)
-    zero = np.zeros_like(pos)
-    zero.setflags(write=False)
+        return _Checked(qd, "qd"), False
+    return _Constant(_const_vector("qd", qd)), True
 
-    def const(t: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-        return pos, zero, zero
 
-    return const, True
+# The desired motions are module-level classes, not closures: a controller then pickles (to
+# send it to another process) whenever its own callables do.
+
+
+class _Reference:
+    """The reference trajectory (5.7) as a desired motion, for ``t >= 0``."""
+
+    def __call__(self, t: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        from ..trajectory import book_reference
+
+        if t < 0.0:  # (the controllers have checked that t is one finite number)
+            raise PelicanError(f"t must be >= 0 s (eq. (5.7) starts at t = 0), got {t:.6g}")
+        return book_reference(t)
+
+
+class _Constant:
+    """A set point: ``qd`` (read-only, also once unpickled) with zero derivatives."""
+
+    def __init__(self, pos: np.ndarray) -> None:
+        zero = np.zeros_like(pos)
+        zero.setflags(write=False)
+        self.pos, self.zero = pos, zero
+
+    def __call__(self, t: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        return self.pos, self.zero, self.zero
+
+    def __reduce__(self) -> tuple[Any, tuple[np.ndarray]]:
+        return _constant, (np.array(self.pos),)
+
+
+def _constant(pos: np.ndarray) -> _Constant:
+    pos.setflags(write=False)
+    return _Constant(pos)
 
 
 def _check_desired(fn: Desired, what: str) -> None:
@@ -104,13 +126,14 @@ def _check_desired(fn: Desired, what: str) -> None:
     _desired_output(out, what, 0.0)
 
 
-def _checked(fn: Desired, what: str) -> Desired:
+class _Checked:
     """``fn`` with its output checked at every call (:func:`_desired_output`)."""
 
-    def checked(t: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-        return _desired_output(fn(t), what, t)
+    def __init__(self, fn: Desired, what: str) -> None:
+        self.fn, self.what = fn, what
 
-    return checked
+    def __call__(self, t: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        return _desired_output(self.fn(t), self.what, t)
 
 
 _F64 = np.dtype(np.float64)

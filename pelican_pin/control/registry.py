@@ -6,6 +6,7 @@ from collections.abc import Callable
 
 from numpy.typing import ArrayLike
 
+from .._names import did_you_mean
 from ..errors import PelicanError
 from ..face import FaceLike
 from .controllers import (
@@ -66,7 +67,8 @@ def make_controller(
         )
     if name not in CONTROLLERS:
         raise PelicanError(
-            f"unknown controller {name!r}; known controllers: {', '.join(CONTROLLERS)}"
+            f"unknown controller {name!r}{did_you_mean(name, CONTROLLERS)}; "
+            f"known controllers: {', '.join(CONTROLLERS)}"
         )
     cls, _ = CONTROLLERS[name]
     if cls is Passive:

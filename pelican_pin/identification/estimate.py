@@ -114,9 +114,18 @@ def _uniform_times(t: Any) -> tuple[np.ndarray, float]:
     steps = np.diff(t)
     h = float(np.mean(steps))
     if not h > 0 or np.abs(steps - h).max() > 1e-6 * h:
+        first = float(steps[0])
+        if t.size > 2 and np.abs(steps[:-1] - first).max() <= 1e-6 * first and first > 0:
+            hint = (
+                f": all but the last are {first:.6g} s, the last {float(steps[-1]):.6g} s, as in "
+                "a run recorded every n steps, which keeps its final state; drop that sample "
+                "(t[:-1], q[:-1], tau[:-1])"
+            )
+        else:
+            hint = f"; its steps range from {steps.min():.6g} to {steps.max():.6g} s"
         raise PelicanError(
             "t must be uniformly spaced and increasing (identification differentiates the "
-            f"samples); its steps range from {steps.min():.6g} to {steps.max():.6g} s"
+            f"samples){hint}"
         )
     return t, h
 
@@ -128,6 +137,19 @@ def _samples(name: str, value: Any, n: int) -> np.ndarray:
             f"{name} must have shape (N, 2) = ({n}, 2), one row per sample time, got {arr.shape}"
         )
     return arr
+
+
+def check_options(form: Any, harmonics: Any, smoothing: Any, per_period: int | None = None) -> None:
+    """Raise unless ``form``, ``harmonics`` and ``smoothing`` are as :func:`identify` takes them
+    (and ``harmonics`` fits ``per_period`` samples a period, when given): before any work."""
+    if not isinstance(form, str) or form not in FORMS:
+        raise PelicanError(f"form must be one of {FORMS}, got {form!r}")
+    harmonics = count("harmonics", harmonics, 1)
+    positive_time("smoothing", smoothing)
+    if per_period is not None and 2 * harmonics + 1 > per_period:
+        raise PelicanError(
+            f"harmonics must be < {per_period // 2} for {per_period} samples per period"
+        )
 
 
 def _fourier(x: np.ndarray, period: float, harmonics: int, order: int) -> list[np.ndarray]:
@@ -187,8 +209,7 @@ def identify(
             ``max_condition`` that is not a number >= 1, or an ill-conditioned regressor (the
             data do not excite every parameter, e.g. a constant pose).
     """
-    if not isinstance(form, str) or form not in FORMS:
-        raise PelicanError(f"form must be one of {FORMS}, got {form!r}")
+    check_options(form, harmonics, smoothing)
     arm = gravity_arm(as_gravity(g))
     l2 = as_length(l2)
     max_condition = _max_condition(max_condition)
@@ -216,8 +237,7 @@ def identify(
                 f"{per_float:.6g} samples; it has {n} samples of {h:.6g} s"
             )
         per = round(per_float)
-        if 2 * harmonics + 1 > per:
-            raise PelicanError(f"harmonics must be < {per // 2} for {per} samples per period")
+        check_options(form, harmonics, smoothing, per)
         _check_repeats(q, per, period, h)
 
         def mean(a: np.ndarray) -> np.ndarray:

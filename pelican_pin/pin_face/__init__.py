@@ -17,7 +17,7 @@ Batches follow the analytic face: arguments of shape ``(..., 2)`` broadcast toge
 have the same batch shape, a single state gives ``(2,)`` / ``(2, 2)`` arrays and numpy scalars,
 bad input raises :class:`PelicanError` naming the argument. States are evaluated one by one in a
 Python loop (this face is the reference, not the fast path). Each model has one cached
-``pinocchio.Data``.
+``pinocchio.Data`` per thread.
 
 How each quantity is obtained (``base_link`` is the book frame, ``tip`` the end effector):
 

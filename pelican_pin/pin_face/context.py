@@ -15,7 +15,7 @@ from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
-from .._validate import params_or_book
+from .._validate import allocate, params_or_book
 from ..errors import PelicanError
 from ..face import differences, same_arm
 from ..model import _check_structure, default_model
@@ -120,7 +120,7 @@ class Context:
         return self._params
 
     def kin_params(self) -> PelicanParams:
-        """Parameters carrying this model's link lengths, for the closed-form IK (5.2)."""
+        """Parameters carrying this model's link lengths, for the closed-form IK (Sect. 5.2)."""
         if self._kin_params is None:
             try:
                 # Only l1 and l2 enter the IK; the centres of mass are set to valid values.
@@ -182,8 +182,11 @@ def per_state(
     algorithms take one state), stacked into shape ``batch + tail``. The face's one loop."""
     batch = arrays[0].shape[:-1]
     n = math.prod(batch)  # (the arrays are broadcast: one batch shape)
-    flat = [np.ascontiguousarray(a.reshape(n, a.shape[-1])) for a in arrays]
-    out = np.empty((n, *tail))
+    size = sum(a.shape[-1] for a in arrays) + math.prod(tail)
+    flat = allocate(
+        lambda: [np.ascontiguousarray(a.reshape(n, a.shape[-1])) for a in arrays], batch, size
+    )
+    out = allocate(lambda: np.empty((n, *tail)), batch, size)
     for i in range(n):
         out[i] = one(*(f[i] for f in flat))
     out = out.reshape(batch + tail)

@@ -83,7 +83,7 @@ def gravity_dq(
     params: PelicanParams | None = None,
     model: pin.Model | None = None,
 ) -> Array:
-    """``∂g/∂q`` (5.4) from ``computeGeneralizedGravityDerivatives``; shape (..., 2, 2)."""
+    """``∂g/∂q`` (5.3)–(5.4) from ``computeGeneralizedGravityDerivatives``; shape (..., 2, 2)."""
     ctx = context(params, model)
     q = as_vectors("q", q)
     pin = ctx.pin

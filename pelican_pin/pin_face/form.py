@@ -3,12 +3,13 @@
 The Pinocchio face computes in the book frame (``base_link``: the arm's plane is its ``x-y``
 plane, gravity along its ``-y``) and reads the book's parameters off the model. That is right
 only for an arm the book's model describes, so :func:`book_form` refuses, naming the problem,
-a model with: a joint that is not revolute, or turns about another axis than ``base_link``'s
+a model with: a joint that is not revolute (:mod:`pelican_pin.model`'s structure check, run
+first, with the masses Pinocchio cannot hold), or turns about another axis than ``base_link``'s
 ``+z`` (counterclockwise positive, as in Fig. 5.2); the shoulder off ``base_link``'s origin in the
 plane; a centre of mass off its link's line in the plane; a mass that is not positive; a
 rotational inertia that is not positive semi-definite; gravity with a component in the plane
 other than along ``-y``, or along the joint axes; armature, joint damping or friction, which
-the book's model (5.3) has not. Offsets along the joint axes (links in layers) are allowed:
+the book's model (Sect. 5.3) has not. Offsets along the joint axes (links in layers) are allowed:
 lengths and centres of mass are measured in the plane.
 """
 
@@ -27,7 +28,6 @@ __all__ = ["Geometry", "book_form"]
 
 #: Relative tolerance of the form's tests (rotations and merged bodies round at ~1e-16).
 FORM_RTOL = 1e-9
-_REVOLUTE = {"JointModelRX", "JointModelRY", "JointModelRZ", "JointModelRevoluteUnaligned"}
 _JOINTS = ("shoulder", "elbow")
 
 
@@ -48,10 +48,7 @@ def book_form(model: pin.Model, data: pin.Data, base: int, tip: int) -> Geometry
     """The arm's :class:`Geometry`, or a :class:`PelicanError` naming what is not the book's."""
     import pinocchio as pin
 
-    for j, name in enumerate(_JOINTS, start=1):
-        kind = model.joints[j].shortname()
-        if kind not in _REVOLUTE:
-            raise _refuse(f"joint '{name}' is a {kind}; the book's two joints are revolute")
+    # (the joints are revolute, and the links' masses held: model._check_structure, first)
     q0 = np.zeros(model.nq)
     pin.framesForwardKinematics(model, data, q0)
     world_base = model.frames[base].placement
@@ -123,7 +120,7 @@ def book_form(model: pin.Model, data: pin.Data, base: int, tip: int) -> Geometry
         values = np.asarray(getattr(model, name), dtype=float)
         if np.any(values != 0.0):
             raise _refuse(
-                f"its joints have {name} {values.tolist()}; the book's model (5.3) has none "
+                f"its joints have {name} {values.tolist()}; the book's model (Sect. 5.3) has none "
                 "(remove it, e.g. the URDF's <dynamics> element)"
             )
     return Geometry(lengths[0], lengths[1], (along[0], along[1]), (axes[0], axes[1]))

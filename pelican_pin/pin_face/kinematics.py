@@ -1,4 +1,5 @@
-"""Kinematics through Pinocchio in the book frame: fk, Jacobians, singularities, IK (5.1), (5.2)."""
+"""Kinematics through Pinocchio in the book frame: fk, Jacobians, singularities (Sect. 5.1), IK
+(Sect. 5.2)."""
 
 from __future__ import annotations
 
@@ -26,7 +27,7 @@ __all__ = [
 ]
 
 
-# --- kinematics (5.1), (5.2) ---------------------------------------------------------------
+# --- kinematics (Sects. 5.1, 5.2) ----------------------------------------------------------
 
 
 def _fk_one(ctx: Context, q: np.ndarray) -> np.ndarray:

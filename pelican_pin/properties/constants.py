@@ -151,8 +151,13 @@ def bounds(*, params: PelicanParams | None = None, n: int = 2) -> Bounds:
     return _computed(
         Bounds,
         "the constant of the Table 4.1 formulas",
-        lambda_max=n
-        * (p.m1 * p.lc1**2 + p.m2 * (p.l1**2 + p.lc2**2 + 2 * p.l1 * p.lc2) + p.I1 + p.I2),
+        lambda_max=n  # (products, not **: a float's ** raises OverflowError, * gives inf)
+        * (
+            p.m1 * p.lc1 * p.lc1
+            + p.m2 * (p.l1 * p.l1 + p.lc2 * p.lc2 + 2 * p.l1 * p.lc2)
+            + p.I1
+            + p.I2
+        ),
         kM=n**2 * 2 * b,
         kC1=n**2 * b,
         kC2=n**3 * b,
@@ -215,17 +220,25 @@ class _CoriolisShape(NamedTuple):
 
 
 def _sym_eig2(m: Array) -> _Eigenvalues:
-    """(smaller, larger) eigenvalue of symmetric 2×2 matrices (..., 2, 2), closed form."""
-    mean = 0.5 * (m[..., 0, 0] + m[..., 1, 1])
+    """(smaller, larger) eigenvalue of symmetric 2×2 matrices (..., 2, 2), closed form (inf
+    where the sum of the diagonal overflows: the callers refuse it)."""
+    with np.errstate(over="ignore"):
+        mean = 0.5 * (m[..., 0, 0] + m[..., 1, 1])
     rad = np.hypot(0.5 * (m[..., 0, 0] - m[..., 1, 1]), 0.5 * (m[..., 0, 1] + m[..., 1, 0]))
     return _Eigenvalues(mean - rad, mean + rad)
 
 
+_E1, _E2 = np.array([1.0, 0.0]), np.array([0.0, 1.0])
+
+
 def _sigma_max2(m: Array) -> Array:
-    """Largest singular value of 2×2 matrices (..., 2, 2), closed form."""
+    """Largest singular value of 2×2 matrices (..., 2, 2), closed form, on the matrices scaled
+    to entries of at most 1 (their squares neither underflow nor overflow)."""
+    scale = np.abs(m).max(axis=(-1, -2))
+    m = m / np.where(scale > 0.0, scale, 1.0)[..., None, None]
     f2 = np.sum(m * m, axis=(-1, -2))
     det = m[..., 0, 0] * m[..., 1, 1] - m[..., 0, 1] * m[..., 1, 0]
-    return np.sqrt(0.5 * (f2 + np.sqrt(np.maximum(f2 * f2 - 4.0 * det * det, 0.0))))
+    return scale * np.sqrt(0.5 * (f2 + np.sqrt(np.maximum(f2 * f2 - 4.0 * det * det, 0.0))))
 
 
 def _coriolis_shape_max() -> _CoriolisShape:
@@ -361,11 +374,15 @@ def search_bounds(
 ) -> TightBounds:
     """The tight constants found numerically on a face, by dense search plus local refinement.
 
-    ``face`` defaults to the analytic face of ``params`` (None: Table 5.1). Uses only the face's
-    ``inertia``, ``coriolis`` and ``gravity`` (no derivation): each constant is the maximum of a
-    norm over a dense grid, refined from the best grid point with ``scipy.optimize`` (bounded
-    Brent in 1-D, Nelder–Mead in 2-D). Derivatives are central differences with step 1e-5 rad.
-    Searched, per constant (``q1`` is left out of ``M`` and ``C``, which the symmetry about the
+    ``face`` defaults to the analytic face of ``params`` (None: Table 5.1). Uses the face's
+    quantities only (no closed form): each constant is the maximum of a norm over a dense grid,
+    refined from the best grid point with ``scipy.optimize`` (bounded Brent in 1-D, Nelder–Mead
+    in 2-D). The derivatives are the face's own: ``∂M/∂q2`` is ``inertia_dot`` at ``q̇ = (0, 1)``,
+    ``∂g/∂q`` is ``gravity_dq``, and ``∂C(q, z)/∂q2`` comes from ``coriolis_torque_dq`` (the
+    derivative of ``C(q, v) v``) by polarisation, ``C(q, z) w = (Q(z + w) - Q(z) - Q(w)) / 2``
+    with ``Q(v) = C(q, v) v`` (the Christoffel ``C`` is symmetric in ``z`` and ``w``). Central
+    differences lost the digits of ``∂M`` on arms where ``M`` is large against its change
+    (``lc2 = 1e-12``: ``kM`` 2.3 times too large). Searched, per constant (``q1`` is left out of ``M`` and ``C``, which the symmetry about the
     shoulder axis makes independent of it):
 
     * ``λmax``/``λmin`` of ``M(0, q2)`` over ``q2`` (``8 · grid`` points);
@@ -375,14 +392,12 @@ def search_bounds(
     * ``kg``: ``‖∂g/∂q‖₂`` over ``(q1, q2)`` (``grid²``).
 
     ``grid``: an integer from 16 to :data:`MAX_GRID` (4096, about 2.4 GB).
-    Accuracy: about 1e-9 relative (the finite differences); ``lambda_*`` and ``kC1`` to ~1e-12.
+    Accuracy: about 1e-12 relative (the refinement), on any arm float64 holds.
     With the analytic face this takes ~0.1 s plus the scipy import.
     """
     f = as_face(face, params=params)
     grid = count("grid (points per searched axis)", grid, 16, MAX_GRID)
     from scipy.optimize import minimize, minimize_scalar  # after the checks: a slow import
-
-    h = 1e-5
 
     def state(q2: ArrayLike) -> Array:  # (0, q2): M and C do not depend on q1
         q2 = np.asarray(q2, dtype=float)
@@ -398,8 +413,7 @@ def search_bounds(
         return -_sym_eig2(f.inertia(state(q2))).low
 
     def dm(q2: Array) -> Array:
-        m = f.inertia(state(q2 + h)) - f.inertia(state(q2 - h))
-        return _sigma_max2(m / (2 * h))
+        return _sigma_max2(f.inertia_dot(state(q2), _E2))  # ∂M/∂q2: Ṁ at q̇ = (0, 1)
 
     def c1(x: Array) -> Array:
         q2, th = x[..., 0], x[..., 1]
@@ -407,18 +421,17 @@ def search_bounds(
 
     def c2(x: Array) -> Array:
         q2, th = x[..., 0], x[..., 1]
-        z = unit(th)
-        diff = f.coriolis(state(q2 + h), z) - f.coriolis(state(q2 - h), z)
-        return _sigma_max2(diff / (2 * h))
+        q, z = state(q2), unit(th)
+
+        def dq2(v: Array) -> Array:  # ∂(C(q, v) v)/∂q2
+            return f.coriolis_torque_dq(q, np.broadcast_to(v, z.shape))[..., :, 1]
+
+        at_z = dq2(z)
+        cols = [0.5 * (dq2(z + e) - at_z - dq2(e)) for e in (_E1, _E2)]  # ∂C(q, z) e_j/∂q2
+        return _sigma_max2(np.stack(cols, -1))
 
     def dg(x: Array) -> Array:
-        q = np.asarray(x, dtype=float)
-        cols = []
-        for k in range(2):
-            e = np.zeros(2)
-            e[k] = h
-            cols.append((f.gravity(q + e) - f.gravity(q - e)) / (2 * h))
-        return _sigma_max2(np.stack(cols, -1))
+        return _sigma_max2(f.gravity_dq(np.asarray(x, dtype=float)))
 
     def max_1d(fn: _Objective) -> float:
         xs = np.linspace(-math.pi, math.pi, 8 * grid + 1)

@@ -39,24 +39,32 @@ def _t(m: Array) -> Array:
 
 
 def skew_residual(
-    q: ArrayLike, dq: ArrayLike, *, face: Face | PelicanParams | FaceName | None = None
+    q: ArrayLike,
+    dq: ArrayLike,
+    *,
+    face: Face | PelicanParams | FaceName | None = None,
+    params: PelicanParams | None = None,
 ) -> Array:
     """``N + Nᵀ`` with ``N = Ṁ(q, q̇) - 2C(q, q̇)``: zero exactly when ``N`` is skew-symmetric.
 
     For the Christoffel ``C`` (5.3)–(5.4) this vanishes at every state. Shape (..., 2, 2).
-    ``face``: None for Table 5.1's analytic face.
+    ``face``: None for the analytic face of ``params`` (None: Table 5.1).
     """
-    f = as_face(face)
+    f = as_face(face, params=params)
     q, dq = broadcast_vectors({"q": q, "dq": dq})
     n = f.inertia_dot(q, dq) - 2.0 * f.coriolis(q, dq)
     return n + _t(n)
 
 
 def christoffel_identity_residual(
-    q: ArrayLike, dq: ArrayLike, *, face: Face | PelicanParams | FaceName | None = None
+    q: ArrayLike,
+    dq: ArrayLike,
+    *,
+    face: Face | PelicanParams | FaceName | None = None,
+    params: PelicanParams | None = None,
 ) -> Array:
     """``Ṁ(q, q̇) - (C(q, q̇) + C(q, q̇)ᵀ)``: zero for the Christoffel ``C``; shape (..., 2, 2)."""
-    f = as_face(face)
+    f = as_face(face, params=params)
     q, dq = broadcast_vectors({"q": q, "dq": dq})
     c = f.coriolis(q, dq)
     return f.inertia_dot(q, dq) - (c + _t(c))
@@ -128,23 +136,31 @@ def exercise_witness(
 
 
 def exercise_quadratic_form(
-    q: ArrayLike, dq: ArrayLike, *, face: Face | PelicanParams | FaceName | None = None
+    q: ArrayLike,
+    dq: ArrayLike,
+    *,
+    face: Face | PelicanParams | FaceName | None = None,
+    params: PelicanParams | None = None,
 ) -> Array:
     """``q̇ᵀ(½Ṁ(q, q̇) - C_exercise(q, q̇))q̇``: zero at every state (see :func:`exercise_witness`).
 
-    Shape (...). ``face``: None for Table 5.1's analytic face.
+    Shape (...). ``face``: None for the analytic face of ``params`` (None: Table 5.1).
     """
-    f = as_face(face)
+    f = as_face(face, params=params)
     q, dq = broadcast_vectors({"q": q, "dq": dq})
     mat = 0.5 * f.inertia_dot(q, dq) - f.coriolis_exercise(q, dq)
     return np.einsum("...i,...ij,...j->...", dq, mat, dq)
 
 
 def exercise_product_residual(
-    q: ArrayLike, dq: ArrayLike, *, face: Face | PelicanParams | FaceName | None = None
+    q: ArrayLike,
+    dq: ArrayLike,
+    *,
+    face: Face | PelicanParams | FaceName | None = None,
+    params: PelicanParams | None = None,
 ) -> Array:
     """``C_exercise(q, q̇) q̇ - C(q, q̇) q̇``: zero, both give the centrifugal and Coriolis forces."""
-    f = as_face(face)
+    f = as_face(face, params=params)
     q, dq = broadcast_vectors({"q": q, "dq": dq})
     diff = f.coriolis_exercise(q, dq) - f.coriolis(q, dq)
     return np.einsum("...ij,...j->...i", diff, dq)

@@ -12,7 +12,7 @@ from __future__ import annotations
 
 import math
 from collections.abc import Iterable, Sequence
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 
 import numpy as np
 from numpy.typing import ArrayLike
@@ -20,7 +20,7 @@ from numpy.typing import ArrayLike
 from .._validate import broadcast_vectors, count
 from ..errors import PelicanError
 from ..face import Array, Face, FaceName, as_face
-from ..params import PelicanParams
+from ..params import PELICAN, PelicanParams
 from .constants import NAMES, Bounds, TightBounds, attaining_pairs, bounds, tight_bounds
 
 __all__ = [
@@ -30,12 +30,17 @@ __all__ = [
     "check_bounds",
     "check_bounds_many",
     "inequality_ratios",
+    "ratio_tolerances",
 ]
 
 # Tolerance for "LHS/RHS <= 1": the ratios are formed from float64 model evaluations whose
 # relative rounding error is ~1e-15; differences taken at separations >= 1e-4 amplify it to
 # below 1e-10, which is also far below the gap of any sample that is not an exact maximiser.
 RATIO_TOLERANCE = 1e-9
+
+#: The largest rounding :func:`ratio_tolerances` accepts for an arm: beyond it a sampled check
+#: would pass a constant 10 % too small.
+MAX_RATIO_TOLERANCE = 0.1
 
 #: The largest ``samples`` :func:`check_bounds` and :func:`check_bounds_many` take: a check
 #: holds about 340 bytes a sample (the pairs, the model's terms, one set's ratios), so 1e7
@@ -115,19 +120,20 @@ def inequality_ratios(
     w: ArrayLike,
     *,
     face: Face | PelicanParams | FaceName | None = None,
+    params: PelicanParams | None = None,
 ) -> dict[str, Array]:
     """``LHS / RHS`` of each inequality at states ``x, y``, vectors ``z, v, w``.
 
     Keys ``lambda_max``, ``kM``, ``kC1``, ``kC2``, ``kg`` and, for :class:`TightBounds`,
     ``lambda_min`` (its ratio is ``λMin ‖z‖² / zᵀM(x)z``). A ratio ``<= 1`` means the inequality
     holds there. Arrays of the broadcast batch shape; numpy scalars for one set of vectors (as
-    the faces return). ``face``: None for Table 5.1's analytic face.
+    the faces return). ``face``: None for the analytic face of ``params`` (None: Table 5.1).
     """
     if not isinstance(constants, (Bounds, TightBounds)):
         raise PelicanError(
             f"constants must be a Bounds or a TightBounds, got {type(constants).__name__}"
         )
-    f = as_face(face)
+    f = as_face(face, params=params)
     arrays = broadcast_vectors({"x": x, "y": y, "z": z, "v": v, "w": w})
     ratios = _ratios(_lhs_terms(f, *arrays), constants)
     return {k: r[()] if r.ndim == 0 else r for k, r in ratios.items()}
@@ -138,7 +144,9 @@ class BoundsCheck:
     """Worst ``LHS / RHS`` of each inequality over the sampled pairs (``<= 1``: it holds).
 
     ``lambda_min`` is None for constants without one (the book's). ``worst_pairs`` holds, per
-    inequality, the arguments ``x, y, z, v, w`` of the worst sample.
+    inequality, the arguments ``x, y, z, v, w`` of the worst sample. ``tolerances``: how far
+    above 1 each ratio may round (:func:`ratio_tolerances` of the arm; :data:`RATIO_TOLERANCE`
+    for Table 5.1's).
     """
 
     lambda_max: float
@@ -151,6 +159,9 @@ class BoundsCheck:
     seed: int
     constants: Bounds | TightBounds
     worst_pairs: dict[str, dict[str, Array]]
+    tolerances: dict[str, float] = field(
+        default_factory=lambda: dict.fromkeys(NAMES, RATIO_TOLERANCE)
+    )
 
     def ratios(self) -> dict[str, float | None]:
         return {k: getattr(self, k) for k in NAMES}
@@ -161,7 +172,59 @@ class BoundsCheck:
 
     @property
     def ok(self) -> bool:
-        return self.worst <= 1.0 + RATIO_TOLERANCE
+        """Every ratio is at most 1, within its rounding (:attr:`tolerances`)."""
+        return all(v <= 1.0 + self.tolerances[k] for k, v in self.ratios().items() if v is not None)
+
+
+def ratio_tolerances(params: PelicanParams) -> dict[str, float]:
+    """How far above 1 each inequality's sampled ratio may round on the arm ``params``:
+    :data:`RATIO_TOLERANCE` (Table 5.1's arm) times a factor ``>= 1``.
+
+    The ratios round like their left sides: ``λMin ‖z‖² / zᵀMz`` loses ``κ = λMax / λMin``
+    ulps, ``‖M(x)z - M(y)z‖`` a difference of terms the size of ``M`` against ``kM ∝ b = m2 l1
+    lc2``; the others are differences of terms the size of their own bound. So ``lambda_min``'s
+    factor is ``κ`` over the book's, ``kM``'s ``λMax / b`` over the book's, the others 1.
+    """
+    if params == PELICAN:
+        return dict.fromkeys(NAMES, RATIO_TOLERANCE)
+    arm, book = tight_bounds(params=params), tight_bounds(params=PELICAN)
+
+    def spread(t: TightBounds, p: PelicanParams) -> tuple[float, float]:
+        b = p.m2 * p.l1 * p.lc2
+        kappa = t.lambda_max / t.lambda_min if t.lambda_min > 0.0 else math.inf
+        return kappa, (t.lambda_max / b if b > 0.0 else math.inf)
+
+    (kappa, size), (kappa0, size0) = spread(arm, params), spread(book, PELICAN)
+    factor = {"lambda_min": kappa / kappa0, "kM": size / size0}
+    tol = {n: RATIO_TOLERANCE * max(1.0, factor.get(n, 1.0)) for n in NAMES}
+    name = max(tol, key=tol.__getitem__)
+    if not tol[name] <= MAX_RATIO_TOLERANCE:
+        why = {"kM": f"λMax{{M}} is {size:.3g} times b = m2 l1 lc2 (Table 5.1's: {size0:.3g})",
+               "lambda_min": f"cond(M) reaches {kappa:.3g} (Table 5.1's: {kappa0:.3g})"}  # fmt: skip
+        raise PelicanError(
+            f"on the arm {params!r}, {why[name]}: float64 rounds the {name} inequality's "
+            f"ratios by up to {tol[name]:.3g}, more than {MAX_RATIO_TOLERANCE:g}, so a "
+            "sampled check cannot tell whether it holds; give parameters within a few orders "
+            "of magnitude of Table 5.1's"
+        )
+    return tol
+
+
+#: ``λMax{M} / kM`` of Table 5.1's arm with the tight constants (12.29; Table 5.2's give 7.38): how many times ``M`` exceeds its change per
+#: radian. ``M(x) z - M(y) z`` loses ulps of ``M``'s size: ``kM``'s ratio rounds by about
+#: ``ε λMax / (kM ‖x - y‖)``, which the tolerance of verify grows with (``ratio_factors``).
+_BOOK_SPREAD = 12.290617200364295
+
+
+def _closest(params: PelicanParams) -> float:
+    """The closest separation of two states ``x, y``, rad: none (0) on an arm whose ``λMax /
+    kM`` is the book's or less, else 1e-5 rad, so that ``kM``'s ratio rounds within its grown
+    tolerance. On an arm three decades from the book's (``λMax / kM`` 2.5e7 times the book's)
+    pairs 3e-8 rad apart, near the maximiser, gave ratios of 1.24 from rounding alone; at
+    1e-5 rad the rounding is a few 1e-3 against a tolerance of 0.025, and a ratio at the
+    maximiser is within 1e-10 of 1 (``1 - O(‖x - y‖²)``), so the bound is still attained."""
+    t = tight_bounds(params=params)
+    return 1e-5 if t.kM > 0.0 and t.lambda_max / t.kM > _BOOK_SPREAD * (1 + 1e-9) else 0.0
 
 
 def _sample_pairs(samples: int, seed: int, params: PelicanParams) -> list[Array]:
@@ -188,6 +251,12 @@ def _sample_pairs(samples: int, seed: int, params: PelicanParams) -> list[Array]
         noise["v"] = noise["z"]  # keep z - v as at the maximiser (v = z for kC2)
         for key, arr in zip(_ARGS, (x, y, z, v, w)):
             arr[sa] = np.stack([p[key] for p in wit])[idx] + noise[key]
+    floor = _closest(params)
+    if floor > 0.0:  # no pair closer than M's rounding allows (none moves on the book's arm)
+        step = y - x
+        norm = np.hypot(step[:, :1], step[:, 1:])
+        away = np.where(norm > 0.0, step / np.where(norm > 0.0, norm, 1.0), [[0.0, 1.0]])
+        y = np.where(norm < floor, x + floor * away, y)  # along y - x (q2 when y = x)
     return [x, y, z, v, w]
 
 
@@ -238,7 +307,8 @@ def check_bounds_many(
     sets = [_constants(k, p) for k in constants]
     arrays = _sample_pairs(samples, seed, p)
     terms = _lhs_terms(f, *arrays)
-    return [_worst(_ratios(terms, k), arrays, k, samples, seed) for k in sets]
+    tol = ratio_tolerances(p)
+    return [_worst(_ratios(terms, k), arrays, k, samples, seed, tol) for k in sets]
 
 
 def _worst(
@@ -247,6 +317,7 @@ def _worst(
     k: Bounds | TightBounds,
     samples: int,
     seed: int,
+    tolerances: dict[str, float],
 ) -> BoundsCheck:
     worst: dict[str, float] = {}
     where: dict[str, dict[str, Array]] = {}
@@ -265,4 +336,5 @@ def _worst(
         seed=seed,
         constants=k,
         worst_pairs=where,
+        tolerances=tolerances,
     )

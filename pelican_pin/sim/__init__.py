@@ -23,7 +23,8 @@ period). ``T`` must be a whole number of steps ``dt``.
 
 Speed: RK4 runs of at least :data:`FUSE_AT` state-steps (batch size × steps) on the analytic
 face take the compiled passes of :mod:`pelican_pin.sim.fused` (compiled once, cached on disk:
-a few seconds the first time), with the same numbers; smaller runs stay on numpy.
+a few seconds the first time), with the same numbers; smaller runs stay on numpy, and so does
+every run with ``PELICAN_PIN_NO_COMPILE=1`` (as the analytic face's ``backend="auto"``).
 
 Divergence: a state that becomes NaN or inf stops the run with a :class:`PelicanError` saying
 when, and suggesting a smaller ``dt``. A controller whose torques go wrong at some instant (the

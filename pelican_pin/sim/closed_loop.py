@@ -10,6 +10,7 @@ import numpy as np
 from numpy.typing import ArrayLike
 
 from .._extras import require
+from .._names import did_you_mean
 from .._validate import (
     broadcast_vectors,
     count,
@@ -27,7 +28,7 @@ from ..params import JointLimits, PelicanParams
 from ..trajectory import time_grid
 from .integrators import Trajectory, run_dop853, run_fixed
 from .result import SaturationMonitor, SimResult, frozen
-from .rhs import RightHandSide, fits, torque_error
+from .rhs import RightHandSide, controller_failed, fits, torque_error
 
 if TYPE_CHECKING:
     import pinocchio as pin
@@ -62,6 +63,9 @@ def simulate(
     Args:
         controller: a :class:`pelican_pin.control.Controller` or a callable ``u(t, q, dq)``
             returning torques of shape ``(..., 2)`` (evaluated on the whole batch at once).
+            A model-based controller computes with its own ``face`` (default Table 5.1),
+            whatever arm is simulated: ``PDGravity(..., face=arm)`` to compensate the arm
+            simulated, another face to study a model error.
         q0, dq0: initial positions (rad) and velocities (rad/s); batch shapes broadcast.
         t_final: end time, s (> 0). ``dt``: step (> 0), the output grid for ``"dop853"``.
         method: ``"rk4"``, ``"euler"`` (semi-implicit) or ``"dop853"`` (scipy, ``rtol``/``atol``).
@@ -91,11 +95,15 @@ def simulate(
             became NaN or inf: the message gives the time and suggests a smaller ``dt``), or
             scipy missing for ``"dop853"``.
     """
+    from .. import _engine  # (NO_COMPILE read at every run, like FUSE_AT)
     from . import FUSE_AT  # read at every run: the threshold may be changed at any time
     from .fused import FusedRK4, arm_vector, compiled_law
 
     if method not in METHODS:
-        raise PelicanError(f"unknown method {method!r}; known methods: {', '.join(METHODS)}")
+        raise PelicanError(
+            f"unknown method {method!r}{did_you_mean(method, METHODS)}; "
+            f"known methods: {', '.join(METHODS)}"
+        )
     params_or_book(params)  # checked before any work; the face is built from it below
     limits = limits_or_book(limits)
     saturate, progress = flag("saturate", saturate), flag("progress", progress)
@@ -133,7 +141,8 @@ def simulate(
             run = _on_record(full, rec, rhs, monitor, grid)
         else:
             fused = None
-            if method == "rk4" and _is_analytic(arm) and math.prod(batch) * steps >= FUSE_AT:
+            big = math.prod(batch) * steps >= FUSE_AT and not _engine.NO_COMPILE
+            if method == "rk4" and _is_analytic(arm) and big:
                 lim = effort if saturate else np.full(2, np.inf)
                 law = compiled_law(ctrl, batch) if hold is None else None
                 shape, arm_v = q0a.shape, arm_vector(arm)
@@ -249,7 +258,7 @@ def _check_controller_output(
         raise
     except Exception as exc:
         _check_desired_batch(ctrl, q0.shape[:-1])  # numpy's broadcast error, said plainly
-        raise PelicanError(f"the controller failed at t = 0: {type(exc).__name__}: {exc}") from exc
+        raise controller_failed(0.0, exc) from exc
     want = q0.shape
     if not fits(u, want):
         _check_desired_batch(ctrl, q0.shape[:-1])  # torques of a larger batch: qd's

@@ -16,7 +16,14 @@ from .._rk4 import MAX_SPEED
 from ..errors import PelicanError
 from .fused import FusedRK4
 from .result import SaturationMonitor
-from .rhs import Held, NonFiniteError, RightHandSide, diverged, torque_error
+from .rhs import (
+    Held,
+    NonFiniteError,
+    RightHandSide,
+    controller_failed,
+    diverged,
+    torque_error,
+)
 
 __all__ = ["Trajectory", "run_dop853", "run_fixed"]
 
@@ -130,7 +137,12 @@ def run_fixed(
             if held is not None and hold is not None and steps % hold:
                 u_end = held[0]
             else:
-                u_end = rhs.controller.evaluate(t_end, q, dq, z)
+                try:
+                    u_end = rhs.controller.evaluate(t_end, q, dq, z)
+                except PelicanError:
+                    raise
+                except Exception as exc:
+                    raise controller_failed(t_end, exc) from exc
                 bad = torque_error(t_end, u_end, shape)  # once: no stage checks this one
                 if bad is not None:
                     raise bad

@@ -17,6 +17,7 @@ from typing import Any
 
 import numpy as np
 
+from .._frozen import frozen, unpickle_frozen
 from .._io import output_path, read_npz, write_bytes
 from .._numbers import finite_float
 from ..errors import PelicanError
@@ -31,13 +32,6 @@ __all__ = [
     "power",
     "power_residual",
 ]
-
-
-def frozen(a: np.ndarray) -> np.ndarray:
-    """``a`` as a contiguous read-only array."""
-    a = np.ascontiguousarray(a)
-    a.setflags(write=False)
-    return a
 
 
 def _frozen_or_none(a: np.ndarray | None) -> np.ndarray | None:
@@ -78,6 +72,9 @@ class Saturation:
             f"torque {verb} at limits {self.limits} N m in {int(np.count_nonzero(self.runs))}"
             f" of {self.runs.size} runs; " + "; ".join(parts)
         )
+
+    def __setstate__(self, state: dict[str, Any]) -> None:
+        unpickle_frozen(self, state)
 
 
 class SaturationMonitor:
@@ -203,6 +200,9 @@ class SimResult:
         except OSError as exc:
             raise PelicanError(f"cannot write simulation file {str(path)!r}: {exc}") from exc
 
+    def __setstate__(self, state: dict[str, Any]) -> None:
+        unpickle_frozen(self, state)
+
     @classmethod
     def load_npz(cls, path: str | Path) -> SimResult:
         """Read a run written by :meth:`save_npz` (files that say ``backend`` for ``face`` too).
@@ -320,6 +320,17 @@ def _check_arrays(path: str | Path, arrays: dict[str, np.ndarray]) -> None:
     t, q = arrays["t"], arrays["q"]
     if t.ndim != 1 or t.size == 0:
         raise _not_valid(path, "the array 't'", f"must have shape (T,), T >= 1, got {t.shape}")
+    if not np.isfinite(t).all():
+        k = int(np.argmin(np.isfinite(t)))
+        raise _not_valid(path, "the array 't'", f"must hold finite times, got t[{k}] = {t[k]}")
+    later = np.diff(t) > 0
+    if not later.all():
+        k = int(np.argmin(later))
+        raise _not_valid(
+            path,
+            "the array 't'",
+            f"must increase, got t[{k}] = {float(t[k]):g} s, t[{k + 1}] = {float(t[k + 1]):g} s",
+        )
     if q.ndim < 2 or q.shape[0] != t.size or q.shape[-1] != 2:
         raise _not_valid(
             path,

@@ -31,6 +31,7 @@ __all__ = [
     "NonFiniteError",
     "RightHandSide",
     "Stage",
+    "controller_failed",
     "diverged",
     "finite",
     "fits",
@@ -132,10 +133,12 @@ class RightHandSide:
         """
         try:
             tau_cmd, dz = self.sample(t, q, dq, z) if held is None else held
-        except Exception:
-            if finite(q, dq, z):
+        except Exception as exc:
+            if not finite(q, dq, z):
+                raise NonFiniteError(t) from None
+            if isinstance(exc, PelicanError):
                 raise
-            raise NonFiniteError(t) from None
+            raise controller_failed(t, exc) from exc
         try:
             tau = self.clip(tau_cmd)
             ddq = self._forward_dynamics(q, dq, tau)
@@ -148,6 +151,11 @@ class RightHandSide:
             raise bad from None
         pw = dq[..., 0] * tau[..., 0] + dq[..., 1] * tau[..., 1]  # q̇ᵀτ, cheaper than a reduce
         return Stage(ddq, dz, tau_cmd, pw)
+
+
+def controller_failed(t: float, exc: Exception) -> PelicanError:
+    """The error for a controller that raised ``exc`` at ``t``, at a finite state."""
+    return PelicanError(f"the controller failed at t = {t:.6g} s: {type(exc).__name__}: {exc}")
 
 
 def diverged(t: float, method: str, dt: float, period: float | None = None) -> PelicanError:

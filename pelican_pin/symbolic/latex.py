@@ -11,6 +11,7 @@ from __future__ import annotations
 from collections.abc import Sequence
 from typing import Any
 
+from .._names import did_you_mean
 from ..errors import PelicanError
 from .algebra import require_sympy
 from .derivation import PARAMETERS, derive
@@ -42,8 +43,9 @@ def _items(sp: Any, what: Any) -> list[Any]:
         )
     unknown = [n for n in items if isinstance(n, str) and n not in _LATEX]
     if unknown:
+        hint = did_you_mean(unknown[0], _LATEX) if len(unknown) == 1 else ""
         raise PelicanError(
-            f"latex: unknown {unknown}; choose {accepted.replace('a name', 'names')}"
+            f"latex: unknown {unknown}{hint}; choose {accepted.replace('a name', 'names')}"
         )
     for n in items:
         if not isinstance(n, (str, sp.Basic, sp.MatrixBase)):

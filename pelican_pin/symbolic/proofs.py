@@ -19,6 +19,7 @@ from dataclasses import dataclass
 from typing import Any
 
 from .. import formulas
+from .._names import did_you_mean
 from ..errors import PelicanError
 from .algebra import is_zero, require_sympy
 from .derivation import DOF, INERTIAL_PARAMETERS, Derivation, derive
@@ -376,7 +377,8 @@ def prove(names: Iterable[str] | str | None = None) -> list[Proof]:
     chosen = list(table) if given is None else given
     unknown = [n for n in chosen if n not in table]
     if unknown:
-        raise PelicanError(f"no proof named {unknown}; the proofs are {list(table)}")
+        hint = did_you_mean(unknown[0], table) if len(unknown) == 1 else ""
+        raise PelicanError(f"no proof named {unknown}{hint}; the proofs are {list(table)}")
     return [table[n]() for n in chosen]
 
 

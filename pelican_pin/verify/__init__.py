@@ -48,7 +48,7 @@ from ..params import PELICAN, STANDARD_GRAVITY, PelicanParams, parse_params
 from ..report import Check, Report
 from .book import book_section, changes
 from .faces import faces_section
-from .tolerances import arm_factors
+from .tolerances import arm_factors, ratio_factors
 
 if TYPE_CHECKING:
     import pinocchio as pin
@@ -231,6 +231,7 @@ def run(
         raise PelicanError(f"urdf must be a path (str or Path) or None, got {type(urdf).__name__}")
     params = parse_params(params)
     arm_factors(params)  # an arm beyond float64 is refused before any work
+    ratio_factors(params)  # (also one whose inequalities float64 cannot sample)
     is_book = params == PELICAN
     if urdf is None:
         model = default_model(None if is_book else params)

@@ -13,7 +13,7 @@ __all__ = ["HAND_PICKED_Q", "sampled_states"]
 
 _PI = math.pi
 #: Hand-picked configurations: hanging, horizontal, upright, folded, and both kinds of
-#: singularity of Fig. 5.4 (stretched out ``q2 = 0``, bent over ``q2 = ±π``).
+#: singularities (stretched out ``q2 = 0``; bent over ``q2 = ±π``, Fig. 5.4).
 HAND_PICKED_Q = (
     (0.0, 0.0),
     (_PI / 2, 0.0),
@@ -31,7 +31,7 @@ _HAND_DDQ = ((0.0, 0.0), (1.0, 0.0), (0.0, 1.0), (20.0, -30.0))
 _HAND_TAU = ((0.0, 0.0), (150.0, 0.0), (0.0, 15.0), (-150.0, -15.0))
 
 # Sampling ranges of the random states.
-_DQ_MAX = 3.0  # rad/s: twice what eq. (5.7) demands (about 1.5 rad/s)
+_DQ_MAX = 3.0  # rad/s: about 1.5 times what eq. (5.7) demands (2.06 rad/s at the elbow)
 _DDQ_MAX = 30.0  # rad/s²: "tens of rad/s²"
 _TARGET_R = (0.02, 0.50)  # m: IK targets, inside the reach 0.52 m, away from acos's ends
 

@@ -19,9 +19,13 @@ r_G)``, ``r_inv`` (``1 / λMin{M}``), ``r_κ`` (``λMax / λMin``):
 * ``regressor``: the ratio of ``g / l1`` (Pinocchio's column of ``b`` is divided by ``l1``);
 * ``count``: 1.
 
-Measured on 120 random arms, every parameter up to 1,000 times Table 5.1's or a thousandth of
-it, the faces then differ by at most 2 % of these tolerances (``tests/test_verify_arms.py``);
-a 1 % change of any parameter still exceeds them.
+Measured on 24 seeded random arms, every parameter up to 100 times Table 5.1's or a hundredth
+of it, the faces differ by at most 1.5 % of these tolerances, and a 1 % change of any parameter
+exceeds them more than 1,000 times (``tests/test_verify_tolerances.py``); on arms three decades
+out, by at most 3 %. There ``M``'s rounding against ``kM`` sets how close the pairs of the
+inequalities may be (:func:`pelican_pin.properties.check_bounds` keeps them 1e-5 rad apart),
+and an arm on which it would exceed 10 % of a ratio is refused
+(:data:`pelican_pin.properties.sampling.MAX_RATIO_TOLERANCE`).
 """
 
 from __future__ import annotations
@@ -31,7 +35,8 @@ from typing import get_args
 
 from ..errors import PelicanError
 from ..params import PELICAN, PelicanParams
-from ..properties import tight_bounds
+from ..properties import RATIO_TOLERANCE, tight_bounds
+from ..properties.sampling import ratio_tolerances
 from ..quantities import FACE_QUANTITIES, Rounding
 
 __all__ = ["MAX_CONDITION", "arm_factors", "ratio_factors", "tolerance"]
@@ -99,18 +104,12 @@ def arm_factors(params: PelicanParams) -> dict[Rounding, float]:
 
 
 def ratio_factors(params: PelicanParams) -> dict[str, float]:
-    """The factor (``>= 1``) on :data:`~pelican_pin.properties.RATIO_TOLERANCE` per inequality.
-
-    The ratios round like their left sides: ``λMin ‖z‖² / zᵀMz`` loses ``κ`` ulps (``r_κ``);
-    ``‖M(x)z - M(y)z‖`` is a difference of terms the size of ``M``, against ``kM ∝ b``
-    (``r_I / r_C``); the others are differences of terms the size of their own bound (1).
-    """
-    names = ("lambda_max", "lambda_min", "kM", "kC1", "kC2", "kg")
-    if params == PELICAN:
-        return dict.fromkeys(names, 1.0)
-    r = _ratios(params)
-    raw = {"lambda_min": r["kappa"], "kM": r["I"] / r["C"]}
-    return {n: max(1.0, raw.get(n, 1.0)) for n in names}
+    """The factor (``>= 1``) on :data:`~pelican_pin.properties.RATIO_TOLERANCE` per inequality:
+    :func:`pelican_pin.properties.ratio_tolerances` (the one rule, which ``check_bounds`` uses
+    too), for an arm float64 holds (else :class:`PelicanError`, as :func:`arm_factors`)."""
+    if params != PELICAN:
+        _ratios(params)  # refuses an arm beyond float64
+    return {n: t / RATIO_TOLERANCE for n, t in ratio_tolerances(params).items()}
 
 
 def tolerance(name: str, params: PelicanParams) -> float:

@@ -65,7 +65,7 @@ def trajectory(t: Any, q: Any, *, limit: bool = True) -> Trajectory:
     if np.any(steps <= 0.0):
         k = int(np.argmax(steps <= 0.0))
         raise PelicanError(
-            f"t must be strictly increasing; t[{k + 1}] = {t[k + 1]!r} <= t[{k}] = {t[k]!r}"
+            f"t must be strictly increasing; t[{k + 1}] = {float(t[k + 1])!r} <= t[{k}] = {float(t[k])!r}"
         )
     if limit and t.size > MAX_FRAMES:
         raise PelicanError(
