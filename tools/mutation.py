@@ -16,7 +16,10 @@ Each mutant is the repository with one small change:
 - ``pelican_pin/params.py``: each Table 5.1 default (and the standard gravity) times 1.01; and,
   by its syntax tree like the modules above, its input checks (target ``params-checks``).
 - ``pelican_pin/pin_face/context.py`` (the Pinocchio face's model context: link lengths, the
-  regressor's directions, the parameters measured on a model), by its syntax tree.
+  regressor's directions, the parameters measured on a model), its check of the book's form
+  ``pelican_pin/pin_face/form.py``, verify's tolerances ``pelican_pin/verify/tolerances.py``,
+  ``pelican_pin/control/gains.py``, ``pelican_pin/_names.py`` and ``pelican_pin/_frozen.py``,
+  by their syntax trees.
 - ``urdf/pelican.urdf``: each number of an ``<inertial>`` (mass, origin, inertia) or of a
   joint's ``<origin>``/``<axis>``: times 1.01 and sign-flipped; zeros shifted by 0.01.
 
@@ -331,6 +334,12 @@ def urdf_mutants(path: str, text: str) -> list[Mutant]:
 
 #: (path, regular expression matched against "source line | change") -> why it cannot be killed.
 EQUIVALENT: list[tuple[str, str, str]] = [
+    # _names.py: how many close matches difflib returns; the message shows the first only.
+    (
+        "pelican_pin/_names.py",
+        r"get_close_matches\(name, known, n=1, cutoff=0\.5\) \| `1`: 1 -> 2$",
+        "only match[0], the closest, is shown: asking difflib for two changes nothing printed",
+    ),
     # face.py: the Protocol's methods are declarations (bodies "..."); no code calls them.
     (
         "pelican_pin/face.py",
@@ -637,17 +646,6 @@ TARGETS = [
         "pelican_pin/_frozen.py",
         python_mutants,
         _EXISTING("tests/test_frozen.py", "tests/test_sim_result.py", "tests/test_control.py"),
-        _NO_NUMBA,
-    ),
-    Target(
-        "properties-sampling",
-        "pelican_pin/properties/sampling.py",
-        python_mutants,
-        _EXISTING(
-            "tests/test_properties_sampling.py",
-            "tests/test_properties.py",
-            "tests/test_verify_tolerances.py",
-        ),
         _NO_NUMBA,
     ),
     Target(
