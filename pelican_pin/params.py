@@ -87,17 +87,18 @@ class PelicanParams:
                     f"beyond the end of its link ({link} = {getattr(self, link)!r} m); "
                     f"need 0 < {lc} <= {link}"
                 )
-        m1, m2, l1, lc1, lc2, g = self.m1, self.m2, self.l1, self.lc1, self.lc2, self.g
-        terms = {  # the model's coefficients (inertias m l², gravity terms m l g): float64?
-            "m1 lc1²": m1 * lc1 * lc1, "m2 l1²": m2 * l1 * l1, "m2 lc2²": m2 * lc2 * lc2,
-            "m2 l1 lc2": m2 * l1 * lc2, "(m1 lc1 + m2 l1) g": (m1 * lc1 + m2 * l1) * g,
-            "I1 + I2 + m1 lc1² + m2 (l1 + lc2)²": self.I1 + self.I2 + m1 * lc1 * lc1
+        # Bounds of the model's coefficients, each a sum of positive terms: finite only when
+        # every term is (M's entries, m l², and the gravity terms, m l g).
+        m1, m2, l1, lc1, lc2 = self.m1, self.m2, self.l1, self.lc1, self.lc2
+        bounds = {
+            "inertia I1 + I2 + m1 lc1² + m2 (l1 + lc2)²": self.I1 + self.I2 + m1 * lc1 * lc1
             + m2 * (l1 + lc2) * (l1 + lc2),
+            "gravity (m1 lc1 + m2 (l1 + lc2)) g": (m1 * lc1 + m2 * (l1 + lc2)) * self.g,
         }  # fmt: skip
-        for what, value in terms.items():
+        for what, value in bounds.items():
             if not math.isfinite(value):
                 raise PelicanError(
-                    f"PelicanParams: {what} overflows float64 for {self!r}; the model's "
+                    f"PelicanParams: the {what} overflows float64 for {self!r}; the model's "
                     "coefficients must be finite (give the arm in units that keep them so)"
                 )
 

@@ -251,16 +251,35 @@ def test_joint_limits_accept_any_positive_effort_and_speed():
     assert small.effort == (0.5, 0.25) and small.velocity == (0.5, 0.75)
 
 
+# Each case overflows through one term of the two bounds, so that every operator of them is
+# needed: the + of two halves that cancel under "-", the * of a length above 1 that "/" shrinks.
+_BIG = {"l1": 1e5, "lc1": 1e5, "l2": 1e5, "lc2": 1e5}
+
+
 @pytest.mark.parametrize(
-    "changes, term",
+    "changes, which",
     [
-        ({"l1": 1e200, "l2": 1e200, "lc1": 1e200, "lc2": 1e200}, "m1 lc1²"),
-        ({"g": 1e308, "m1": 1e10}, r"\(m1 lc1 \+ m2 l1\) g"),
-        ({"I1": 1e308, "I2": 1e308}, r"I1 \+ I2 \+ m1 lc1² \+ m2 \(l1 \+ lc2\)²"),
+        ({"l1": 1e200, "l2": 1e200, "lc1": 1e200, "lc2": 1e200}, "inertia"),
+        ({"I1": 1e308, "I2": 1e308, "g": 0.0}, "inertia"),  # I1 + I2
+        ({"I1": 1e308, "m1": 1e308, "l1": 1.0, "lc1": 1.0, "g": 0.0}, "inertia"),  # + m1 lc1²
+        ({"I1": 1e308, "m2": 1e308, "l1": 1.0, "lc2": 1e-300, "g": 0.0}, "inertia"),  # + m2 (.)²
+        ({"m1": 1e300, "l1": 1e5, "lc1": 1e5, "g": 0.0}, "inertia"),  # m1 lc1 lc1
+        ({"m2": 1e300, "l1": 1e5, "g": 0.0}, "inertia"),  # m2 (l1 + lc2) (l1 + lc2)
+        ({"m2": 1e300, **_BIG, "m1": 1e-300, "g": 0.0}, "inertia"),  # l1 + lc2, l1 = lc2
+        ({"g": 1e308, "m1": 1e10}, "gravity"),  # (...) g
+        ({"m1": 1e10, "l1": 1e3, "lc1": 1e3, "m2": 1e-10, "g": 1e296}, "gravity"),  # m1 lc1
+        ({"m2": 1e10, "l1": 1e3, "m1": 1e-10, "g": 1e296}, "gravity"),  # m2 (l1 + lc2)
+        ({"m1": 1e10, "m2": 1e10, "l1": 1e3, "lc1": 1e3, "lc2": 1e-300, "g": 1e296}, "gravity"),
+        ({"m2": 1e10, "l1": 1e3, "l2": 1e3, "lc2": 1e3, "m1": 1e-10, "g": 1e296}, "gravity"),
     ],
 )
-def test_an_arm_whose_coefficients_overflow_is_refused(changes, term):
+def test_an_arm_whose_coefficients_overflow_is_refused(changes, which):
     """Finite parameters whose m l² overflow float64 passed, and the analytic face, bounds()
     and tight_bounds() then raised Python's OverflowError (a float's ** overflows)."""
-    with pytest.raises(PelicanError, match=rf"^PelicanParams: {term} overflows float64 for "):
+    with pytest.raises(PelicanError, match=rf"^PelicanParams: the {which} .* overflows float64"):
         PELICAN.replace(**changes)
+
+
+def test_two_unknown_names_get_no_suggestion():
+    with pytest.raises(PelicanError, match=r"\['L1', 'M2'\]; known: \['l1',"):
+        PELICAN.replace(M2=1.0, L1=2.0)

@@ -619,7 +619,10 @@ TARGETS = [
         "pelican_pin/pin_face/context.py",
         python_mutants,
         _EXISTING(
-            "tests/test_pin_face.py", "tests/test_pin_face_form.py", "tests/test_derivatives.py"
+            "tests/test_pin_face.py",
+            "tests/test_pin_face_form.py",
+            "tests/test_derivatives.py",
+            "tests/test_validate.py",  # (a batch too large to allocate: the face's message)
         ),
     ),
     Target(
