@@ -34,7 +34,7 @@ from typing import Any
 import numpy as np
 
 from . import formulas as F
-from ._validate import allocate, broadcast_vectors
+from ._validate import allocation_error, broadcast_vectors
 from .errors import PelicanError
 from .params import PELICAN, PelicanParams
 from .quantities import Quantity
@@ -155,13 +155,12 @@ def _general(qty, values, params, out, workers, backend):
     if out is not None:
         _check_out(out, shape)
     n = math.prod(batch)
-    flats = allocate(
-        lambda: [np.ascontiguousarray(a).reshape(-1) for a in arrays],
-        batch,
-        qty.ncomp + sum(qty.sizes),
-    )
-    overlap = out is not None and any(np.may_share_memory(out, f) for f in flats)
-    res = allocate(lambda: np.empty(shape), batch, qty.ncomp) if out is None or overlap else out
+    try:
+        flats = [np.ascontiguousarray(a).reshape(-1) for a in arrays]
+        overlap = out is not None and any(np.may_share_memory(out, f) for f in flats)
+        res = np.empty(shape) if out is None or overlap else out
+    except MemoryError:
+        raise allocation_error(batch, qty.ncomp + sum(qty.sizes)) from None
     if n:
         _run(qty, k, vec, flats, res.reshape(-1), n, int(workers), backend)
     if res is not out and out is not None:

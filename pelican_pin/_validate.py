@@ -12,7 +12,7 @@ from .errors import PelicanError
 from .params import PELICAN, PELICAN_LIMITS, JointLimits, PelicanParams
 
 __all__ = [
-    "allocate",
+    "allocation_error",
     "as_float_array",
     "as_vectors",
     "broadcast_vectors",
@@ -103,19 +103,16 @@ def broadcast_vectors(
     return [np.broadcast_to(a, (*batch, a.shape[-1])) for a in arrays]
 
 
-def allocate(make: Any, batch: tuple[int, ...], per_state: int) -> Any:
-    """``make()``, the arrays of a ``batch`` of states (``per_state`` floats each), or a
-    :class:`PelicanError` saying how much memory it needed, where numpy's ``MemoryError``
-    would come from deep inside the call (a broadcast of (1e5, 1) with (1, 1e5) states)."""
-    try:
-        return make()
-    except MemoryError:
-        n = math.prod(batch)
-        raise PelicanError(
-            f"the batch of shape {batch} ({n:,} states) needs about "
-            f"{n * per_state * 8 / 1e9:.3g} GB for its inputs and results, more than this "
-            "machine can allocate: split it into smaller batches (or pass dask arrays)"
-        ) from None
+def allocation_error(batch: tuple[int, ...], per_state: int) -> PelicanError:
+    """The error for a batch of states (``per_state`` floats each) numpy could not allocate:
+    how much memory it needed, where numpy's ``MemoryError`` would come from deep inside the
+    call (a broadcast of (1e5, 1) with (1, 1e5) states)."""
+    n = math.prod(batch)
+    return PelicanError(
+        f"the batch of shape {batch} ({n:,} states) needs about "
+        f"{n * per_state * 8 / 1e9:.3g} GB for its inputs and results, more than this machine "
+        "can allocate: split it into smaller batches (or pass dask arrays)"
+    )
 
 
 def check_params(params: Any) -> None:

@@ -88,12 +88,15 @@ def desired_motion(qd: ArrayLike | Desired | None = None) -> tuple[Desired, bool
 class _Reference:
     """The reference trajectory (5.7) as a desired motion, for ``t >= 0``."""
 
-    def __call__(self, t: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-        from ..trajectory import book_reference
+    def __init__(self) -> None:
+        from ..trajectory import book_reference  # (imported once, not at every call)
 
+        self.at = book_reference
+
+    def __call__(self, t: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         if t < 0.0:  # (the controllers have checked that t is one finite number)
             raise PelicanError(f"t must be >= 0 s (eq. (5.7) starts at t = 0), got {t:.6g}")
-        return book_reference(t)
+        return self.at(t)
 
 
 class _Constant:

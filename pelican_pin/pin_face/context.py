@@ -15,7 +15,7 @@ from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
-from .._validate import allocate, params_or_book
+from .._validate import allocation_error, params_or_book
 from ..errors import PelicanError
 from ..face import differences, same_arm
 from ..model import _check_structure, default_model
@@ -182,11 +182,12 @@ def per_state(
     algorithms take one state), stacked into shape ``batch + tail``. The face's one loop."""
     batch = arrays[0].shape[:-1]
     n = math.prod(batch)  # (the arrays are broadcast: one batch shape)
-    size = sum(a.shape[-1] for a in arrays) + math.prod(tail)
-    flat = allocate(
-        lambda: [np.ascontiguousarray(a.reshape(n, a.shape[-1])) for a in arrays], batch, size
-    )
-    out = allocate(lambda: np.empty((n, *tail)), batch, size)
+    try:
+        flat = [np.ascontiguousarray(a.reshape(n, a.shape[-1])) for a in arrays]
+        out = np.empty((n, *tail))
+    except MemoryError:
+        size = sum(a.shape[-1] for a in arrays) + math.prod(tail)
+        raise allocation_error(batch, size) from None
     for i in range(n):
         out[i] = one(*(f[i] for f in flat))
     out = out.reshape(batch + tail)
