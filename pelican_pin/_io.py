@@ -44,7 +44,8 @@ def output_path(path: Any, what: str = "output file", suffixes: tuple[str, ...] 
     except OSError as exc:  # a name too long, a special file system, ...
         raise PelicanError(f"cannot write {what} {str(target)!r}: {exc.strerror or exc}") from None
     if suffixes and target.suffix.lower() not in suffixes:
-        raise PelicanError(f"{what} {str(target)!r} must end in {' or '.join(suffixes)}")
+        ends = " or ".join(suffixes) if len(suffixes) <= 2 else f"one of {', '.join(suffixes)}"
+        raise PelicanError(f"{what} {str(target)!r} must end in {ends}")
     return target
 
 
@@ -129,10 +130,7 @@ def distinct(**files: Any) -> None:
 
 def figure_path(path: Any, what: str = "figure") -> Path:
     """Like :func:`output_path`, and the suffix must be one of :data:`FIGURE_FORMATS`."""
-    target = output_path(path, what)
-    if target.suffix.lower() not in FIGURE_FORMATS:
-        raise PelicanError(f"{what} {str(target)!r} must end in one of {', '.join(FIGURE_FORMATS)}")
-    return target
+    return output_path(path, what, tuple(FIGURE_FORMATS))
 
 
 def write_figure(path: Any, figure: Any, dpi: int = 100, what: str = "figure") -> Path:
