@@ -12,7 +12,6 @@ import argparse
 import math
 from typing import Any
 
-from .._names import did_you_mean
 from ..errors import PelicanError
 
 __all__ = ["register_cli"]
@@ -111,15 +110,11 @@ def simulate_command(args: argparse.Namespace) -> int:
     from .. import sim
     from .._extras import require
     from .._io import distinct, figure_path, output_path
-    from ..control.registry import CONTROLLERS, make_controller
+    from ..control.registry import controller_entry, make_controller
     from ..params import PELICAN, parse_params
     from .output import arm_name
 
-    if args.controller not in CONTROLLERS:
-        raise PelicanError(
-            f"unknown controller {args.controller!r}{did_you_mean(args.controller, CONTROLLERS)}"
-            f"; known controllers: {', '.join(CONTROLLERS)}"
-        )
+    _, needs_set_point = controller_entry(args.controller)  # (checked before the outputs)
     # Everything that can fail without simulating is checked first: outputs, extras, params.
     out = output_path(args.out, "simulation file (--out)", (".npz",)) if args.out else None
     fig = None
@@ -128,7 +123,6 @@ def simulate_command(args: argparse.Namespace) -> int:
         require("matplotlib", "simulate --plot")
     distinct(**{"--out": out, "--plot": fig})
     params = parse_params(args.params)
-    _, needs_set_point = CONTROLLERS[args.controller]
     if args.qd is not None:
         qd = np.array(args.qd)
     elif args.reference or not needs_set_point:

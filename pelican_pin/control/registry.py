@@ -48,6 +48,21 @@ CONTROLLERS: dict[str, tuple[type[Controller], bool]] = {
 }
 
 
+def controller_entry(name: object) -> tuple[type[Controller], bool]:
+    """``CONTROLLERS[name]``, or the :class:`PelicanError` naming the known controllers."""
+    if not isinstance(name, str):  # (a list or a dict is not hashable: no lookup)
+        raise PelicanError(
+            f"the controller name must be a string, got {type(name).__name__} {name!r}; "
+            f"known controllers: {', '.join(CONTROLLERS)}"
+        )
+    if name not in CONTROLLERS:
+        raise PelicanError(
+            f"unknown controller {name!r}{did_you_mean(name, CONTROLLERS)}; "
+            f"known controllers: {', '.join(CONTROLLERS)}"
+        )
+    return CONTROLLERS[name]
+
+
 def make_controller(
     name: str,
     *,
@@ -60,17 +75,7 @@ def make_controller(
     """A controller by name (see :data:`CONTROLLERS`), with :data:`DEFAULT_GAINS` for gains
     left out. ``qd`` None means the reference (5.7) for every controller but ``passive``.
     """
-    if not isinstance(name, str):  # (a list or a dict is not hashable: no lookup)
-        raise PelicanError(
-            f"the controller name must be a string, got {type(name).__name__} {name!r}; "
-            f"known controllers: {', '.join(CONTROLLERS)}"
-        )
-    if name not in CONTROLLERS:
-        raise PelicanError(
-            f"unknown controller {name!r}{did_you_mean(name, CONTROLLERS)}; "
-            f"known controllers: {', '.join(CONTROLLERS)}"
-        )
-    cls, _ = CONTROLLERS[name]
+    cls, _ = controller_entry(name)
     if cls is Passive:
         given = [k for k, v in (("kp", kp), ("kv", kv), ("ki", ki)) if v is not None]
         if given:  # (a desired motion is accepted and unused, as for every name)
