@@ -1,12 +1,14 @@
 """The controllers by name (pelican_pin.control.registry), as the command line builds them."""
 
 import math
+import re
 
 import numpy as np
 import pytest
 
-from pelican_pin import PelicanError, control
-from pelican_pin.control import PID, Passive, registry
+from pelican_pin import PelicanError, PelicanParams, control
+from pelican_pin.control import PID, GravityCompensation, Passive, registry
+from pelican_pin.params import PELICAN
 
 QD = np.array([math.pi / 10, math.pi / 30])
 
@@ -14,9 +16,10 @@ QD = np.array([math.pi / 10, math.pi / 30])
 def test_make_controller():
     assert set(registry.CONTROLLERS) == {
         "passive", "pd", "pd-gravity", "pd-desired-gravity", "pid", "pd-plus", "computed-torque",
+        "gravity",
     }  # fmt: skip
     for name in registry.CONTROLLERS:
-        ctrl = control.make_controller(name, qd=QD)
+        ctrl = control.make_controller(name, qd=QD if registry.takes_motion(name) else None)
         assert ctrl.name == name
     assert np.array_equal(control.make_controller("pd", kp=50.0, qd=QD).kp, 50.0 * np.eye(2))
     assert isinstance(control.make_controller("pid", qd=QD), PID)
@@ -26,11 +29,41 @@ def test_make_controller():
         control.make_controller("pd", ki=1.0, qd=QD)
 
 
-def test_passive_takes_no_gains():
+@pytest.mark.parametrize(
+    ("name", "reason"),
+    [("passive", "it applies no torque"), ("gravity", "it applies the model's gravity g(q) only")],
+)
+def test_the_fixed_laws_take_no_gains_and_no_desired_motion(name, reason):
+    # A set point given to the zero torque or to gravity compensation was accepted and unused:
+    # the user believed the arm would go there.
     for gain in ("kp", "kv", "ki"):
-        with pytest.raises(PelicanError, match=f"controller 'passive' takes no {gain} gain"):
-            control.make_controller("passive", **{gain: 3.0})
-    assert isinstance(control.make_controller("passive", qd=QD), Passive)
+        with pytest.raises(
+            PelicanError, match=rf"controller '{name}' takes no {gain} gain \({re.escape(reason)}\)"
+        ):
+            control.make_controller(name, **{gain: 3.0})
+    with pytest.raises(
+        PelicanError,
+        match=rf"controller '{name}' takes no desired motion qd \({re.escape(reason)}\)",
+    ):
+        control.make_controller(name, qd=QD)
+    assert not registry.takes_motion(name)
+    assert all(
+        registry.takes_motion(n) for n in registry.CONTROLLERS if n not in ("passive", "gravity")
+    )
+
+
+def test_gravity_by_name_is_gravity_compensation_on_its_face():
+    assert isinstance(control.make_controller("passive"), Passive)
+    arm = PelicanParams(l1=0.5)
+    ctrl = control.make_controller("gravity", face=arm)
+    assert isinstance(ctrl, GravityCompensation)
+    q = np.array([0.3, -1.2])
+    np.testing.assert_array_equal(
+        ctrl(0.0, q, np.zeros(2)), control.GravityCompensation(face=arm)(0.0, q, np.zeros(2))
+    )
+    assert not np.allclose(
+        ctrl(0.0, q, np.zeros(2)), control.GravityCompensation(face=PELICAN)(0.0, q, np.zeros(2))
+    )
 
 
 @pytest.mark.parametrize("bad", [["pd"], {}, ("pd",), 3, None, b"pd"])

@@ -138,3 +138,19 @@ def test_cli_the_controller_s_model_is_the_arm_simulated(face, capsys):
     line = next(x for x in out.splitlines() if x.startswith("q~(T)"))
     errors = [float(v) for v in re.findall(r"[-+]\d\.\d+e[-+]\d+", line.split(";")[0])]
     assert len(errors) == 2 and max(map(abs, errors)) < 1e-8, line
+
+
+@pytest.mark.parametrize("controller", ["passive", "gravity"])
+def test_cli_a_fixed_law_refuses_a_desired_motion(controller, capsys):
+    # --qd and --reference were accepted and unused by passive.
+    for goal in (["--qd", "1", "2"], ["--reference"]):
+        assert main(["simulate", "--controller", controller, *goal]) == 2
+        assert f"controller '{controller}' takes no desired motion" in capsys.readouterr().err
+
+
+def test_cli_gravity_compensation_holds_every_pose(capsys):
+    # τ = g(q) on the model simulated: the arm at rest stays where it is (5.3 with q̇ = 0).
+    argv = ["simulate", "--controller", "gravity", "--q0", "0.7", "-1.1", "--t-final", "1"]
+    assert main(argv) == 0
+    out = capsys.readouterr().out
+    assert "GravityCompensation(" in out and "q(T)   = [+0.700000, -1.100000] rad" in out

@@ -296,3 +296,14 @@ def test_cli_no_trail_draws_no_path(tmp_path):
     assert "/meshcat/pelican/path" not in {c["path"] for c in commands(out.read_text("utf-8"))}
     # --no-path, its former name, still works
     assert build_parser().parse_args(["animate", "--out", "x", "--no-path"]).no_trail
+
+
+@pytest.mark.parametrize("command", ["animate", "picture"])
+def test_cli_t_final_past_a_saved_run_s_end_is_refused(command, saved_runs, tmp_path, capsys):
+    # It was clamped to the run's end, while --time past the end was an error.
+    path, _ = saved_runs["one"]
+    out = tmp_path / ("x.html" if command == "animate" else "x.png")
+    assert main([command, "--from", str(path), "--out", str(out), "--t-final", "0.6"]) == 2
+    err = capsys.readouterr().err
+    assert "--t-final 0.6 s is past the recording's end: it lasts 0.5 s" in err
+    assert not out.exists()

@@ -31,7 +31,8 @@ def register_cli(subparsers: Any) -> None:
             "Simulate the Pelican under one of the book's joint-space controllers. Known "
             f"controllers: {', '.join(CONTROLLERS)}. Regulators default to the set point "
             f"--qd {_DEFAULT_SET_POINT[0]:.6g} {_DEFAULT_SET_POINT[1]:.6g}; pd-plus and "
-            "computed-torque default to the reference trajectory (5.7)."
+            "computed-torque default to the reference trajectory (5.7); passive (no torque) "
+            "and gravity (the model's g(q)) take no gains and no desired motion."
         ),
     )
     p.add_argument(
@@ -110,11 +111,13 @@ def simulate_command(args: argparse.Namespace) -> int:
     from .. import sim
     from .._extras import require
     from .._io import distinct, figure_path, output_path
-    from ..control.registry import controller_entry, make_controller
+    from ..control.registry import controller_entry, make_controller, takes_motion
     from ..params import PELICAN, parse_params
     from .output import arm_name
 
     _, needs_set_point = controller_entry(args.controller)  # (checked before the outputs)
+    if args.reference and not takes_motion(args.controller):
+        raise PelicanError(f"controller {args.controller!r} takes no desired motion (--reference)")
     # Everything that can fail without simulating is checked first: outputs, extras, params.
     out = output_path(args.out, "simulation file (--out)", (".npz",)) if args.out else None
     fig = None

@@ -87,10 +87,16 @@ def _recording(path: str, run: int | None) -> Recording:
 
 
 def _cut(run: Recording, t_final: float | None) -> Recording:
-    """The recording up to ``t[0] + t_final`` (all of it when None)."""
+    """The recording up to ``t[0] + t_final`` (all of it when None; past its end, an error)."""
     if t_final is None:
         return run
-    keep = run.t <= run.t[0] + positive_time("--t-final", t_final) * (1 + 1e-12)
+    duration = run.t[-1] - run.t[0]
+    if positive_time("--t-final", t_final) > duration * (1 + 1e-12):
+        raise PelicanError(
+            f"--t-final {t_final:g} s is past the recording's end: it lasts {duration:g} s "
+            "(leave --t-final out for all of it)"
+        )
+    keep = run.t <= run.t[0] + t_final * (1 + 1e-12)
     if keep.sum() < 2:
         raise PelicanError(f"--t-final {t_final:g} s keeps fewer than 2 samples of the recording")
     return run._replace(t=run.t[keep], q=run.q[keep])

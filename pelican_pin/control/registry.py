@@ -15,13 +15,14 @@ from .controllers import (
     ComputedTorque,
     Controller,
     Goal,
+    GravityCompensation,
     Passive,
     PDDesiredGravity,
     PDGravity,
     PDPlus,
 )
 
-__all__ = ["CONTROLLERS", "DEFAULT_GAINS", "make_controller"]
+__all__ = ["CONTROLLERS", "DEFAULT_GAINS", "make_controller", "takes_motion"]
 
 #: Gains used when a name is built without them: Kp = diag(30, 30) N m/rad satisfies
 #: λmin(Kp) > kg = 23.94 (Table 5.2); the computed-torque gains place the closed-loop poles
@@ -34,6 +35,7 @@ DEFAULT_GAINS: dict[str, dict[str, tuple[float, float]]] = {
     "pd-plus": {"kp": (30.0, 30.0), "kv": (7.0, 3.0)},
     "computed-torque": {"kp": (100.0, 100.0), "kv": (20.0, 20.0)},
     "passive": {},
+    "gravity": {},
 }
 
 #: Controllers by name: ``name -> (class, needs a set point)``.
@@ -45,7 +47,20 @@ CONTROLLERS: dict[str, tuple[type[Controller], bool]] = {
     "pid": (PID, True),
     "pd-plus": (PDPlus, False),
     "computed-torque": (ComputedTorque, False),
+    "gravity": (GravityCompensation, False),
 }
+
+#: The laws of the state alone, with what they apply: no gains, no desired motion.
+_FIXED: dict[type[Controller], str] = {
+    Passive: "it applies no torque",
+    GravityCompensation: "it applies the model's gravity g(q) only",
+}
+
+
+def takes_motion(name: str) -> bool:
+    """Whether the controller ``name`` follows a desired motion (every name but the fixed laws
+    ``passive`` and ``gravity``)."""
+    return controller_entry(name)[0] not in _FIXED
 
 
 def controller_entry(name: object) -> tuple[type[Controller], bool]:
@@ -73,16 +88,16 @@ def make_controller(
     face: FaceLike = None,
 ) -> Controller:
     """A controller by name (see :data:`CONTROLLERS`), with :data:`DEFAULT_GAINS` for gains
-    left out. ``qd`` None means the reference (5.7) for every controller but ``passive``.
+    left out. ``qd`` None means the reference (5.7); ``passive`` and ``gravity`` take neither
+    gains nor ``qd``.
     """
     cls, _ = controller_entry(name)
-    if cls is Passive:
-        given = [k for k, v in (("kp", kp), ("kv", kv), ("ki", ki)) if v is not None]
-        if given:  # (a desired motion is accepted and unused, as for every name)
-            raise PelicanError(
-                f"controller 'passive' takes no {given[0]} gain (it applies no torque)"
-            )
-        return Passive()
+    if cls in _FIXED:
+        given = [k for k, v in (("kp", kp), ("kv", kv), ("ki", ki), ("qd", qd)) if v is not None]
+        if given:
+            what = "desired motion qd" if given[0] == "qd" else f"{given[0]} gain"
+            raise PelicanError(f"controller {name!r} takes no {what} ({_FIXED[cls]})")
+        return Passive() if cls is Passive else GravityCompensation(face=face)
     gains: dict[str, ArrayLike] = dict(DEFAULT_GAINS[name])
     for key, value in (("kp", kp), ("kv", kv), ("ki", ki)):
         if value is not None:
