@@ -346,8 +346,7 @@ def test_a_direct_call_checks_the_torques(fn, batch, match):
     q = np.zeros((*batch, 2))
     with pytest.raises(PelicanError, match=match):
         FN(fn)(0.5, q, q)
-    if isinstance(fn(0.5, q, q), float):
-        return  # a number added to right-shaped torques makes right-shaped torques: no error
+    # in a sum too: a number added to right-shaped torques was spread over both joints
     with pytest.raises(PelicanError, match=r"the controller (FunctionController|Sum) '"):
         (fn + FN(lambda t, q, dq: np.zeros_like(q)))(0.5, q, q)  # a Sum names the bad part
 
@@ -355,8 +354,30 @@ def test_a_direct_call_checks_the_torques(fn, batch, match):
 def test_a_sum_s_torques_are_checked():
     q = np.zeros((2, 3, 2))
     scalar = FN(lambda t, q, dq: 1.0) + (lambda t, q, dq: 2.0)  # 0-d + 0-d: one number
-    with pytest.raises(PelicanError, match=r"Sum '<lambda>\+<lambda>' returned torques of shape"):
+    with pytest.raises(
+        PelicanError, match=r"FunctionController '<lambda>' returned torques of shape \(\)"
+    ):
         scalar(0.0, q, q)
+    # A part's number, (N, 1) column or (N,) row was broadcast over the joints of the other's
+    # right-shaped torques, and the sum passed: +1 N m on both joints, unasked.
+    for part, shape in [
+        (1.0, r"\(\)"),
+        (np.arange(2.0)[:, None, None], r"\(2, 1, 1\)"),
+        (np.ones(3), r"\(3,\)"),
+    ]:
+        added = PD(KP, KV, QD) + (lambda t, q, dq, part=part: part)
+        with pytest.raises(
+            PelicanError, match=rf"FunctionController '<lambda>' returned torques of shape {shape}"
+        ):
+            added(0.0, q, q)
+        with pytest.raises(
+            PelicanError, match=rf"FunctionController '<lambda>' returned torques of shape {shape}"
+        ):
+            ((lambda t, q, dq, part=part: part) + PD(KP, KV, QD))(0.0, q, q)
+    pair = PD(KP, KV, QD) + (lambda t, q, dq: np.array([1.0, -1.0]))  # one pair: the rule's
+    np.testing.assert_array_equal(
+        pair(0.0, q, q) - PD(KP, KV, QD)(0.0, q, q), np.broadcast_to([1.0, -1.0], q.shape)
+    )
     three = PD(KP, KV, QD) + (lambda t, q, dq: np.zeros(3))  # numpy's broadcast error before
     with pytest.raises(
         PelicanError, match=r"FunctionController '<lambda>' returned torques of shape \(3,\)"
@@ -502,3 +523,12 @@ def test_a_controller_pickles_to_the_same_law_read_only(ctrl):
     goal = twin.desired(0.0)
     if getattr(ctrl, "regulation", False):
         assert not goal[0].flags.writeable  # a set point stays read-only
+
+
+def test_a_stateless_controller_refuses_a_state():
+    # z given to PD was ignored: the caller believed it mattered.
+    with pytest.raises(
+        PelicanError, match=r"the controller PD 'pd' has no state \(state_dim = 0\), got z"
+    ):
+        PD(KP, KV, QD)(0.0, QD, QD, [1.0, 1.0])
+    assert PD(KP, KV, QD)(0.0, QD, QD, None).shape == (2,)

@@ -140,3 +140,17 @@ def test_a_desired_motion_s_finiteness_is_checked_for_one_state_and_batches(shap
     huge = (np.full(shape, 1e308), np.full(shape, 1e308), np.zeros(shape))
     fn, _ = desired_motion(lambda t: huge)
     assert fn(0.5) is huge
+
+
+@pytest.mark.filterwarnings("ignore:overflow encountered in reduce")  # (the finiteness sum's)
+def test_gains_near_the_largest_float_are_kept_not_overflowed():
+    # 0.5 * (k + k.T) made a diagonal gain of 1e308 infinite.
+    for value, want in [
+        (1e308, [[1e308, 0.0], [0.0, 1e308]]),
+        ([1e308, 1.0], [[1e308, 0.0], [0.0, 1.0]]),
+    ]:
+        assert gains.gain_matrix("kp", value).tolist() == want
+    with pytest.raises(
+        PelicanError, match=r"kp must be positive definite .* eigenvalues are \[0\.0, inf\]"
+    ):
+        gains.gain_matrix("kp", [[1e308, 1e308], [1e308, 1e308]])

@@ -6,7 +6,7 @@ import re
 import numpy as np
 import pytest
 
-from pelican_pin import PelicanError, PelicanParams, control
+from pelican_pin import PelicanError, PelicanParams, control, trajectory
 from pelican_pin.control import PID, GravityCompensation, Passive, registry
 from pelican_pin.params import PELICAN
 
@@ -72,3 +72,35 @@ def test_a_name_that_is_not_a_string_is_refused_with_the_names(bad):
     with pytest.raises(PelicanError, match="the controller name must be a string, got") as err:
         control.make_controller(bad)
     assert "known controllers: passive, pd, pd-gravity" in str(err.value)
+
+
+def test_a_regulator_by_name_goes_to_the_command_line_s_set_point():
+    # make_controller("pd") followed (5.7) while `simulate --controller pd` went to the set point.
+    assert (math.pi / 10, math.pi / 30) == registry.DEFAULT_SET_POINT
+    for name in ("pd", "pd-gravity", "pd-desired-gravity", "pid"):
+        ctrl = control.make_controller(name)
+        assert ctrl.regulation
+        for t in (0.0, 3.0):
+            qd, dqd, ddqd = ctrl.desired(t)
+            np.testing.assert_array_equal(qd, [math.pi / 10, math.pi / 30])
+            assert not dqd.any() and not ddqd.any()
+    for name in ("pd-plus", "computed-torque"):
+        ctrl = control.make_controller(name)
+        assert not ctrl.regulation
+        np.testing.assert_array_equal(ctrl.desired(2.0)[0], trajectory.reference(2.0).q)
+
+
+def test_the_reference_function_is_the_reference_desired_motion():
+    # qd=trajectory.reference is (5.7) itself: the same motion as None, not a checked callable.
+    for name in ("pd", "pd-plus"):
+        given = control.make_controller(name, qd=trajectory.reference)
+        assert not given.regulation
+        assert type(given._desired).__name__ == "_Reference"
+        for t in (0.0, 0.7, 4.0):
+            for a, b in zip(given.desired(t), trajectory.reference(t)):
+                np.testing.assert_array_equal(a, b)
+
+
+def test_a_misspelt_face_is_refused_for_passive_too():
+    with pytest.raises(PelicanError, match=r"got 'pinochio' \(did you mean 'pinocchio'\?\)"):
+        control.make_controller("passive", face="pinochio")

@@ -81,3 +81,42 @@ def test_tight_takes_numpy_booleans():
     assert tuning.pd_tuning(20.0, tight=np.bool_(False)) == tuning.pd_tuning(20.0)
     assert not control.PD(20.0, 7.0, QD).tuning(tight=False).holds  # 20 < kg = 23.94
     assert control.PD(20.0, 7.0, QD).tuning(tight=True).holds  # 20 > tight kg = 11.99
+
+
+@pytest.mark.parametrize(
+    ("make", "chapter"),
+    [
+        (lambda qd: control.PD(30.0, KV, qd), 6),
+        (lambda qd: PDDesiredGravity(30.0, KV, qd), 8),
+        (lambda qd: control.PID(30.0, 900.0, 1.0, qd), 9),
+    ],
+    ids=["pd", "pd-desired-gravity", "pid"],
+)
+def test_tuning_is_for_regulation_only(make, chapter):
+    # The conditions of chapters 6, 8 and 9 are theorems on a constant qd; a regulator following
+    # (5.7) or another motion printed "holds" as if they applied.
+    assert make(QD).tuning().holds
+    moving = lambda t: (QD * (1 + t), QD, np.zeros(2))  # noqa: E731
+    for qd in (None, moving):
+        with pytest.raises(
+            PelicanError,
+            match=rf"tuning\(\) checks the conditions of chapter {chapter}, which are for "
+            r"regulation \(a constant qd\); this controller follows a time-varying",
+        ):
+            make(qd).tuning()
+
+
+def test_the_source_names_table_5_2_on_the_book_s_arm_only():
+    # Table 5.2 is the Pelican's table (kg = 23.94): another arm's kg is from its formulas.
+    other = PELICAN.replace(m2=3.0)
+    for check in (
+        tuning.pd_tuning(30.0, params=other),
+        tuning.pd_desired_gravity_tuning(30.0, params=other),
+        *tuning.pid_tuning(30.0, KV, 1.0, params=other),
+    ):
+        assert "Table 5.2's formulas on this arm" in check.source, check.source
+        assert abs(check.rhs - book.K_G) > 1.0 or "λMax(M)" in check.source
+    for check in (tuning.pd_tuning(30.0), *tuning.pid_tuning(30.0, KV, 1.0)):
+        assert check.source.endswith("from Table 5.2") or "from Table 5.2, λmin" in check.source
+        assert "formulas" not in check.source
+    assert "tight bounds" in tuning.pd_tuning(30.0, params=other, tight=True).source

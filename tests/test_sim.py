@@ -15,7 +15,15 @@ from scipy.optimize import fsolve
 
 import book
 from pelican_pin import PELICAN, PelicanError, analytic, control, sim, trajectory
-from pelican_pin.control import PD, PID, ComputedTorque, PDDesiredGravity, PDGravity, PDPlus
+from pelican_pin.control import (
+    PD,
+    PID,
+    ComputedTorque,
+    FunctionController,
+    PDDesiredGravity,
+    PDGravity,
+    PDPlus,
+)
 
 KP = np.diag([30.0, 30.0])  # λmin(Kp) = 30 > kg = 23.94 (Table 5.2)
 KV = np.diag([7.0, 3.0])
@@ -439,3 +447,15 @@ def test_a_controller_that_raises_later_is_named_with_its_time(method, when):
     t = float(re.search(r"t = ([\d.]+) s", str(info.value)).group(1))
     assert when <= t <= 1.0
     assert isinstance(info.value.__cause__, ZeroDivisionError)
+
+
+@pytest.mark.parametrize("torques", [1.0, np.ones((1, 1)), np.ones(3)])
+def test_simulate_refuses_torques_that_are_not_pairs(torques):
+    # A number was spread over both joints (+1 N m each), as a controller's call refuses.
+    ctrl = FunctionController(lambda t, q, dq: torques)
+    with pytest.raises(PelicanError, match=r"the controller must return real torques of shape"):
+        sim.simulate(ctrl, [0.0, 0.0], [0.0, 0.0], 0.01)
+    one = sim.simulate(
+        FunctionController(lambda t, q, dq: np.ones(2)), [[0.0, 0.0]] * 3, [0.0, 0.0], 0.01
+    )
+    assert one.tau.shape == (11, 3, 2) and (one.tau == 1.0).all()  # one pair: the rule's

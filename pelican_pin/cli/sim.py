@@ -9,19 +9,16 @@ Options have the names of :func:`pelican_pin.sim.simulate`'s arguments (``--t-fi
 from __future__ import annotations
 
 import argparse
-import math
 from typing import Any
 
 from ..errors import PelicanError
 
 __all__ = ["register_cli"]
 
-_DEFAULT_SET_POINT = (math.pi / 10, math.pi / 30)
-
 
 def register_cli(subparsers: Any) -> None:
     """Add ``pelican-pin simulate``."""
-    from ..control.registry import CONTROLLERS
+    from ..control.registry import CONTROLLERS, DEFAULT_SET_POINT
     from ..sim.closed_loop import METHODS
 
     p = subparsers.add_parser(
@@ -30,7 +27,7 @@ def register_cli(subparsers: Any) -> None:
         description=(
             "Simulate the Pelican under one of the book's joint-space controllers. Known "
             f"controllers: {', '.join(CONTROLLERS)}. Regulators default to the set point "
-            f"--qd {_DEFAULT_SET_POINT[0]:.6g} {_DEFAULT_SET_POINT[1]:.6g}; pd-plus and "
+            f"--qd {DEFAULT_SET_POINT[0]:.6g} {DEFAULT_SET_POINT[1]:.6g}; pd-plus and "
             "computed-torque default to the reference trajectory (5.7); passive (no torque) "
             "and gravity (the model's g(q)) take no gains and no desired motion."
         ),
@@ -126,12 +123,11 @@ def simulate_command(args: argparse.Namespace) -> int:
         require("matplotlib", "simulate --plot")
     distinct(**{"--out": out, "--plot": fig})
     params = parse_params(args.params)
-    if args.qd is not None:
-        qd = np.array(args.qd)
-    elif args.reference or not needs_set_point:
-        qd = None
-    else:
-        qd = np.array(_DEFAULT_SET_POINT)
+    qd = np.array(args.qd) if args.qd is not None else None  # None: the name's default
+    if args.reference and needs_set_point:
+        from ..trajectory import reference
+
+        qd = reference  # a regulator's gains on the trajectory (5.7)
     ctrl = make_controller(
         args.controller,
         kp=_gain_arg("kp", args.kp),

@@ -169,6 +169,11 @@ class Controller:
 
     def _check_state(self, z: ArrayLike | None, batch: tuple[int, ...]) -> np.ndarray | None:
         if self.state_dim == 0:
+            if z is not None:
+                raise PelicanError(
+                    f"the controller {self._who} has no state (state_dim = 0), got z; "
+                    "call it as u(t, q, dq)"
+                )
             return None
         if z is None:
             return self.initial_state(batch)
@@ -239,7 +244,10 @@ class Sum(Controller):
         self, t: float, q: np.ndarray, dq: np.ndarray, z: np.ndarray | None = None
     ) -> np.ndarray:
         za, zb = self._split(z)
-        return self.a.evaluate(t, q, dq, za) + self.b.evaluate(t, q, dq, zb)
+        ua, ub = self.a.evaluate(t, q, dq, za), self.b.evaluate(t, q, dq, zb)
+        if np.ndim(ua) == 0 or np.ndim(ub) == 0 or np.shape(ua)[-1] != 2 or np.shape(ub)[-1] != 2:
+            self._blame(t, q, dq, z)  # a part's torques broadcast over the joints: refused
+        return ua + ub
 
     def state_derivative(
         self, t: float, q: np.ndarray, dq: np.ndarray, z: np.ndarray | None
@@ -309,6 +317,16 @@ class _PDBase(Controller):
     def desired(self, t: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         return self._desired(t)
 
+    def _regulating(self, chapter: int) -> None:
+        """A :class:`PelicanError` unless the desired motion is a set point: the tuning
+        conditions of ``chapter`` are theorems on regulation (a constant ``qd``)."""
+        if not self.regulation:
+            raise PelicanError(
+                f"{type(self).__name__}.tuning() checks the conditions of chapter {chapter}, "
+                "which are for regulation (a constant qd); this controller follows a "
+                "time-varying desired motion, of which they prove nothing"
+            )
+
     #: The controller's law, written once in :mod:`pelican_pin._laws`.
     law: Callable[..., tuple[Any, Any]]
 
@@ -353,7 +371,8 @@ class PD(_PDBase):
 
     def tuning(self, *, params: PelicanParams | None = None, tight: bool = False) -> TuningCheck:
         """The chapter 6 condition ``λmin(Kp) > kg`` (unique equilibrium) for ``params``' arm
-        (None: the controller's face's)."""
+        (None: the controller's face's). Regulation only (a constant ``qd``)."""
+        self._regulating(6)
         return pd_tuning(
             self.kp, params=self.face.params if params is None else params, tight=tight
         )
@@ -408,7 +427,9 @@ class PDDesiredGravity(_PDBase):
         return _terms(gd=self._gravity(qd))
 
     def tuning(self, *, params: PelicanParams | None = None, tight: bool = False) -> TuningCheck:
-        """The chapter 8 condition ``λmin(Kp) > kg`` for ``params``' arm (None: the face's)."""
+        """The chapter 8 condition ``λmin(Kp) > kg`` for ``params``' arm (None: the face's).
+        Regulation only (a constant ``qd``)."""
+        self._regulating(8)
         return pd_desired_gravity_tuning(
             self.kp, params=self.face.params if params is None else params, tight=tight
         )
@@ -442,7 +463,8 @@ class PID(_PDBase):
 
     def tuning(self, *, params: PelicanParams | None = None, tight: bool = False) -> PIDTuning:
         """The chapter 9 conditions (:func:`pelican_pin.control.tuning.pid_tuning`) for
-        ``params``' arm (None: the controller's face's)."""
+        ``params``' arm (None: the controller's face's). Regulation only (a constant ``qd``)."""
+        self._regulating(9)
         p = self.face.params if params is None else params
         return pid_tuning(self.kp, self.kv, self.ki, params=p, tight=tight)
 

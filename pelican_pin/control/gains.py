@@ -45,8 +45,9 @@ def gain_matrix(name: str, value: ArrayLike, spd: bool = True) -> np.ndarray:
                 f"{name} must be symmetric (the book's stability proofs need a symmetric "
                 f"positive definite gain), got {k.tolist()}"
             )
-        k = 0.5 * (k + k.T)
-        eig = np.linalg.eigvalsh(k)
+        k = 0.5 * k + 0.5 * k.T  # (not 0.5 * (k + k.T): gains near 1e308 would overflow)
+        with np.errstate(over="ignore"):  # (an eigenvalue past 1.8e308 is inf: still said)
+            eig = np.linalg.eigvalsh(k)
         if eig[0] <= 0.0:
             raise PelicanError(
                 f"{name} must be positive definite (the book's stability proofs need it), "
@@ -65,13 +66,16 @@ def _const_vector(name: str, value: ArrayLike) -> np.ndarray:
 def desired_motion(qd: ArrayLike | Desired | None = None) -> tuple[Desired, bool]:
     """``(fn, constant)`` with ``fn(t) -> (qd, q̇d, q̈d)`` for a set point, a callable or (5.7).
 
-    ``qd`` may be None (the reference trajectory (5.7) from :mod:`pelican_pin.trajectory`),
+    ``qd`` may be None or :func:`pelican_pin.trajectory.reference` (the reference trajectory
+    (5.7) with the book's constants),
     a constant ``(..., 2)`` array (zero derivatives), or a callable ``t -> (qd, q̇d, q̈d)``
     returning three ``(..., 2)`` arrays for a scalar ``t``: called once at ``t = 0`` here, and
     its output checked at every call after (real, finite, batches that broadcast; else a
     :class:`PelicanError` naming the time).
     """
-    if qd is None:
+    from ..trajectory import reference
+
+    if qd is None or qd is reference:  # (5.7) itself: the checked, quick desired motion
         fn: Desired = _Reference()
         _check_desired(fn, "the reference trajectory (5.7)")
         return fn, False

@@ -2,13 +2,14 @@
 
 from __future__ import annotations
 
+import math
 from collections.abc import Callable
 
 from numpy.typing import ArrayLike
 
 from .._names import did_you_mean
 from ..errors import PelicanError
-from ..face import FaceLike
+from ..face import FaceLike, as_face
 from .controllers import (
     PD,
     PID,
@@ -22,7 +23,9 @@ from .controllers import (
     PDPlus,
 )
 
-__all__ = ["CONTROLLERS", "DEFAULT_GAINS", "make_controller", "takes_motion"]
+__all__ = [
+    "CONTROLLERS", "DEFAULT_GAINS", "DEFAULT_SET_POINT", "make_controller", "takes_motion",
+]  # fmt: skip
 
 #: Gains used when a name is built without them: Kp = diag(30, 30) N m/rad satisfies
 #: λmin(Kp) > kg = 23.94 (Table 5.2); the computed-torque gains place the closed-loop poles
@@ -38,7 +41,12 @@ DEFAULT_GAINS: dict[str, dict[str, tuple[float, float]]] = {
     "gravity": {},
 }
 
-#: Controllers by name: ``name -> (class, needs a set point)``.
+#: The set point of a regulator built without ``qd`` (rad), as on the command line: the
+#: book's regulation examples' (π/10, π/30).
+DEFAULT_SET_POINT: tuple[float, float] = (math.pi / 10, math.pi / 30)
+
+#: Controllers by name: ``name -> (class, needs a set point)``; a regulator (True) built
+#: without ``qd`` goes to :data:`DEFAULT_SET_POINT`, the others follow (5.7).
 CONTROLLERS: dict[str, tuple[type[Controller], bool]] = {
     "passive": (Passive, False),
     "pd": (PD, True),
@@ -88,16 +96,22 @@ def make_controller(
     face: FaceLike = None,
 ) -> Controller:
     """A controller by name (see :data:`CONTROLLERS`), with :data:`DEFAULT_GAINS` for gains
-    left out. ``qd`` None means the reference (5.7); ``passive`` and ``gravity`` take neither
-    gains nor ``qd``.
+    left out. ``qd`` None: the regulators go to :data:`DEFAULT_SET_POINT`, ``pd-plus`` and
+    ``computed-torque`` follow the reference (5.7), as on the command line; ``passive`` and
+    ``gravity`` take neither gains nor ``qd``.
     """
-    cls, _ = controller_entry(name)
+    cls, needs_set_point = controller_entry(name)
     if cls in _FIXED:
         given = [k for k, v in (("kp", kp), ("kv", kv), ("ki", ki), ("qd", qd)) if v is not None]
         if given:
             what = "desired motion qd" if given[0] == "qd" else f"{given[0]} gain"
             raise PelicanError(f"controller {name!r} takes no {what} ({_FIXED[cls]})")
-        return Passive() if cls is Passive else GravityCompensation(face=face)
+        if cls is Passive:
+            as_face(face)  # (unused, but a misspelt face is refused as for every name)
+            return Passive()
+        return GravityCompensation(face=face)
+    if qd is None and needs_set_point:
+        qd = DEFAULT_SET_POINT
     gains: dict[str, ArrayLike] = dict(DEFAULT_GAINS[name])
     for key, value in (("kp", kp), ("kv", kv), ("ki", ki)):
         if value is not None:

@@ -15,7 +15,7 @@ import numpy as np
 from numpy.typing import ArrayLike
 
 from .._validate import flag, params_or_book
-from ..params import PelicanParams
+from ..params import PELICAN, PelicanParams
 from .gains import gain_matrix
 
 __all__ = ["PIDTuning", "TuningCheck", "pd_desired_gravity_tuning", "pd_tuning", "pid_tuning"]
@@ -69,6 +69,14 @@ def _bounds(params: PelicanParams, tight: bool) -> Any:
     return properties.bounds(params=params)
 
 
+def _where(arm: PelicanParams, tight: bool) -> str:
+    """Where the constants come from: Table 5.2 is the Pelican's; another arm's are its
+    formulas' on that arm."""
+    if tight:
+        return "tight bounds"
+    return "Table 5.2" if arm == PELICAN else "Table 5.2's formulas on this arm"
+
+
 def _lmin(k: np.ndarray) -> float:
     return float(np.linalg.eigvalsh(k)[0])
 
@@ -85,9 +93,9 @@ def pd_tuning(
     ``kg`` is Table 5.2's gravity Lipschitz constant (23.94 N m/rad for the Pelican), or with
     ``tight=True`` the tight ``max_q ‖∂g/∂q‖``. ``params`` None: the book's arm (Table 5.1).
     """
-    tight = flag("tight", tight)
-    kg = _bounds(params_or_book(params), tight).kg
-    src = "chapter 6, PD: unique equilibrium; kg from " + ("tight bounds" if tight else "Table 5.2")
+    tight, arm = flag("tight", tight), params_or_book(params)
+    kg = _bounds(arm, tight).kg
+    src = "chapter 6, PD: unique equilibrium; kg from " + _where(arm, tight)
     return TuningCheck("λmin(Kp) > kg", _lmin(gain_matrix("kp", kp)), float(kg), src)
 
 
@@ -98,10 +106,10 @@ def pd_desired_gravity_tuning(
 
     Sufficient for ``q = qd`` to be the unique, globally asymptotically stable equilibrium.
     """
-    tight = flag("tight", tight)
-    kg = _bounds(params_or_book(params), tight).kg
-    src = "chapter 8, PD + desired gravity: global asymptotic stability; kg from " + (
-        "tight bounds" if tight else "Table 5.2"
+    tight, arm = flag("tight", tight), params_or_book(params)
+    kg = _bounds(arm, tight).kg
+    src = "chapter 8, PD + desired gravity: global asymptotic stability; kg from " + _where(
+        arm, tight
     )
     return TuningCheck("λmin(Kp) > kg", _lmin(gain_matrix("kp", kp)), float(kg), src)
 
@@ -127,7 +135,7 @@ def pid_tuning(
     b = _bounds(arm, tight)
     lam_min_m = float(_bounds(arm, True).lambda_min)
     kg = float(b.kg)
-    where = "tight bounds" if tight else "Table 5.2"
+    where = _where(arm, tight)
     first = TuningCheck("λmin(Kp) > kg", _lmin(kp_), kg, f"chapter 9, PID tuning; kg from {where}")
     gap = _lmin(kp_) - kg
     rhs = _lmax(ki_) / gap * float(b.lambda_max) ** 2 / lam_min_m if gap > 0 else float("inf")

@@ -62,8 +62,9 @@ def finite(*arrays: np.ndarray | None) -> bool:
 
 
 def fits(u: np.ndarray, want: tuple[int, ...]) -> bool:
-    """True when ``u`` holds real numbers and broadcasts to the shape ``want`` (not beyond)."""
-    if u.dtype.kind not in "iuf":
+    """True when ``u`` holds real numbers, a pair (joint 1, joint 2) per state or one for the
+    batch, and broadcasts to the shape ``want`` (not beyond): as a controller's call checks."""
+    if u.dtype.kind not in "iuf" or u.ndim == 0 or u.shape[-1] != 2:
         return False
     try:
         return np.broadcast_shapes(u.shape, want) == want
