@@ -123,7 +123,7 @@ def simulate_command(args: argparse.Namespace) -> int:
         require("matplotlib", "simulate --plot")
     distinct(**{"--out": out, "--plot": fig})
     params = parse_params(args.params)
-    qd = np.array(args.qd) if args.qd is not None else None  # None: the name's default
+    qd: Any = np.array(args.qd) if args.qd is not None else None  # None: the name's default
     if args.reference and needs_set_point:
         from ..trajectory import reference
 
