@@ -14,10 +14,10 @@ from typing import TYPE_CHECKING, Any, NamedTuple
 
 import numpy as np
 
-from ._validate import as_float_array, as_vectors, positive_time
+from ._validate import as_float_array, as_vectors, limits_or_book, positive_time
 from .errors import PelicanError
 from .face import as_face
-from .params import PELICAN_LIMITS, JointLimits
+from .params import JointLimits
 
 if TYPE_CHECKING:
     from .face import Face, FaceName
@@ -173,19 +173,20 @@ def peak_demands(
     dt: float = 1e-3,
     limits: JointLimits | None = None,
     face: Face | PelicanParams | FaceName | None = None,
+    b: Any = OFFSET,
+    c: Any = AMPLITUDE,
+    omega: Any = OMEGA,
 ) -> PeakDemands:
     """Peak torques and speeds of eq. (5.7) on :func:`time_grid` ``(t_final, dt)`` vs ``limits``.
 
     ``limits`` None: the Pelican's (:data:`pelican_pin.PELICAN_LIMITS`). The grid maximum is
     within ``O(dt²)`` of the true one (about 1e-5 relative for the default step). ``face`` as
-    in :func:`required_torque`.
+    in :func:`required_torque`; ``b``, ``c``, ``omega`` go to :func:`reference`.
     """
-    limits = PELICAN_LIMITS if limits is None else limits
-    if not isinstance(limits, JointLimits):
-        raise PelicanError(f"limits must be a JointLimits, got {type(limits).__name__}")
+    limits = limits_or_book(limits)
     t = time_grid(t_final=t_final, dt=dt)
     arm = as_face(face)
-    qd, dqd, ddqd = reference(t)
+    qd, dqd, ddqd = reference(t, b=b, c=c, omega=omega)
     tau = np.abs(np.asarray(arm.torque(qd, dqd, ddqd)))
     spd, acc = np.abs(dqd), np.abs(ddqd)
     it, iv = tau.argmax(axis=0), spd.argmax(axis=0)

@@ -184,3 +184,33 @@ def test_excite_checks_the_identification_s_options_before_simulating(
 def test_one_experiment_option_is_named_in_the_singular(record):
     with pytest.raises(PelicanError, match=r"^seed describes the simulated experiment: give it "):
         identify_report(record, seed=2)
+
+
+def test_g_is_the_record_s_or_given(tmp_path):
+    # A record made under g = 1.62 m/s² (no meta) was identified with 9.81 and no warning:
+    # θ4 and θ5 came out 83 % off. --g gives the g to assume.
+    from pelican_pin import PELICAN, analytic
+    from pelican_pin.params import PelicanParams
+
+    moon = PELICAN.replace(g=1.62)
+    t = np.arange(4000) * 1e-3
+    m = I.EXCITATION(t)
+    path = tmp_path / "moon.npz"
+    np.savez(path, t=t, q=m.q, tau=analytic.torque(*m, params=moon))
+    right = identify_report(path, period=4.0, g=1.62)
+    assert "implied l1 = b/θ5 = 0.26 " in right
+    assert "implied l1 = b/θ5 = 0.26 " not in identify_report(path, period=4.0)  # 9.81 assumed
+    assert parser().parse_args(["identify", str(path), "--g", "1.62"]).g == 1.62
+    assert parser().parse_args(["identify", str(path)]).g is None
+    # a record whose arm has g = 0 cannot identify θ4, θ5 unless a g is given
+    zero = I.Record(
+        t, m.q, analytic.torque(*m, params=moon), meta={"params": PELICAN.replace(g=0.0).as_dict()}
+    )
+    zero_path = zero.save_npz(tmp_path / "zero.npz")
+    with pytest.raises(
+        PelicanError,
+        match=r"recorded with g = 0 m/s\^2 \(its meta params\): without gravity θ4 and θ5 .*\(--g\)",
+    ):
+        identify_report(zero_path, period=4.0)
+    assert "implied l1 = b/θ5 = 0.26 " in identify_report(zero_path, period=4.0, g=1.62)
+    assert isinstance(PelicanParams(**zero.meta["params"]), PelicanParams)

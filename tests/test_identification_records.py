@@ -2,6 +2,7 @@
 
 import json
 import math
+import re
 
 import numpy as np
 import pytest
@@ -99,6 +100,11 @@ def test_load_npz_refuses_a_single_npy_array(tmp_path):
         ({"dt": "0.001"}, r"dt must hold real numbers"),
         ({"dt": None}, r"dt must"),
         ({"excitation": None}, r"excitation must be an Excitation .*got NoneType"),
+        (
+            {"nominal": "book"},
+            r"^nominal must be a PelicanParams \(the arm of the feed-forward model\) or None, got str$",
+        ),
+        ({"params": "book"}, r"^params must be a PelicanParams, got str$"),
         ({"periods": 2500}, r"2501 periods of 4,000 steps is 10,004,000 steps; at most 10,000,000"),
     ],
 )
@@ -115,3 +121,77 @@ def test_quantum_takes_numpy_scalars_as_every_other_number(clean):
     for bad in (True, "0.01", float("nan"), -1e-3):
         with pytest.raises(PelicanError, match="quantum must be a resolution >= 0"):
             clean.with_noise(sigma=SIGMA, quantum=bad)
+
+
+@pytest.mark.parametrize(
+    ("meta", "message"),
+    [
+        (
+            {"params": {"l1": 0.26, "foo": 1}},
+            r"its meta key 'params' must be the arm's parameters \(l1, l2, lc1, .*unexpected keyword argument 'foo'",
+        ),
+        ({"params": [0.26]}, r"its meta key 'params' must be the arm's parameters .*got \[0\.26\]"),
+        (
+            {"params": {**PELICAN.as_dict(), "m1": -1.0}},
+            r"its meta key 'params' must be the arm's parameters .*m1",
+        ),
+        (
+            {"period": "four"},
+            r"its meta key 'period' must be a number of seconds > 0 or null, got 'four'",
+        ),
+        (
+            {"period": -4.0},
+            r"its meta key 'period' must be a number of seconds > 0 or null, got -4\.0",
+        ),
+        (
+            {"period": True},
+            r"its meta key 'period' must be a number of seconds > 0 or null, got True",
+        ),
+        (
+            [1, 2],
+            r"its meta entry must be a JSON object \(keys such as params, period\), got a list",
+        ),
+    ],
+    ids=[
+        "unknown-key",
+        "not-an-object",
+        "not-an-arm",
+        "period-text",
+        "period-negative",
+        "period-bool",
+        "list",
+    ],
+)
+def test_a_malformed_meta_is_refused_naming_the_file_and_key(tmp_path, meta, message):
+    # These were TypeError, ValueError and AttributeError tracebacks in `pelican-pin identify`.
+    path = tmp_path / "bad-meta.npz"
+    np.savez(
+        path,
+        t=np.arange(3.0),
+        q=np.zeros((3, 2)),
+        tau=np.zeros((3, 2)),
+        meta=np.array(json.dumps(meta)),
+    )
+    with pytest.raises(PelicanError, match=rf"^{re.escape(str(path))}: " + message):
+        I.Record.load_npz(path)
+
+
+def test_a_well_formed_meta_is_kept(tmp_path):
+    meta = {"params": PELICAN.replace(m2=3.0).as_dict(), "period": 4.0, "note": "any other key"}
+    path = tmp_path / "good-meta.npz"
+    np.savez(
+        path,
+        t=np.arange(3.0),
+        q=np.zeros((3, 2)),
+        tau=np.zeros((3, 2)),
+        meta=np.array(json.dumps(meta)),
+    )
+    assert I.Record.load_npz(path).meta == meta
+    np.savez(
+        path,
+        t=np.arange(3.0),
+        q=np.zeros((3, 2)),
+        tau=np.zeros((3, 2)),
+        meta=np.array(json.dumps({"period": None})),
+    )
+    assert I.Record.load_npz(path).meta == {"period": None}

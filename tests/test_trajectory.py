@@ -428,3 +428,21 @@ def test_the_reference_is_finite_at_any_time():
     np.testing.assert_array_equal(got.q, (1.0 - e) * f)
     np.testing.assert_array_equal(got.dq, ds * f + (1.0 - e) * df)
     np.testing.assert_array_equal(got.ddq, dds * f + 2.0 * ds * df + (1.0 - e) * ddf)
+
+
+def test_peak_demands_of_a_modified_reference():
+    # reference and required_torque took b, c, omega; peak_demands did not (TypeError).
+    b, c, omega = (0.0, 0.0), (math.pi / 4, math.pi / 9), (1.0, 3.0)
+    p = T.peak_demands(t_final=4.0, dt=0.01, b=b, c=c, omega=omega)
+    t = np.arange(401) * 0.01
+    m = T.reference(t, b=b, c=c, omega=omega)
+    tau = np.abs(T.required_torque(t, b=b, c=c, omega=omega))
+    assert p.peak_torque == tuple(tau.max(axis=0)) and p.peak_speed == tuple(
+        np.abs(m.dq).max(axis=0)
+    )
+    assert p.peak_acceleration == tuple(np.abs(m.ddq).max(axis=0))
+    book_peaks = T.peak_demands(t_final=4.0, dt=0.01)
+    assert book_peaks.peak_speed != p.peak_speed
+    assert (
+        T.peak_demands(t_final=4.0, dt=0.01, b=T.OFFSET, c=T.AMPLITUDE, omega=T.OMEGA) == book_peaks
+    )

@@ -50,6 +50,7 @@ def identify_report(
     harmonics: int = 20,
     smoothing: float = 0.1,
     use_dq: bool = False,
+    g: float | None = None,
 ) -> str:
     """What ``pelican-pin identify --from RUN.npz`` (or ``--excite [--out RUN.npz]``) prints.
 
@@ -58,7 +59,8 @@ def identify_report(
     (None: keep it in memory); without, read the record from ``path``.
     ``period``: seconds, ``"auto"`` (the record's own period, from its ``meta``, if it has
     one, else local differentiation) or ``"none"``/None (local). The arm in the record's
-    ``meta`` (``params``), if any, is the reference of the error column.
+    ``meta`` (``params``), if any, is the reference of the error column. ``g`` (m/s²) None:
+    the record's arm's (its ``meta``), else 9.81.
     """
     from .. import identification as ident
     from ..identification import records
@@ -101,7 +103,13 @@ def identify_report(
         )
     seconds = _period(period, rec.meta.get("period"))
     reference = PelicanParams(**rec.meta["params"]) if "params" in rec.meta else None
-    g = reference.g if reference is not None else STANDARD_GRAVITY
+    if g is None:
+        g = reference.g if reference is not None else STANDARD_GRAVITY
+        if g <= 0.0:
+            raise PelicanError(
+                f"{path} was recorded with g = {g:g} m/s^2 (its meta params): without gravity "
+                "θ4 and θ5 do not act and cannot be identified; give the g to assume (--g)"
+            )
     if use_dq and rec.dq is None:
         raise PelicanError(f"{path} has no dq array (use it without --use-dq)")
     est = ident.identify(
@@ -149,6 +157,7 @@ def _identify_command(args: argparse.Namespace) -> int:
             harmonics=args.harmonics,
             smoothing=args.smoothing,
             use_dq=args.use_dq,
+            g=args.g,
         )
     )
     return 0
@@ -200,4 +209,8 @@ def register_cli(subparsers: Any) -> None:
         help="local differentiation window, s (0.1)",
     )  # fmt: skip
     p.add_argument("--use-dq", action="store_true", help="use the file's dq, not differentiated q")
+    p.add_argument(
+        "--g", type=float, default=None, metavar="G",
+        help="gravity, m/s^2 (default: the record's arm's, from its meta; else 9.81)",
+    )  # fmt: skip
     p.set_defaults(func=_identify_command)

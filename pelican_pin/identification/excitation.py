@@ -1,8 +1,10 @@
 """Excitation trajectories: finite Fourier series that make the regressor well conditioned.
 
-:data:`EXCITATION`, a five-harmonic series of period 4 s, is :func:`design_excitation` with its
-defaults: the coefficients minimise the condition number of ``Y`` stacked over a period, within
-``|q| <= 2.6`` rad, ``|q̇| <= 0.8 · 2π`` rad/s and 80 % of the 150/15 N m torque limits.
+:data:`EXCITATION`, a five-harmonic series of period 4 s, was designed by
+:func:`design_excitation` with its defaults: the coefficients minimise the condition number of
+``Y`` stacked over a period, within ``|q| <= 2.6`` rad, ``|q̇| <= 0.8 · 2π`` rad/s and 80 % of
+the 150/15 N m torque limits. It is fixed here: the optimiser's local optimum depends on the
+scipy and BLAS versions, so a new run gives a nearby design, not these digits.
 """
 
 from __future__ import annotations
@@ -120,9 +122,12 @@ def _as_excitation(x: np.ndarray, period: float, harmonics: int) -> Excitation:
     )
 
 
-#: The shipped excitation: :func:`design_excitation` with its defaults (seed 3 of 6),
-#: rounded to 1e-6 rad. Condition number of ``Y`` about 1.1; peaks about 2.5 / 1.8 rad,
-#: 3.4 / 2.9 rad/s, 15 / 0.63 N m (shoulder / elbow) for Table 5.1.
+#: The shipped excitation: a design of :func:`design_excitation` with its defaults (the best
+#: of its six seeds, seed 3), rounded to 1e-6 rad and fixed. Re-run with scipy 1.17.1, the
+#: same seed ends at a nearby optimum (coefficients within 0.06 rad, condition number 1.108
+#: against this one's 1.1075): SLSQP's path depends on the scipy and BLAS versions.
+#: Condition number of ``Y`` about 1.1; peaks about 2.5 / 1.8 rad, 3.4 / 2.9 rad/s,
+#: 15 / 0.63 N m (shoulder / elbow) for Table 5.1.
 EXCITATION = Excitation(
     period=4.0,
     offset=(-1.575106, 0.003059),

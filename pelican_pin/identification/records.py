@@ -100,7 +100,37 @@ class Record:
             meta = json.loads(str(arrays["meta"])) if "meta" in arrays else {}
         except ValueError as exc:
             raise PelicanError(f"{path}: its meta entry is not JSON: {exc}") from exc
+        _check_meta(path, meta)
         return cls(arrays["t"], arrays["q"], arrays["tau"], arrays.get("dq"), meta)
+
+
+def _check_meta(path: str | Path, meta: Any) -> None:
+    """The entries of a record's ``meta`` that are read (``params``, ``period``), checked."""
+    if not isinstance(meta, dict):
+        raise PelicanError(
+            f"{path}: its meta entry must be a JSON object (keys such as params, period), got "
+            f"a {type(meta).__name__}"
+        )
+    if "params" in meta:
+        names = ", ".join(f.name for f in dataclasses.fields(PelicanParams))
+        value = meta["params"]
+        try:
+            if not isinstance(value, dict):
+                raise PelicanError(f"got {value!r}")
+            PelicanParams(**value)
+        except (TypeError, PelicanError) as exc:
+            raise PelicanError(
+                f"{path}: its meta key 'params' must be the arm's parameters ({names}, "
+                f"numbers): {exc}"
+            ) from None
+    period = meta.get("period")
+    if period is not None and not (
+        (x := finite_float(period)) is not None and x > 0 and not isinstance(period, bool)
+    ):
+        raise PelicanError(
+            f"{path}: its meta key 'period' must be a number of seconds > 0 or null, got "
+            f"{period!r}"
+        )
 
 
 #: The longest record :func:`simulate_excitation` makes, in steps of ``dt`` (about 75 bytes a
@@ -169,6 +199,11 @@ def simulate_excitation(
     _noise(sigma, quantum)  # checked before the run
     if nominal is None:
         nominal = dataclasses.replace(PELICAN, m1=1.1 * PELICAN.m1, m2=1.1 * PELICAN.m2)
+    elif not isinstance(nominal, PelicanParams):  # (else named "params" by the face below)
+        raise PelicanError(
+            "nominal must be a PelicanParams (the arm of the feed-forward model) or None, got "
+            f"{type(nominal).__name__}"
+        )
     t_final = (settle + periods) * excitation.period
     # The desired motion and its feed-forward at every RK4 stage (steps of dt/2), in one batch.
     stages = np.arange(2 * (settle + periods) * per + 1) * (dt / 2)
