@@ -226,3 +226,375 @@ def test_an_arm_whose_inequalities_float64_cannot_sample_is_refused(changes):
 def test_the_book_s_verdict_is_unchanged():
     check = P.check_bounds(constants="tight", samples=20_000)
     assert check.tolerances == dict.fromkeys(check.tolerances, P.RATIO_TOLERANCE) and check.ok
+
+
+# --- the documented constants, the verdict and the defaults ---------------------------------------
+
+
+def test_the_documented_constants():
+    from pelican_pin.properties import sampling
+
+    assert P.RATIO_TOLERANCE == sampling.RATIO_TOLERANCE == 1e-9
+    assert sampling.MAX_RATIO_TOLERANCE == 0.1
+    # _BOOK_SPREAD is λMax{M} / kM of Table 5.1 with the tight constants (12.29; Table 5.2's
+    # constants give 7.38), as its comment says
+    tight, book_k = P.tight_bounds(), P.bounds()
+    assert pytest.approx(tight.lambda_max / tight.kM, rel=1e-12) == sampling._BOOK_SPREAD
+    assert round(sampling._BOOK_SPREAD, 2) == 12.29
+    assert round(book_k.lambda_max / book_k.kM, 2) == 7.38
+
+
+def test_the_defaults_are_100k_pairs_of_seed_0_and_one_sample_is_enough():
+    res = P.check_bounds()
+    assert (res.samples, res.seed) == (100_000, 0)
+    (many,) = P.check_bounds_many(["book"])
+    assert (many.samples, many.seed) == (100_000, 0) and many.ratios() == res.ratios()
+    # samples: "an integer from 1": one pair (a perturbed maximiser) is a valid check
+    for which in ("book", "tight"):
+        one = P.check_bounds(samples=1, seed=0, constants=which)
+        assert one.samples == 1 and one.ok
+    assert [r.samples for r in P.check_bounds_many(["book", "tight"], samples=1)] == [1, 1]
+
+
+def test_zero_over_zero_holds_and_a_positive_side_over_zero_is_violated():
+    # x = y, z = v, z = 0: both sides of every inequality are 0, which holds (ratio 0)
+    x = np.array([0.3, -1.2])
+    zero = np.zeros(2)
+    for k in (P.bounds(), P.tight_bounds()):
+        r = P.inequality_ratios(k, x, x, zero, zero, np.array([0.5, 2.0]))
+        assert all(v == 0.0 for v in r.values()), r
+        r = P.inequality_ratios(k, x, x, np.array([1.0, -0.5]), np.array([1.0, -0.5]), zero)
+        assert (r["kM"], r["kC2"], r["kg"]) == (0.0, 0.0, 0.0), r
+    # constants of a weightless arm (kg = 0) on Table 5.1's: gravity differs between any two
+    # states of different q, so kg's inequality fails there (ratio inf) even when
+    # ‖g(x) - g(y)‖ is small (< 1 N m), and holds at x = y (ratio 0)
+    from pelican_pin.face import as_face
+
+    book = as_face(None)
+    weightless = P.bounds(params=PELICAN.replace(g=0.0))
+    assert weightless.kg == 0.0
+    for step in (1e-3, 1e-6):
+        y = x + step
+        r = P.inequality_ratios(weightless, x, y, zero, zero, zero)
+        assert r["kg"] == math.inf, (step, r)
+        assert 0.0 < np.linalg.norm(book.gravity(x) - book.gravity(y)) < 1.0
+    assert P.inequality_ratios(weightless, x, x, zero, zero, zero)["kg"] == 0.0
+
+
+def test_the_verdict_is_each_ratio_at_most_1_within_its_tolerance():
+    import dataclasses
+
+    res = P.check_bounds(samples=2000, seed=3, constants="tight")
+    assert res.ok
+    tol = res.tolerances["kM"]
+    assert dataclasses.replace(res, kM=1.0 + tol).ok
+    for above in (1.0 + 2 * tol, 1.01, 1.5, 1.9):
+        assert not dataclasses.replace(res, kM=above).ok, above
+    # a constant 10 % too small is caught by the sampled pairs
+    small = dataclasses.replace(P.tight_bounds(), kM=0.9 * P.tight_bounds().kM)
+    check = P.check_bounds(samples=2000, seed=3, constants=small)
+    assert not check.ok and check.kM == pytest.approx(1 / 0.9, rel=1e-6)
+
+
+# --- the tolerance rule ------------------------------------------------------------------------------
+
+
+def _documented_tolerances(p):
+    """ratio_tolerances' docstring: lambda_min's factor is κ = λMax/λMin over the book's, kM's
+    λMax / b (b = m2 l1 lc2) over the book's, the others 1; never below 1."""
+    t, t0 = P.tight_bounds(params=p), P.tight_bounds(params=PELICAN)
+    kappa = (t.lambda_max / t.lambda_min) / (t0.lambda_max / t0.lambda_min)
+    size = (t.lambda_max / (p.m2 * p.l1 * p.lc2)) / (
+        t0.lambda_max / (PELICAN.m2 * PELICAN.l1 * PELICAN.lc2)
+    )
+    tol = dict.fromkeys(NAMES, 1e-9)
+    tol["lambda_min"] = 1e-9 * max(1.0, kappa)
+    tol["kM"] = 1e-9 * max(1.0, size)
+    return tol
+
+
+@pytest.mark.parametrize(
+    "changes",
+    [
+        {"g": 5.0},  # the same M: every factor is 1
+        {"I2": 1e-4},  # cond(M) 16 times the book's, λMax / b a little lower
+        {"I1": 2 * PELICAN.I1},  # both grow a little
+        {"l1": 0.13, "lc2": 1e-3},  # b 46 times smaller
+        {"m2": 0.5, "l1": 0.4},  # b of its own, λMax / b below the book's
+    ],
+)
+def test_ratio_tolerances_follow_the_documented_rule(changes):
+    from pelican_pin.properties.sampling import ratio_tolerances
+
+    arm = PELICAN.replace(**changes)
+    expected = _documented_tolerances(arm)
+    got = ratio_tolerances(arm)
+    assert set(got) == set(NAMES)
+    assert got == pytest.approx(expected, rel=1e-12)
+    for name in ("lambda_max", "kC1", "kC2", "kg"):
+        assert got[name] == P.RATIO_TOLERANCE, name
+    assert min(got.values()) == P.RATIO_TOLERANCE  # never below the book's
+    if changes == {"g": 5.0}:
+        assert got == ratio_tolerances(PELICAN) == dict.fromkeys(NAMES, 1e-9)
+    if "I2" in changes:
+        assert got["lambda_min"] > 10 * P.RATIO_TOLERANCE and got["kM"] == P.RATIO_TOLERANCE
+    if "lc2" in changes:
+        assert got["kM"] > 10 * P.RATIO_TOLERANCE
+
+
+# --- the closest separation (_closest) -----------------------------------------------------------
+
+
+def _spread_over_the_book_s(p):
+    from pelican_pin.properties.sampling import _BOOK_SPREAD
+
+    t = P.tight_bounds(params=p)
+    return t.lambda_max / t.kM / _BOOK_SPREAD
+
+
+def _arm_with_spread(excess):
+    """Table 5.1's arm with I1 raised until λMax / kM is ``1 + excess`` times the book's."""
+    slope = (_spread_over_the_book_s(PELICAN.replace(I1=PELICAN.I1 * (1 + 1e-6))) - 1) / 1e-6
+    arm = PELICAN.replace(I1=PELICAN.I1 * (1 + excess / slope))
+    assert _spread_over_the_book_s(arm) - 1 == pytest.approx(excess, rel=0.05)
+    return arm
+
+
+def test_the_closest_separation_is_0_up_to_the_book_s_spread_and_1e_5_beyond():
+    from pelican_pin.properties.sampling import _closest
+
+    heavier = {n: 3.0 * getattr(PELICAN, n) for n in ("m1", "m2", "I1", "I2")}
+    lighter = {n: 0.37 * getattr(PELICAN, n) for n in ("m1", "m2", "I1", "I2")}
+    # the book's spread (also on arms whose masses and inertias are scaled: the same up to
+    # rounding) or less: no floor
+    for arm in (PELICAN, PELICAN.replace(**heavier), PELICAN.replace(**lighter)):
+        assert _spread_over_the_book_s(arm) == pytest.approx(1.0, abs=1e-14)
+        assert _closest(arm) == 0.0
+    below = PELICAN.replace(I2=1e-4)
+    assert _spread_over_the_book_s(below) < 0.97 and _closest(below) == 0.0
+    # beyond it (by more than rounding): 1e-5 rad, whatever the size of kM (all are < 1 here)
+    for arm in (
+        _arm_with_spread(1.5e-9),
+        PELICAN.replace(I1=2 * PELICAN.I1),  # 1.33 times the book's
+        PELICAN.replace(l1=0.13, lc2=1e-3),  # 29 times
+        PELICAN.replace(lc2=1e-6),  # 21,000 times
+    ):
+        assert _spread_over_the_book_s(arm) > 1.0 + 1e-9
+        assert P.tight_bounds(params=arm).kM < 1.0
+        assert _closest(arm) == 1e-5, arm
+
+
+def test_an_arm_whose_km_underflows_is_refused_not_divided_by_zero():
+    from pelican_pin.properties.sampling import _closest
+
+    arm = PELICAN.replace(m2=1e-200, lc2=1e-150)  # b = m2 l1 lc2 underflows to 0
+    assert P.tight_bounds(params=arm).kM == 0.0
+    assert _closest(arm) == 0.0
+    with pytest.raises(PelicanError, match=r"λMax\{M\} is inf times b = m2 l1 lc2"):
+        P.check_bounds(params=arm, samples=10)
+
+
+# --- the sampled pairs (_sample_pairs) ---------------------------------------------------------------
+
+EULER = 0.5772156649015329
+LN10 = math.log(10.0)
+
+
+def _log10_moments(lo, hi, k):
+    """Mean and standard deviation of ``log10(s ‖N‖)`` for ``s`` log-uniform on
+    ``[10**lo, 10**hi]`` and ``N`` a standard normal k-vector (k even), independent:
+    ``ln ‖N‖² = ln χ²_k`` has mean ``ψ(k/2) + ln 2`` and variance ``ψ'(k/2)``."""
+    h = k // 2
+    digamma = sum(1.0 / j for j in range(1, h)) - EULER
+    trigamma = math.pi**2 / 6 - sum(1.0 / j**2 for j in range(1, h))
+    mean = (lo + hi) / 2 + 0.5 * (digamma + math.log(2.0)) / LN10
+    var = (hi - lo) ** 2 / 12 + 0.25 * trigamma / LN10**2
+    return mean, math.sqrt(var)
+
+
+@pytest.fixture(scope="module")
+def book_pairs():
+    from pelican_pin.properties.sampling import _sample_pairs
+
+    return _sample_pairs(100_000, 0, PELICAN)
+
+
+@pytest.fixture(scope="module")
+def witnesses():
+    wit = P.attaining_pairs()
+    names = list(wit)
+    return names, np.array([np.concatenate([wit[n][a] for a in "xyzvw"]) for n in names])
+
+
+def _nearest_witness(pairs, witnesses):
+    """Per sample: the index of the nearest maximiser of attaining_pairs (in the 10 numbers
+    x, y, z, v, w) and the distance to it."""
+    _, table = witnesses
+    flat = np.concatenate(pairs, axis=1)
+    d = np.linalg.norm(flat[:, None, :] - table[None], axis=-1)
+    return d.argmin(axis=1), d.min(axis=1)
+
+
+def test_half_the_pairs_are_uniform_states_with_gaussian_vectors(book_pairs):
+    x, y, z, v, w = (a[:50_000] for a in book_pairs)
+    for q in (x, y):
+        assert q.min() >= -math.pi and q.max() <= math.pi
+        for c in (0, 1):  # each joint covers [-π, π]: both ends, and flat in between
+            assert q[:, c].min() < -math.pi + 1e-3 and q[:, c].max() > math.pi - 1e-3
+            hist, _ = np.histogram(q[:, c], bins=8, range=(-math.pi, math.pi))
+            assert np.all(np.abs(hist / len(q) - 1 / 8) < 0.01), hist
+    assert abs(np.corrcoef(x[:, 1], y[:, 1])[0, 1]) < 0.02  # x and y independent
+    for a in (z, v, w):
+        assert np.all(np.abs(a.mean(axis=0)) < 0.02) and np.all(np.abs(a.std(axis=0) - 1) < 0.02)
+    assert abs(np.corrcoef(z[:, 0], v[:, 0])[0, 1]) < 0.02  # v not tied to z here
+
+
+def test_the_pairs_are_half_uniform_a_quarter_close_a_quarter_perturbed_maximisers(
+    book_pairs, witnesses
+):
+    _, dist = _nearest_witness(book_pairs, witnesses)
+    assert np.all(dist[75_000:] < 0.02)  # the last quarter: maximisers, perturbed
+    assert np.all(dist[:75_000] > 0.1)  # the others: none near a maximiser
+    x, y, z, v, _ = book_pairs
+    sep, vz = np.hypot(*(y - x).T), np.hypot(*(v - z).T)
+    assert np.all(sep[50_000:75_000] < 1.0) and np.all(vz[50_000:75_000] < 1.0)  # close
+    assert np.mean(sep[:50_000] < 1.0) < 0.1 and np.mean(vz[:50_000] < 1.0) < 0.3  # not close
+    # the split of any count: samples // 2 uniform, samples // 4 close, the rest maximisers
+    from pelican_pin.properties.sampling import _sample_pairs
+
+    for n in (1, 2, 3, 7, 10, 103):
+        pairs = _sample_pairs(n, 5, PELICAN)
+        assert all(a.shape == (n, 2) for a in pairs)
+        _, dist = _nearest_witness(pairs, witnesses)
+        first = n // 2 + n // 4
+        assert np.all(dist[first:] < 0.02) and np.all(dist[:first] > 0.1), n
+
+
+def test_close_pairs_are_separated_log_uniformly_from_1e_4_to_1e_1(book_pairs):
+    # y - x and v - z: a scale log-uniform in [1e-4, 1e-1] (one per pair) times a Gaussian
+    # 2-vector, the two scales independent
+    x, y, z, v, _ = (a[50_000:75_000] for a in book_pairs)
+    mean, std = _log10_moments(-4, -1, 2)
+    for d in (y - x, v - z):
+        s = np.log10(np.hypot(d[:, 0], d[:, 1]))
+        assert s.mean() == pytest.approx(mean, abs=0.03)  # 5 standard errors
+        assert s.std() == pytest.approx(std, abs=0.02)
+        assert s.min() > -6.5 and s.max() < -0.2
+        # one scale per pair: the two coordinates' logs are correlated (0.6) through it
+        assert np.corrcoef(np.log(np.abs(d[:, 0])), np.log(np.abs(d[:, 1])))[0, 1] > 0.4
+    sy, sv = np.log10(np.hypot(*(y - x).T)), np.log10(np.hypot(*(v - z).T))
+    assert abs(np.corrcoef(sy, sv)[0, 1]) < 0.03
+
+
+def test_perturbed_maximisers_take_every_maximiser_with_one_log_uniform_scale(
+    book_pairs, witnesses
+):
+    names, table = witnesses
+    pairs = [a[75_000:] for a in book_pairs]
+    idx, _ = _nearest_witness(pairs, witnesses)
+    # every maximiser of attaining_pairs, equally often (4167 each, a standard error of 60)
+    counts = np.bincount(idx, minlength=len(names))
+    assert np.all(np.abs(counts / len(idx) - 1 / len(names)) < 0.01), dict(zip(names, counts))
+    dev = np.concatenate(pairs, axis=1) - table[idx]  # x, y, z, v, w deviations
+    # v moves with z, so z - v is the maximiser's (v = z for kC2)
+    np.testing.assert_allclose(dev[:, 6:8], dev[:, 4:6], rtol=0, atol=1e-15)
+    # one scale per sample, log-uniform in [1e-7, 1e-3], times Gaussian deviations of x, y, z, w
+    noise = np.concatenate([dev[:, 0:6], dev[:, 8:10]], axis=1)
+    s = np.log10(np.linalg.norm(noise, axis=1))
+    mean, std = _log10_moments(-7, -3, 8)
+    assert s.mean() == pytest.approx(mean, abs=0.04)  # 5.5 standard errors
+    assert s.std() == pytest.approx(std, abs=0.02)
+    assert np.abs(noise).max() < 1e-2 and s.min() > -8.5
+    # the same scale in all eight numbers of a sample: their logs are correlated (0.85)
+    logs = np.log10(np.abs(noise))
+    assert np.corrcoef(logs[:, 0], logs[:, 1])[0, 1] > 0.75
+    assert np.corrcoef(logs[:, 0], logs[:, 7])[0, 1] > 0.75
+
+
+def test_seed_0_draws_these_pairs():
+    # A regression pin: the pairs of a seed are part of every seeded result (worst_pairs, the
+    # figures of check_bounds(seed=0)); a change of the sampler changes them on purpose only.
+    # The perturbed maximiser is pinned by its deviation (the witness's eigenvector signs are
+    # LAPACK's choice).
+    from pelican_pin.properties.sampling import _sample_pairs
+
+    x, y, z, v, w = _sample_pairs(4, 0, PELICAN)
+    pinned = {
+        "x": [[0.860555661425, -1.44647273760], [-2.88414841001, -3.03774645687],
+              [1.96833496412, 2.59341977861]],
+        "y": [[0.274103905401, 2.73364066070], [1.98456641048, -3.12438614956],
+              [1.97618178071, 2.60039558398]],
+        "z": [[-0.544258982857, -0.316300156369], [0.411630536374, 1.04251336944],
+              [-0.128534662944, 1.36646347055]],
+        "v": [[0.903470181652, 0.0940122977609], [-0.743499249354, -0.921725376258],
+              [-0.128261710810, 1.36613946194]],
+        "w": [[-0.159225009914, 0.540845584686], [0.214659122506, 0.355372709040],
+              [-0.653828609418, -0.129613633693]],
+    }  # fmt: skip
+    for key, arr in zip("xyzvw", (x, y, z, v, w)):
+        np.testing.assert_allclose(arr[:3], pinned[key], rtol=1e-10, err_msg=key)
+    wit = P.attaining_pairs()["lambda_min"]
+    deviation = {
+        "x": [5.6029320760639e-05, 4.0898614863788e-05],
+        "y": [1.1114228525044e-05, -3.7577687555651e-05],
+        "z": [-1.3851977305161e-07, 2.0415815281953e-05],
+        "w": [-4.0066951919861e-05, 1.2287961906059e-05],
+    }
+    deviation["v"] = deviation["z"]
+    for key, arr in zip("xyzvw", (x, y, z, v, w)):
+        np.testing.assert_allclose(arr[3] - wit[key], deviation[key], rtol=1e-8, err_msg=key)
+
+
+# --- no pair closer than the arm's rounding allows ----------------------------------------------
+
+
+def test_pairs_closer_than_the_floor_are_moved_out_to_it_along_y_minus_x(monkeypatch):
+    from pelican_pin.properties import sampling
+
+    arm = PELICAN.replace(lc2=1e-6)
+    assert sampling._closest(arm) == 1e-5
+    x, y, z, v, w = sampling._sample_pairs(20_000, 1, arm)
+    monkeypatch.setattr(sampling, "_closest", lambda params: 0.0)  # the pairs before the floor
+    x0, y0, z0, v0, w0 = sampling._sample_pairs(20_000, 1, arm)
+    for a, a0 in ((x, x0), (z, z0), (v, v0), (w, w0)):
+        np.testing.assert_array_equal(a, a0)
+    step0 = y0 - x0
+    near = np.hypot(step0[:, 0], step0[:, 1]) < 1e-5
+    assert near.sum() > 500  # perturbed maximisers with x = y: many start closer
+    np.testing.assert_array_equal(y[~near], y0[~near])  # the others do not move
+    step = y[near] - x[near]
+    norm = np.hypot(step[:, 0], step[:, 1])
+    np.testing.assert_allclose(norm, 1e-5, rtol=1e-9)  # moved out to the floor exactly
+    unit0 = step0[near] / np.hypot(step0[near, 0], step0[near, 1])[:, None]
+    np.testing.assert_allclose(step / norm[:, None], unit0, atol=1e-6)  # along y - x
+    assert np.hypot(*(y - x).T).min() >= 1e-5 * (1 - 1e-9)
+
+
+class _ZeroNormals:
+    """A generator whose normal draws are all 0 (its uniform and integer draws are numpy's):
+    close pairs and perturbed maximisers with x = y then have y = x exactly."""
+
+    def __init__(self, seed, _make=np.random.default_rng):
+        self._rng = _make(seed)
+
+    def uniform(self, *args):
+        return self._rng.uniform(*args)
+
+    def integers(self, *args):
+        return self._rng.integers(*args)
+
+    def standard_normal(self, size):
+        return np.zeros(size)
+
+
+def test_a_pair_with_y_equal_to_x_is_moved_out_along_q2(monkeypatch):
+    from pelican_pin.properties import sampling
+
+    monkeypatch.setattr(sampling.np.random, "default_rng", _ZeroNormals)
+    x, y, *_ = sampling._sample_pairs(40, 2, PELICAN)  # no floor on the book's arm
+    same = np.all(x == y, axis=1)
+    assert np.all(same[20:30]) and not np.any(same[:20])  # the close pairs are y = x
+    arm = PELICAN.replace(lc2=1e-6)
+    x, y, *_ = sampling._sample_pairs(40, 2, arm)
+    np.testing.assert_array_equal(y[same], x[same] + np.array([0.0, 1e-5]))
+    assert same.sum() > 10  # the close pairs and the maximisers of lambda_max, lambda_min, kC1

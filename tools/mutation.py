@@ -18,6 +18,7 @@ Each mutant is the repository with one small change:
 - ``pelican_pin/pin_face/context.py`` (the Pinocchio face's model context: link lengths, the
   regressor's directions, the parameters measured on a model), its check of the book's form
   ``pelican_pin/pin_face/form.py``, verify's tolerances ``pelican_pin/verify/tolerances.py``,
+  the inequality sampler of Table 5.2 ``pelican_pin/properties/sampling.py``,
   ``pelican_pin/control/gains.py``, ``pelican_pin/_names.py`` and ``pelican_pin/_frozen.py``,
   by their syntax trees.
 - ``urdf/pelican.urdf``: each number of an ``<inertial>`` (mass, origin, inertia) or of a
@@ -500,6 +501,14 @@ EQUIVALENT: list[tuple[str, str, str]] = [
         "the floor only matters for K = 0, which is symmetric either way and then refused as "
         "not positive definite",
     ),
+    # properties/sampling.py: the stand-in divisor of the floor's direction, for y = x only.
+    (
+        "pelican_pin/properties/sampling.py",
+        r"\| `1\.0`: 1\.0 -> 2\.0 => away = np\.where\(norm > 0\.0, step / np\.where\(norm > 0\.0, "
+        r"norm, 2\.0\), \[\[0\.0, 1\.0\]\]\)$",
+        "the stand-in divisor is used only where norm == 0 (to avoid 0/0), and the outer "
+        "np.where puts [0, 1] in exactly those entries: step / 2 there is never read",
+    ),
 ]
 
 
@@ -636,6 +645,13 @@ TARGETS = [
         "pelican_pin/verify/tolerances.py",
         python_mutants,
         _EXISTING("tests/test_verify_tolerances.py"),
+    ),
+    Target(
+        "properties-sampling",
+        "pelican_pin/properties/sampling.py",
+        python_mutants,
+        _EXISTING("tests/test_properties_sampling.py"),
+        _NO_NUMBA,
     ),
     Target(
         "names",
