@@ -16,6 +16,12 @@ every component of θ within 1 % (the largest relative standard error there is 0
 standard errors. The error shrinks like ``1/√(periods)`` (the periods are averaged): from 1 to
 16 periods the standard errors fall by 4 (± 20 %) and the RMS error over five seeds by more
 than 2.5; four times the noise gives three to five times the error.
+
+The standard errors are checked against the scatter of θ over seeded noise draws: the ratio
+of the sample standard deviation over n runs to the mean reported standard error is 1 within
+the sampling error of a standard deviation, ``1/√(2(n-1))`` relative, plus the few-% bias of
+standard errors estimated from 40 to 80 windows (energy form; measured over 2000 seeds,
+0.97-0.99 per component, where ``s²(AᵀA)⁻¹`` gave 0.90-1.84) or 8000 rows (direct form).
 """
 
 import math
@@ -32,6 +38,7 @@ from pelican_pin import analytic as A
 from pelican_pin import identification as I
 from pelican_pin.identification import estimate
 from pelican_pin.identification.estimate import FORMS
+from pelican_pin.identification.records import Record
 
 THETA = A.base_parameters()
 VARIANT = PelicanParams(**states.VARIANT)
@@ -126,6 +133,35 @@ def test_the_error_shrinks_as_the_data_grow(clean):
     # and they grow linearly with the noise
     louder, _ = spread(16, (2.0, 0.2))
     assert 3.0 < louder / long < 5.0, (long, louder)
+
+
+# --- standard errors ----------------------------------------------------------------------------
+
+
+@pytest.mark.parametrize(
+    ("runs", "kw"),
+    [
+        pytest.param(1000, {"form": "energy", "period": EXC.period}, id="energy-fourier"),
+        pytest.param(500, {"form": "energy"}, id="energy-local"),
+        pytest.param(300, {"period": EXC.period}, id="direct-fourier"),
+    ],
+)
+def test_standard_errors_match_the_scatter_of_the_estimates(runs, kw):
+    """The energy form's windows carry work errors of unequal variance (``∫ q̇² σ²`` over each):
+    ``s²(AᵀA)⁻¹``, which took them equal, reported standard errors off by up to 1.8 times
+    (here 1.47, 1.47, 0.89, 1.84, 1.09 with a period, 1.40, 1.38, 0.79, 1.68, 1.03 locally;
+    now 0.96-1.00 and 0.92-0.98; the direct form's 0.99-1.09 are unchanged)."""
+    t, q, _, tau = exact(2)
+    rec = Record(t, q, tau)
+    fits = [
+        I.identify(r.t, r.q, r.tau, **kw) for r in (rec.with_noise(seed=s) for s in range(runs))
+    ]
+    thetas = np.array([f.theta for f in fits])
+    ratio = thetas.std(axis=0, ddof=1) / np.mean([f.standard_errors for f in fits], axis=0)
+    band = 0.05 + 4 / math.sqrt(2 * (runs - 1))  # 0.14, 0.18, 0.21: bias + 4 sampling σ
+    assert (np.abs(ratio - 1) < band).all(), (ratio, band)
+    assert np.abs(thetas.mean(axis=0) - THETA).max() < 1e-3 * np.abs(THETA).max()  # no bias
+    np.testing.assert_allclose(fits[0].standard_errors, np.sqrt(np.diag(fits[0].covariance)))
 
 
 # --- ill-conditioned data ------------------------------------------------------------------------
@@ -315,13 +351,13 @@ def test_a_period_the_record_does_not_repeat_with_is_refused(
 
 
 def test_the_period_check_lets_sensor_noise_and_tiny_period_errors_through(sensed):
-    # the sensors' noise is far inside the tolerance (see PERIODIC_TOL): at most 3e-4 for one
-    # period, whose end jumps by about an encoder quantum
+    # the sensors' noise is far inside the tolerance (see PERIODIC_TOL): 2e-5 for one period
+    # (the fitted jump at its seam), 0 for more (the quantised motion repeats exactly)
     for samples in (PER, 2 * PER, 16 * PER):
         q = sensed.q[:samples]
-        gap = q[PER:] - q[:-PER] if samples > PER else (2 * q[-1] - q[-2] - q[0])[None]
+        gap = q[PER:] - q[:-PER] if samples > PER else estimate._seam_gap(q, 20)[None]
         mismatch = np.sqrt(np.mean(gap**2)) / np.sqrt(np.mean((q - q.mean(0)) ** 2))
-        assert mismatch < estimate.PERIODIC_TOL / 30, (samples, mismatch)
+        assert mismatch < estimate.PERIODIC_TOL / 300, (samples, mismatch)
     # independent position noise of 1 mrad (an encoder whose readings do not repeat)
     rng = np.random.default_rng(11)
     q = sensed.q[: 4 * PER] + rng.normal(0.0, 1e-3, (4 * PER, 2))
@@ -347,3 +383,88 @@ def test_a_record_whose_last_step_is_short_is_told_to_drop_it():
     t[3] += 1e-3
     with pytest.raises(PelicanError, match=r"; its steps range from 0\.002 to 0\.008 s$"):
         I.identify(t, q, q)
+
+
+# --- coarse sampling: one period, and the repeat check ------------------------------------------
+
+
+def coarse(h, periods=1, period=EXC.period):
+    """``periods`` periods of ``period`` s of the excitation sampled every ``h`` s, exactly."""
+    t = np.arange(round(periods * period / h)) * h
+    m = EXC(t)
+    return t, m.q, A.torque(*m)
+
+
+@pytest.mark.parametrize(("h", "harmonics"), [(0.1, 19), (0.2, 9), (0.1, 5)])
+def test_one_coarsely_sampled_exact_period_is_accepted(h, harmonics):
+    """One period at 10 samples a second was refused: extrapolating its end linearly missed its
+    start by 6.7 % of the motion. The gap is now fitted (a Fourier series plus a drift), zero
+    to rounding for any sampling that holds the five harmonics; θ as from two periods."""
+    t, q, tau = coarse(h)
+    assert np.abs(estimate._seam_gap(q, harmonics)).max() < 1e-12
+    one = I.identify(t, q, tau, period=EXC.period, harmonics=harmonics)
+    assert one.relative_error(THETA).max() < 1e-12
+    two = I.identify(*coarse(h, 2), period=EXC.period, harmonics=harmonics)
+    np.testing.assert_allclose(one.theta, two.theta, rtol=1e-12)
+    I.identify(t, q, tau, period=EXC.period, harmonics=harmonics, form="energy")  # accepted
+
+
+@pytest.mark.parametrize(
+    ("period", "change", "match"),
+    [
+        pytest.param(
+            1.05 * EXC.period, None, r"is 0\.406 rad RMS, 42\.6 % of", id="5-percent-long"
+        ),
+        pytest.param(
+            0.95 * EXC.period, None, r"is 0\.388 rad RMS, 39\.3 % of", id="5-percent-short"
+        ),
+        # a drift of (0.01, 0.03) rad over the period: a gap of √((0.01² + 0.03²)/2) RMS
+        pytest.param(EXC.period, (0.01, 0.03), r"is 0\.0224 rad RMS", id="drift"),
+    ],
+)
+def test_one_coarse_period_that_does_not_repeat_is_still_refused(period, change, match):
+    t, q, tau = coarse(0.1, period=period)
+    if change is not None:
+        q = q + np.outer(t / period, change)
+    for form in FORMS:
+        with pytest.raises(PelicanError, match="does not repeat with period") as info:
+            I.identify(t, q, tau, period=period, harmonics=18, form=form)
+        assert "the gap from its end to its start" in str(info.value)
+        assert re.search(match, str(info.value)), str(info.value)
+    # a tenth of the drift (0.22 % of the motion) passes
+    if change is not None:
+        I.identify(t, q - 0.9 * np.outer(t / period, change), tau, period=period, harmonics=18)
+
+
+# --- float32 time stamps -----------------------------------------------------------------------
+
+
+@pytest.mark.parametrize("kw", [{"period": EXC.period}, {}, {"form": "energy"}], ids=str)
+def test_float32_stamps_of_a_uniform_grid_are_accepted(kw):
+    """float32 stamps of 1 ms over 8 s carry steps off by up to 5e-7 s (the rounding of t):
+    they were refused as not uniform. The tolerance now adds 4 ulps of max |t| in the input's
+    type; the step is the grid's, (t[-1] - t[0]) / (N - 1), within 1e-7 of 1 ms."""
+    t, q, _, tau = exact(2)
+    t32 = t.astype(np.float32)
+    assert np.ptp(np.diff(t32.astype(float))) > 1e-6 * H  # the old test's tolerance
+    assert estimate._uniform_times(t32)[1] == pytest.approx(H, rel=1e-7)
+    ref = I.identify(t, q, tau, **kw)
+    est = I.identify(t32, q, tau, **kw)
+    np.testing.assert_allclose(est.theta, ref.theta, rtol=1e-6)
+
+
+def test_non_uniform_stamps_are_still_refused():
+    t, q, _, tau = exact(2)
+    jitter = np.random.default_rng(4).normal(0.0, 1e-8, t.shape)  # 1e-5 of a step: float64 sees it
+    with pytest.raises(PelicanError, match=r"uniformly spaced.*; its steps range from 0\.00099"):
+        I.identify(t + jitter, q, tau, period=EXC.period)
+    t32 = t.astype(np.float32)
+    t32[4000:] += np.float32(2e-5)  # one step 2 % long: 40 ulps of float32 at 8 s
+    with pytest.raises(
+        PelicanError,
+        match=r"uniformly spaced.*; its steps range from 0\.000999\d* to 0\.00101\d* s$",
+    ):
+        I.identify(t32, q, tau, period=EXC.period)
+    # float16 stamps are 4 ms apart at 8 s: many steps are 0
+    with pytest.raises(PelicanError, match="uniformly spaced and increasing"):
+        I.identify(t.astype(np.float16), q, tau)

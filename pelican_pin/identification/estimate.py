@@ -10,7 +10,10 @@
 ``form="direct"`` regresses ``τ = Y θ`` (needs ``q̈``); ``form="energy"`` regresses
 ``φ(t₂) - φ(t₁) = ∫ q̇ᵀ τ dt`` over consecutive ``interval``-second windows (the energy
 theorem ``dE/dt = q̇ᵀ τ`` with ``E = φᵀ θ``, no ``q̈``). The direct form weights each joint's
-rows by the inverse of its residual RMS (two steps).
+rows by the inverse of its residual RMS (two steps); the energy form is unweighted.
+
+Standard errors assume white torque errors (independent between samples, one variance per
+joint, estimated from the residual) and exact ``q``: see :class:`Identification`.
 """
 
 from __future__ import annotations
@@ -43,20 +46,30 @@ __all__ = ["FORMS", "Identification", "identify"]
 FORMS = ("direct", "energy")
 
 #: How far ``q`` may be from repeating with the given ``period``: the RMS of
-#: ``q(t + period) - q(t)`` (one period: of the end, extrapolated a sample, minus the start),
+#: ``q(t + period) - q(t)`` (one period: of its jump at the seam, :func:`_seam_gap`),
 #: relative to the RMS of ``q`` about its mean. Reason: θ comes out biased by about as much,
 #: relatively, as this mismatch (measured on the simulated excitation: a period 0.25 % too
 #: long gives a 1.9 % mismatch and θ 1.5-1.9 % off; 1 % too long, 7.5 % and 13-26 %), so 1 %
 #: holds the bias near the 1 % accuracy stated for 16 noisy periods. Sensor noise alone stays
-#: far below: the simulated records give at most 3e-4 (one period: the end's jump of about an
-#: encoder quantum), q noise of σ rad gives about 1.4 σ / 0.97 rad (0.7 % at σ = 5e-3).
+#: far below: the simulated records give at most 3e-5 (one period; whole periods repeat
+#: exactly), q noise of σ rad about 1.4 σ / 0.97 rad (0.7 % at σ = 5e-3; one period of S
+#: samples, σ π √(2 harmonics / S) / 0.97 rad).
 PERIODIC_TOL = 0.01
 
 
 @dataclass(frozen=True, eq=False)
 class Identification:
-    """An estimate of θ. ``standard_errors`` come from the residual (``covariance``);
-    ``condition`` is the condition number of the stacked regressor (SI units)."""
+    """An estimate of θ; ``condition`` is the condition number of the stacked regressor (SI).
+
+    ``standard_errors`` are the square roots of the diagonal of ``covariance``, which assumes
+    the torque errors white (independent between samples, one variance ``σj²`` per joint,
+    estimated from the residual; with ``period``, that of the averaged period) and ``q``, ``q̇``
+    (and ``q̈``) exact. Direct form: the joint-weighted least-squares covariance. Energy form:
+    the sandwich ``(AᵀA)⁻¹ AᵀΩA (AᵀA)⁻¹`` of the unweighted fit, ``Ω`` the covariance of the
+    windows' work errors ``∫ q̇ᵀ ε dt`` (window ``k``: ``Σj σj² Σi wki² q̇ij²`` for Simpson
+    weights ``wki``, and windows that share samples correlate), ``σj²`` fitted to the squared
+    residuals. Neither covers bias: model error, a wrong period, a smoothing window too long.
+    """
 
     theta: np.ndarray
     standard_errors: np.ndarray
@@ -106,16 +119,23 @@ class Identification:
 
 
 def _uniform_times(t: Any) -> tuple[np.ndarray, float]:
+    """``t`` as float64 and the grid's step ``(t[-1] - t[0]) / (N - 1)``; uniform means every
+    step within ``1e-6`` of it plus 4 units in the last place of ``max |t|`` in the input's
+    float type (float32 stamps of 8 s carry steps off by up to 5e-7 s; float64, 2e-15)."""
+    kind = getattr(t, "dtype", None)
     t = as_float_array("t", t)
     if t.ndim != 1:
         raise PelicanError(f"t must be a 1-D array of sample times (N,), got shape {t.shape}")
     if t.size < 2:
         raise PelicanError(f"t must hold at least 2 samples, got {t.size}")
+    kind = kind if isinstance(kind, np.dtype) and kind.kind == "f" else np.dtype(float)
+    ulp = 4 * float(np.spacing(np.abs(t).max().astype(kind)))  # a step is off by <= 1 ulp
     steps = np.diff(t)
-    h = float(np.mean(steps))
-    if not h > 0 or np.abs(steps - h).max() > 1e-6 * h:
+    h = float((t[-1] - t[0]) / (t.size - 1))
+    if not (h > 0 and steps.min() > 0 and np.abs(steps - h).max() <= 1e-6 * h + ulp):
         first = float(steps[0])
-        if t.size > 2 and np.abs(steps[:-1] - first).max() <= 1e-6 * first and first > 0:
+        tol = 1e-6 * first + ulp
+        if t.size > 2 and np.abs(steps[:-1] - first).max() <= tol and first > 0:
             hint = (
                 f": all but the last are {first:.6g} s, the last {float(steps[-1]):.6g} s, as in "
                 "a run recorded every n steps, which keeps its final state; drop that sample "
@@ -198,8 +218,8 @@ def identify(
         max_condition: larger condition numbers raise (a number >= 1, ``math.inf`` to accept
             any).
 
-    The result reports the regressor's condition number, the estimate, its standard errors
-    from the residual, and its physical consistency.
+    The result reports the regressor's condition number, the estimate, its standard errors from
+    the residual (:class:`Identification` says what they assume) and its physical consistency.
 
     Raises:
         PelicanError: wrong shapes or lengths, NaN or inf, non-uniform or too few samples, a
@@ -238,7 +258,7 @@ def identify(
             )
         per = round(per_float)
         check_options(form, harmonics, smoothing, per)
-        _check_repeats(q, per, period, h)
+        _check_repeats(q, per, period, h, harmonics)
 
         def mean(a: np.ndarray) -> np.ndarray:
             return a.reshape(-1, per, 2).mean(axis=0)
@@ -262,11 +282,10 @@ def identify(
     rates = x[1:] if dq is None else x  # [q̇] or [q̇, q̈]
     if form == "direct":
         a = analytic.regressor(qs, rates[0], rates[1], params=arm, backend="numpy")
-        y, groups = taus, True
+        y, windows = taus, None
     else:
-        a, y = _energy_rows(qs, rates[0], taus, h, interval, arm, periodic=period is not None)
-        groups = False
-    return _solve(a, y, groups, form, method, max_condition, l2)
+        a, y, windows = _energy_rows(qs, rates[0], taus, h, interval, arm, period is not None)
+    return _solve(a, y, windows, form, method, max_condition, l2)
 
 
 def _max_condition(value: Any) -> float:
@@ -283,12 +302,12 @@ def _max_condition(value: Any) -> float:
     return math.inf if x is None else x
 
 
-def _check_repeats(q: np.ndarray, per: int, period: float, h: float) -> None:
+def _check_repeats(q: np.ndarray, per: int, period: float, h: float, harmonics: int) -> None:
     """Raise unless ``q`` repeats after ``per`` samples within :data:`PERIODIC_TOL`."""
     if len(q) > per:
         gap, what = q[per:] - q[:-per], "q(t + period) - q(t)"
-    else:  # one period: its end, extrapolated a sample, must meet its start
-        gap, what = (2 * q[-1] - q[-2] - q[0])[None], "the gap from its end to its start"
+    else:  # one period: its end must run on into its start
+        gap, what = _seam_gap(q, harmonics)[None], "the gap from its end to its start"
     mismatch = float(np.sqrt(np.mean(gap**2)))
     motion = float(np.sqrt(np.mean((q - q.mean(axis=0)) ** 2)))
     if mismatch <= PERIODIC_TOL * motion:
@@ -301,6 +320,21 @@ def _check_repeats(q: np.ndarray, per: int, period: float, h: float) -> None:
         f"up to {100 * PERIODIC_TOL:g} %){hint}. Pass the period of the motion, with the "
         "record cut to whole periods of it, or period=None (local differentiation)"
     )
+
+
+def _seam_gap(q: np.ndarray, harmonics: int) -> np.ndarray:
+    """The jump ``G = q(t[0] + period) - q(t[0])`` (2,) of one period ``q`` (S, 2): ``G`` of the
+    least-squares fit ``q ≈ (Fourier series to harmonics) + G (t - t[0]) / period`` (a record
+    that does not repeat is a periodic part, which jumps at the seam, plus such a drift).
+    Zero to rounding for a periodic record of at most ``harmonics`` harmonics, however coarse
+    its sampling (extrapolating the end linearly missed by 7 % at 10 samples a second); q
+    noise σ gives about ``σ π √(2 harmonics / S)`` (up to ``2 σ √S`` as harmonics nears S/2)."""
+    n = len(q)
+    keep = min(harmonics, (n - 2) // 2) + 1  # Fourier bins fitted (the drift takes a sample)
+    spec = np.fft.rfft(np.arange(n) / n)
+    spec[:keep] = 0.0
+    ramp = np.fft.irfft(spec, n=n)  # the drift's part outside the Fourier series
+    return np.asarray(ramp @ q / (ramp @ ramp))
 
 
 def _repeats_after(q: np.ndarray, motion: float) -> int | None:
@@ -334,10 +368,12 @@ def _energy_rows(
     interval: float,
     arm: PelicanParams,
     periodic: bool,
-) -> tuple[np.ndarray, np.ndarray]:
+) -> tuple[np.ndarray, np.ndarray, tuple[np.ndarray, np.ndarray, np.ndarray]]:
     """Rows ``φ(end) - φ(start)`` and ``∫ q̇ᵀ τ dt`` (Simpson) over windows of ``interval``
-    (s, checked > 0)."""
+    (s, checked > 0), and how each window's work error is made of the samples' torque errors:
+    the samples (windows, m + 1) it weights, the weights (m + 1,) and ``q̇²`` (samples, 2)."""
     m = 2 * max(1, round(interval / (2 * h)))  # even: Simpson
+    n = len(q)
     if periodic:  # the averaged period wraps around: append its first samples
         q, dq, tau = (np.concatenate([v, v[:m]]) for v in (q, dq, tau))
     windows = (len(q) - 1) // m
@@ -352,13 +388,16 @@ def _energy_rows(
     weights[1:-1:2], weights[2:-1:2] = 4.0, 2.0
     starts = np.arange(windows) * m
     work = np.stack([power[s : s + m + 1] @ weights for s in starts]) * (h / 3)
-    return phi[starts + m] - phi[starts], work
+    # the samples each window integrates: wrapped ones are the period's first (the same
+    # errors), and the last window overlaps the first when m does not divide the period
+    samples = (starts[:, None] + np.arange(m + 1)) % n
+    return phi[starts + m] - phi[starts], work, (samples, weights * (h / 3), dq[:n] ** 2)
 
 
 def _solve(
     a: np.ndarray,
     y: np.ndarray,
-    groups: bool,
+    windows: tuple[np.ndarray, np.ndarray, np.ndarray] | None,
     form: str,
     method: str,
     max_condition: float,
@@ -382,7 +421,7 @@ def _solve(
     theta = np.linalg.lstsq(rows, rhs, rcond=None)[0]
     res = (rhs - rows @ theta).reshape(np.shape(y))
     dof = len(rhs) - 5
-    if groups:  # weight each joint by the inverse of its residual RMS
+    if windows is None:  # the direct form: weight each joint by the inverse of its residual RMS
         rms = np.sqrt((res**2).sum(axis=0) / (dof / 2))
         if (rms > 0).all():
             w = np.broadcast_to(1 / rms, np.shape(y)).reshape(-1)
@@ -396,7 +435,9 @@ def _solve(
         rms = np.array([math.sqrt(float(res @ res) / dof)])
     weighted = rows * w[:, None]
     s2 = float(((res.reshape(-1) * w) ** 2).sum()) / dof
-    if cond < 1e12:
+    if cond < 1e12 and windows is not None:
+        cov = _window_covariance(rows, res, *windows)
+    elif cond < 1e12:
         cov = s2 * np.linalg.inv(weighted.T @ weighted)
     else:  # accepted with max_condition = inf: some direction of θ is not determined at all
         cov = np.full((5, 5), math.inf)
@@ -411,3 +452,40 @@ def _solve(
         method=method,
         consistency=consistency(theta, l2=l2),
     )
+
+
+def _window_covariance(
+    a: np.ndarray, res: np.ndarray, samples: np.ndarray, weights: np.ndarray, speed2: np.ndarray
+) -> np.ndarray:
+    """The energy form's covariance of θ (see :class:`Identification`): the sandwich
+    ``G AᵀΩA G``, ``G = (AᵀA)⁻¹``, with ``Ω = W diag(q̇² σ²) Wᵀ`` for the windows' Simpson
+    weights ``W`` (a window's error is ``Σi Wki q̇iᵀ εi``). The ``σj²`` fit ``res² ≈ (1 - hk)
+    Ωkk`` (``hk`` the leverage; non-negative, reweighted by the fitted variance, as squared
+    Gaussian errors scatter in proportion to it). Measured on the excitation (2 noisy
+    periods, 2000 seeds): scatter / mean standard error 0.97-0.99 per component, Fourier or
+    local (this covariance), 0.90-1.84 (``s² G``, which took every window's variance equal)."""
+    g = np.linalg.inv(a.T @ a)
+    lev = np.einsum("ij,jk,ik->i", a, g, a)
+    unit = np.einsum("i,kij->kj", weights**2, speed2[samples]) * (1 - lev)[:, None]  # per σj²
+    fit = np.ones(len(res))
+    for _ in range(4):
+        sigma2 = _nonnegative_fit(unit / fit[:, None], res**2 / fit)
+        fit = unit @ sigma2
+        if not fit.max() > 0:
+            break
+        fit = np.maximum(fit, 1e-6 * fit.mean())
+    idx = samples.ravel()  # Wᵀ A: what each sample's torque error moves in Aᵀ e
+    wa = np.stack([np.bincount(idx, (weights * c[:, None]).ravel(), len(speed2)) for c in a.T], 1)
+    return g @ ((wa.T * (speed2 @ sigma2)) @ wa) @ g
+
+
+def _nonnegative_fit(x: np.ndarray, b: np.ndarray) -> np.ndarray:
+    """``argmin ‖x s - b‖`` over ``s >= 0`` for ``x`` of two columns (one per joint): scipy's
+    ``nnls`` in two lines, so that :func:`identify` needs no optional extra."""
+    s = np.linalg.lstsq(x, b, rcond=None)[0]
+    if (s >= 0).all():
+        return s
+    fits = [np.zeros(2), np.zeros(2)]  # else the optimum has a zero: fit each column alone
+    for j, col in enumerate(x.T):
+        fits[j][j] = max(0.0, float(col @ b) / float(col @ col)) if col @ col > 0 else 0.0
+    return min(fits, key=lambda f: float(np.sum((x @ f - b) ** 2)))

@@ -128,8 +128,7 @@ def _check_meta(path: str | Path, meta: Any) -> None:
         (x := finite_float(period)) is not None and x > 0 and not isinstance(period, bool)
     ):
         raise PelicanError(
-            f"{path}: its meta key 'period' must be a number of seconds > 0 or null, got "
-            f"{period!r}"
+            f"{path}: its meta key 'period' must be a number of seconds > 0 or null, got {period!r}"
         )
 
 
