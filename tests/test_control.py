@@ -1,4 +1,4 @@
-"""The controllers (pelican_pin.control.controllers): control laws, closed-loop identities,
+"""The controllers (pelican_pin.control.base and .controllers): control laws, closed-loop identities,
 composition, faces and input checks."""
 
 import math
@@ -17,7 +17,7 @@ from pelican_pin.control import (
     PDDesiredGravity,
     PDGravity,
     PDPlus,
-    controllers,
+    base,
 )
 
 KP = np.array([[40.0, 5.0], [5.0, 30.0]])  # symmetric positive definite, not diagonal
@@ -194,7 +194,7 @@ def test_bad_inputs():
     with pytest.raises(PelicanError, match="lacks"):
         PDGravity(KP, KV, QD, face=object())
     with pytest.raises(PelicanError, match="a controller must be a Controller or a callable"):
-        controllers.as_controller(42)
+        base.as_controller(42)
     with pytest.raises(PelicanError, match=r"z must have shape \(\.\.\., 2\)"):
         PID(KP, KV, KI, QD)(0.0, QD, QD, z=[1.0])
 
@@ -317,7 +317,7 @@ def test_batches_that_do_not_broadcast_are_named():
 
 # --- the torques a direct call returns, and a desired motion checked at every call -------------
 
-FN = controllers.FunctionController
+FN = base.FunctionController
 
 
 @pytest.mark.parametrize(

@@ -8,7 +8,7 @@ import pytest
 from pelican_pin import PELICAN_LIMITS, PelicanError, analytic
 from pelican_pin.analytic import AnalyticFace
 from pelican_pin.control import PID, PDGravity
-from pelican_pin.control.controllers import as_controller
+from pelican_pin.control.base import as_controller
 from pelican_pin.pin_face import PinocchioFace
 from pelican_pin.sim.rhs import NonFiniteError, RightHandSide, diverged, torque_error
 

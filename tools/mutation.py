@@ -7,7 +7,8 @@ Each mutant is the repository with one small change:
   functions and :class:`AnalyticFace`), ``pelican_pin/face.py`` (:func:`as_face`) and
   ``pelican_pin/_validate.py`` (the input checks every module shares), ``pelican_pin/_laws.py``
   (the controllers' laws, each written once), the controller classes
-  (``pelican_pin/control/controllers.py``) and the reference trajectory
+  (``pelican_pin/control/controllers.py``, and their protocol ``pelican_pin/control/base.py``)
+  and the reference trajectory
   (``pelican_pin/trajectory.py``, eq. 5.7), by their syntax trees: every arithmetic operator flipped
   (``+ <-> -``, ``* <-> /``, ``** -> *``, ``% -> *``, ``// -> /``), every unary minus dropped,
   every numeric literal changed (``0 -> 1``, ``2.0 -> 3.0``, ``0.5 -> 1.0``: ``+1`` from 1 up,
@@ -598,6 +599,17 @@ TARGETS = [
             "tests/test_control_gains.py",
             "tests/test_control_tuning.py",
             "tests/test_control_registry.py",
+        ),
+        _NO_NUMBA,
+    ),
+    Target(
+        "control-base",
+        "pelican_pin/control/base.py",
+        python_mutants,
+        _EXISTING(
+            "tests/test_control.py",
+            "tests/test_control_registry.py",
+            "tests/test_sim_rhs.py",
         ),
         _NO_NUMBA,
     ),

@@ -38,25 +38,15 @@ or a :class:`PIDTuning` of two. The same checks on gains alone are the functions
 :mod:`~pelican_pin.control.tuning`.
 
 Modules: :mod:`~pelican_pin.control.gains` (gains, desired motions),
-:mod:`~pelican_pin.control.controllers` (the classes), :mod:`~pelican_pin.control.tuning` (the
+:mod:`~pelican_pin.control.base` (the protocol, sums, functions, the fixed laws),
+:mod:`~pelican_pin.control.controllers` (the book's six), :mod:`~pelican_pin.control.tuning` (the
 conditions), :mod:`~pelican_pin.control.registry` (by name, for the command line).
 """
 
 from __future__ import annotations
 
-from .controllers import (
-    PD,
-    PID,
-    ComputedTorque,
-    Controller,
-    FunctionController,
-    GravityCompensation,
-    Passive,
-    PDDesiredGravity,
-    PDGravity,
-    PDPlus,
-    Sum,
-)
+from .base import Controller, FunctionController, GravityCompensation, Passive, Sum
+from .controllers import PD, PID, ComputedTorque, PDDesiredGravity, PDGravity, PDPlus
 from .registry import make_controller
 from .tuning import PIDTuning, TuningCheck
 

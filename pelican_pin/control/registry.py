@@ -10,18 +10,8 @@ from numpy.typing import ArrayLike
 from .._names import did_you_mean
 from ..errors import PelicanError
 from ..face import FaceLike, as_face
-from .controllers import (
-    PD,
-    PID,
-    ComputedTorque,
-    Controller,
-    Goal,
-    GravityCompensation,
-    Passive,
-    PDDesiredGravity,
-    PDGravity,
-    PDPlus,
-)
+from .base import Controller, GravityCompensation, Passive
+from .controllers import PD, PID, ComputedTorque, Goal, PDDesiredGravity, PDGravity, PDPlus
 
 __all__ = [
     "CONTROLLERS", "DEFAULT_GAINS", "DEFAULT_SET_POINT", "make_controller", "takes_motion",

@@ -21,7 +21,7 @@ from .._validate import (
     positive_time,
 )
 from ..control import Controller
-from ..control.controllers import as_controller
+from ..control.base import as_controller
 from ..errors import PelicanError
 from ..face import Face, FaceName, as_face
 from ..params import JointLimits, PelicanParams
