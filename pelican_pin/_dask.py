@@ -1,9 +1,11 @@
-"""Dask arrays in, a lazy dask array out: each block evaluated by the in-memory engine.
+"""Dask arrays in, a lazy dask array out: each block evaluated by a face's in-memory path.
 
-Used by :func:`pelican_pin._engine.evaluate` when an argument is a dask array (the optional
-``dask`` extra). Batch axes are broadcast and their chunks aligned; the last axis of every
-argument becomes one chunk. Each output block is the engine's result on the matching input
-blocks (compiled loops in the workers), so the numbers are those of the in-memory call. Bad
+Used by :func:`pelican_pin._engine.evaluate` (the analytic face) and by every batched function
+of :mod:`pelican_pin.pin_face` when an argument is a dask array (the optional ``dask`` extra).
+Batch axes are broadcast and their chunks aligned; the last axis of every argument becomes one
+chunk. Each output block is the in-memory result on the matching input blocks (the engine's
+compiled loops, or the Pinocchio face's per-state loop, in the workers), so the numbers are
+those of the in-memory call. Bad shapes and dtypes raise :class:`PelicanError` at once; bad
 values (NaN, inf) are found when a block is computed, with the usual :class:`PelicanError`.
 """
 
@@ -25,10 +27,16 @@ def evaluate_lazily(
     evaluate: Callable[..., Any],
     qty: Quantity,
     values: Sequence[Any],
-    params: Any,
-    backend: str,
+    params: Any = None,
+    backend: str | None = None,
 ) -> Any:
-    """The lazy dask array of ``qty`` on ``values`` (dask arrays or array-likes)."""
+    """The lazy dask array of ``qty`` on ``values`` (dask arrays or array-likes).
+
+    Each block is ``evaluate`` on the matching float64 blocks of the arguments: with a
+    ``backend``, ``evaluate`` is the engine's (called as ``evaluate(qty, blocks, params, None,
+    1, backend)``, the analytic face); without, it is called as ``evaluate(*blocks)`` (a face's
+    in-memory function with its options bound, the Pinocchio face's).
+    """
     try:
         import dask.array as da
     except ImportError as exc:
@@ -58,8 +66,15 @@ def evaluate_lazily(
     tail = "".join(chr(ord("u") + i) for i in range(len(qty.shape)))
     new_axes = dict(zip(tail, qty.shape))
 
-    def block(*blocks: np.ndarray) -> np.ndarray:
-        return np.asarray(evaluate(qty, blocks, params, None, 1, backend))
+    if backend is None:
+
+        def block(*blocks: np.ndarray) -> np.ndarray:
+            return np.asarray(evaluate(*blocks))
+
+    else:
+
+        def block(*blocks: np.ndarray) -> np.ndarray:
+            return np.asarray(evaluate(qty, blocks, params, None, 1, backend))
 
     return da.blockwise(
         block, index + tail, *pairs, new_axes=new_axes, dtype=np.float64, concatenate=True

@@ -1,14 +1,21 @@
-"""Dask arrays in the analytic face: a lazy dask array out, equal to the in-memory result."""
+"""Dask arrays in either face: a lazy dask array out, equal to the in-memory result."""
+
+import re
+import sys
+import threading
 
 import numpy as np
 import pytest
 
-from pelican_pin import PelicanError, PelicanParams
+from pelican_pin import PelicanError, PelicanParams, load_model
 from pelican_pin import analytic as A
-from pelican_pin.quantities import QUANTITIES, SIZES
-from states import VARIANT
+from pelican_pin import pin_face as P
+from pelican_pin.pin_face import context as pin_context
+from pelican_pin.quantities import FACE_QUANTITIES, QUANTITIES, SIZES
+from states import VARIANT, make_arg
 
 da = pytest.importorskip("dask.array", reason="the optional extra 'dask' is not installed")
+dask = pytest.importorskip("dask")
 
 
 def args_for(name, batch, rng):
@@ -60,3 +67,167 @@ def test_dask_on_a_local_cluster_with_two_workers(rng):
     finally:
         cluster.close()
     np.testing.assert_array_equal(got, A.torque(*args))
+
+
+# --- the Pinocchio face: the same lazy arrays, each block the face's per-state loop -----------
+
+PIN_NAMES = [n for n, q in FACE_QUANTITIES.items() if q.args and n != "ik"]
+
+
+def pin_args(name, batch, rng):
+    return [make_arg(k, batch, rng) for k in FACE_QUANTITIES[name].args]
+
+
+def lazy(args, chunk):
+    return [da.from_array(a, chunks=(chunk, -1)) for a in args]
+
+
+@pytest.mark.parametrize("name", PIN_NAMES)
+def test_pin_face_dask_in_gives_a_lazy_dask_array_equal_to_the_in_memory_result(name, rng):
+    args = pin_args(name, (60,), rng)
+    got = getattr(P, name)(*lazy(args, 25))  # three blocks
+    assert isinstance(got, da.Array)
+    assert got.shape == (60, *FACE_QUANTITIES[name].shape)
+    want = getattr(P, name)(*args)
+    assert got.dtype == want.dtype
+    np.testing.assert_array_equal(got.compute(), want)
+
+
+def test_pin_face_dask_broadcasting_mixed_inputs_and_params(rng):
+    q, dq, ddq = rng.uniform(-3, 3, (3, 40, 2)), rng.uniform(-3, 3, (40, 2)), rng.uniform(-9, 9, 2)
+    arm = PelicanParams(**VARIANT)
+    got = P.coriolis(da.from_array(q, chunks=(2, 16, 2)), dq, params=arm)  # numpy + dask
+    assert isinstance(got, da.Array) and got.shape == (3, 40, 2, 2)
+    np.testing.assert_array_equal(got.compute(), P.coriolis(q, dq, params=arm))
+    got = P.torque(q, da.from_array(dq, chunks=(16, 2)), ddq, params=arm)
+    assert got.shape == (3, 40, 2)
+    np.testing.assert_array_equal(got.compute(), P.torque(q, dq, ddq, params=arm))
+    one = P.potential_energy(da.from_array(q[0, 0]), params=arm)  # one state: a 0-d array
+    assert isinstance(one, da.Array) and one.shape == ()
+    assert one.compute() == P.potential_energy(q[0, 0], params=arm)
+
+
+def test_pin_face_dask_with_a_model_and_the_bound_face(rng):
+    model = load_model(params=PelicanParams(**VARIANT))
+    face = P.PinocchioFace(model)
+    x, tau = pin_args("state_derivative", (50,), rng)
+    got = face.state_derivative(*lazy([x, tau], 20))
+    assert isinstance(got, da.Array)
+    np.testing.assert_array_equal(got.compute(), P.state_derivative(x, tau, model=model))
+    got = P.regressor(*lazy(pin_args("regressor", (30,), rng), 7), model=model, params=face.params)
+    assert isinstance(got, da.Array) and got.shape == (30, 2, 5)
+
+
+def test_pin_face_dask_graphs_of_two_arms_do_not_share_blocks(rng):
+    q = rng.uniform(-3, 3, (40, 2))
+    x = da.from_array(q, chunks=(10, 2))
+    arm = PelicanParams(**VARIANT)
+    books, variants, models = dask.compute(
+        P.inertia(x), P.inertia(x, params=arm), P.inertia(x, model=load_model(params=arm))
+    )
+    np.testing.assert_array_equal(books, P.inertia(q))
+    np.testing.assert_array_equal(variants, P.inertia(q, params=arm))
+    np.testing.assert_array_equal(models, variants)
+    assert not np.array_equal(books, variants)
+
+
+def test_pin_face_dask_bad_input_raises_at_once_as_on_the_analytic_face(rng):
+    def message(fn, *args, **kw):
+        with pytest.raises(PelicanError) as info:
+            fn(*args, **kw)
+        return str(info.value)
+
+    q = da.zeros((10, 3), chunks=5)
+    assert message(P.inertia, q) == message(A.inertia, q)
+    assert re.match(r"q must have shape \(\.\.\., 2\)", message(P.inertia, q))
+    x = da.zeros((10, 2), chunks=5)
+    assert re.match(r"x must have shape \(\.\.\., 4\)", message(P.state_derivative, x, x))
+    q, dq = da.zeros((10, 2), chunks=5), np.zeros((7, 2))
+    assert message(P.coriolis, q, dq) == message(A.coriolis, q, dq)
+    assert "batch shapes do not match" in message(P.coriolis, q, dq)
+    flags = da.zeros((10, 2), dtype=bool, chunks=5)
+    assert message(P.gravity, flags) == message(A.gravity, flags)
+    arm = PelicanParams(**VARIANT)
+    assert "model must be a pinocchio.Model" in message(P.fk, q, model=arm)
+    assert "describe two arms" in message(P.fk, q, model=load_model(), params=arm)
+
+
+def test_pin_face_dask_bad_values_raise_when_computed(rng):
+    bad = rng.uniform(-1, 1, (10, 2))
+    bad[7, 1] = np.nan
+    got = P.inertia(da.from_array(bad, chunks=5))  # no error yet
+    with pytest.raises(PelicanError, match=r"^q contains NaN or inf"):
+        got.compute()
+    got = P.is_singular(da.from_array(bad, chunks=5))
+    with pytest.raises(PelicanError, match=r"^q contains NaN or inf"):
+        got.compute()
+
+
+def test_pin_face_contexts_are_kept_per_thread_and_no_thread_evicts_another_s(monkeypatch):
+    # Dask's threaded scheduler runs as many threads as cores, each with its own context of a
+    # model: a cache shared by the threads, with more threads than places, let one evict the
+    # context another was about to use (KeyError) or rebuild contexts all the time.
+    monkeypatch.setattr(pin_context, "_CACHE_SIZE", 1)
+    model, other = load_model(), load_model(params=PelicanParams(**VARIANT))
+    mine = pin_context.context(None, model)
+    theirs = []
+    worker = threading.Thread(target=lambda: theirs.append(pin_context.context(None, other)))
+    worker.start()
+    worker.join()
+    assert pin_context.context(None, model) is mine
+    assert theirs[0].model is other and theirs[0].data is not mine.data
+    worker = threading.Thread(target=lambda: theirs.append(pin_context.context(None, model)))
+    worker.start()
+    worker.join()
+    assert theirs[1] is not mine and theirs[1].data is not mine.data  # a Data per thread
+
+
+def test_pin_face_dask_on_the_threaded_scheduler_with_several_chunks(rng, monkeypatch):
+    # Four threads, two models, one context kept per thread: each rebuilds its own.
+    monkeypatch.setattr(pin_context, "_CACHE_SIZE", 1)
+    other = load_model(params=PelicanParams(**VARIANT))
+    args = pin_args("jacobian_dot", (160,), rng)
+    lazies = [P.jacobian_dot(*lazy(args, 10), model=m) for m in (None, other) * 2]
+    got = dask.compute(*lazies, scheduler="threads", num_workers=4)
+    want = [P.jacobian_dot(*args), P.jacobian_dot(*args, model=other)]
+    for k, g in enumerate(got):
+        np.testing.assert_array_equal(g, want[k % 2])
+
+
+def test_both_faces_say_dask_is_missing_naming_the_extra(monkeypatch):
+    q = da.zeros((10, 2), chunks=5)
+    monkeypatch.setitem(sys.modules, "dask.array", None)  # import dask.array fails
+    for fn in (P.inertia, A.inertia, P.PinocchioFace().inertia):
+        with pytest.raises(
+            PelicanError, match=r"optional extra dask \(pip install 'pelican-pin\[dask\]'\)"
+        ):
+            fn(q)
+
+
+def test_pin_face_ik_of_a_dask_target_is_the_analytic_face_s(rng):
+    p = make_arg("p", (30,), rng)
+    got, want = P.ik(da.from_array(p, chunks=(10, 2))), A.ik(da.from_array(p, chunks=(10, 2)))
+    assert type(got.q_pos) is type(want.q_pos)
+    np.testing.assert_array_equal(np.asarray(got.q_pos), np.asarray(want.q_pos))
+    np.testing.assert_array_equal(np.asarray(got.q_neg), np.asarray(want.q_neg))
+
+
+@pytest.mark.slow
+def test_pin_face_dask_on_a_local_cluster_with_two_worker_processes(rng):
+    # pinocchio.Model pickles: a model given to the face travels to the workers with the graph.
+    distributed = pytest.importorskip("distributed")
+    model = load_model(params=PelicanParams(**VARIANT))
+    args = pin_args("torque", (2_000,), rng)
+    cluster = distributed.LocalCluster(
+        n_workers=2, threads_per_worker=1, processes=True, host="127.0.0.1",
+        dashboard_address=None,
+    )  # fmt: skip
+    try:
+        with distributed.Client(cluster) as client:
+            got = client.compute(P.torque(*lazy(args, 500), model=model)).result()
+            book = client.compute(P.gravity(*lazy(args[:1], 500))).result()
+            assert len(client.scheduler_info()["workers"]) == 2
+    finally:
+        cluster.close()
+    np.testing.assert_array_equal(got, P.torque(*args, model=model))
+    np.testing.assert_array_equal(book, P.gravity(args[0]))

@@ -17,7 +17,15 @@ Batches follow the analytic face: arguments of shape ``(..., 2)`` broadcast toge
 have the same batch shape, a single state gives ``(2,)`` / ``(2, 2)`` arrays and numpy scalars,
 bad input raises :class:`PelicanError` naming the argument. States are evaluated one by one in a
 Python loop (this face is the reference, not the fast path). Each model has one cached
-``pinocchio.Data`` per thread.
+``pinocchio.Data`` per thread (each thread keeps its own contexts).
+
+As on the analytic face, a dask array argument gives a lazy dask array (the optional ``dask``
+extra; ``is_singular`` too): bad shapes, ``params`` and ``model`` raise at once, and each block
+is this face's in-memory call on the matching blocks, so ``compute()`` gives the in-memory
+numbers bit for bit (and raises there on NaN). ``ik`` takes a dask target as
+:func:`pelican_pin.analytic.ik` does. A given model travels with the graph (``pinocchio.Model``
+pickles: workers in other processes, as with ``distributed``, get a copy) and is read when the
+blocks are computed: do not change it in place before then.
 
 How each quantity is obtained (``base_link`` is the book frame, ``tip`` the end effector):
 

@@ -1,8 +1,12 @@
 """One Pinocchio model with its ``Data``, cached, and the per-state loop of the Pinocchio face.
 
-A context is made once per model (and again if the model is changed in place); it checks the
-model is of the book's form (:mod:`.form`). Each thread has its own context, and so its own
-``Data``.
+A context is made once per model and thread (and again if the model is changed in place); it
+checks the model is of the book's form (:mod:`.form`). Each thread has its own contexts, and so
+its own ``Data``: a thread's cache is its own (no thread evicts another's context, however many
+threads share a model, as in dask's threaded scheduler), and goes with the thread.
+
+:func:`lazily` is the face's dask path: the lazy dask array whose blocks are the face's in-memory
+function on the blocks of the arguments (:func:`pelican_pin._dask.evaluate_lazily`).
 """
 
 from __future__ import annotations
@@ -11,6 +15,7 @@ import math
 import threading
 from collections import OrderedDict
 from collections.abc import Callable
+from functools import partial
 from typing import TYPE_CHECKING, Any
 
 import numpy as np
@@ -20,12 +25,13 @@ from ..errors import PelicanError
 from ..face import differences, same_arm
 from ..model import _check_structure, default_model
 from ..params import PELICAN, PelicanParams
+from ..quantities import FACE_QUANTITIES
 from .form import book_form
 
 if TYPE_CHECKING:  # pinocchio is imported when a model is first used
     import pinocchio as pin
 
-__all__ = ["Context", "context", "per_state"]
+__all__ = ["Context", "context", "is_dask", "lazily", "per_state"]
 
 
 class Context:
@@ -130,9 +136,16 @@ class Context:
         return self._kin_params
 
 
-#: Contexts by model and thread: Pinocchio's algorithms write into the context's ``Data``, so
-#: two threads on one model each have their own.
-_CACHE: OrderedDict[tuple[int, int], Context] = OrderedDict()
+class _Contexts(threading.local):
+    """Each thread's contexts, by model id, least recently used first: Pinocchio's algorithms
+    write into the context's ``Data``, so two threads on one model each have their own."""
+
+    def __init__(self) -> None:
+        self.cache: OrderedDict[int, Context] = OrderedDict()
+
+
+_CONTEXTS = _Contexts()
+#: Contexts kept per thread.
 _CACHE_SIZE = 32
 
 
@@ -145,7 +158,8 @@ def context(params: Any, model: Any) -> Context:
     given = params
     params = params_or_book(params)
     if model is None:
-        model = default_model() if params == PELICAN else default_model(params)
+        # (``is`` first: the dataclass's == alone costs 0.25 µs a call)
+        model = default_model() if params is PELICAN or params == PELICAN else default_model(params)
         given = None  # the default model of params is params' own arm
     else:
         import pinocchio as pin
@@ -156,16 +170,16 @@ def context(params: Any, model: Any) -> Context:
                 f"model must be a pinocchio.Model (e.g. pelican_pin.load_model()) or None, "
                 f"got {type(model).__name__}{hint}"
             )
-    key = (id(model), threading.get_ident())
-    ctx = _CACHE.get(key)
+    cache, key = _CONTEXTS.cache, id(model)  # this thread's: no other thread changes it
+    ctx = cache.get(key)
     if ctx is not None and ctx.current(model):
-        _CACHE.move_to_end(key)
+        cache.move_to_end(key)
     else:
         _check_structure(model, "model")
         ctx = Context(model)
-        _CACHE[key] = ctx
-        if len(_CACHE) > _CACHE_SIZE:
-            _CACHE.popitem(last=False)
+        cache[key] = ctx
+        if len(cache) > _CACHE_SIZE:
+            cache.popitem(last=False)
     if given is not None and not same_arm(ctx.params(), params):
         raise PelicanError(
             "params= and model= describe two arms (model vs params: "
@@ -192,3 +206,22 @@ def per_state(
         out[i] = one(*(f[i] for f in flat))
     out = out.reshape(batch + tail)
     return out[()] if out.ndim == 0 else out
+
+
+def is_dask(*values: Any) -> bool:
+    """Whether any of ``values`` is a dask array (by its type's module, as the analytic
+    engine tells; a numpy array is passed at the cost of one comparison)."""
+    for v in values:  # noqa: SIM110 (a loop: any() on a generator doubles its 0.18 µs)
+        if type(v) is not np.ndarray and type(v).__module__.startswith("dask"):
+            return True
+    return False
+
+
+def lazily(fn: Callable[..., Any], values: tuple[Any, ...], params: Any, model: Any) -> Any:
+    """The lazy dask array of the face function ``fn`` (a quantity of the registry, by its
+    name) on ``values``: each block is ``fn(*blocks, params=params, model=model)``, the
+    in-memory call. Shapes are checked now, values when the blocks are computed."""
+    from .._dask import evaluate_lazily
+
+    qty = FACE_QUANTITIES[fn.__name__]
+    return evaluate_lazily(partial(fn, params=params, model=model), qty, values)

@@ -10,7 +10,7 @@ from numpy.typing import ArrayLike
 from .._validate import as_vectors, broadcast_vectors
 from ..face import Array
 from ..params import PelicanParams
-from .context import Context, context, per_state
+from .context import Context, context, is_dask, lazily, per_state
 
 if TYPE_CHECKING:
     import pinocchio as pin
@@ -59,6 +59,8 @@ def torque_dq(
 ) -> Array:
     """``∂τ/∂q`` (5.3)–(5.4) from ``computeRNEADerivatives``; shape (..., 2, 2)."""
     ctx = context(params, model)
+    if is_dask(q, dq, ddq):
+        return lazily(torque_dq, (q, dq, ddq), params, model)
     q, dq, ddq = broadcast_vectors({"q": q, "dq": dq, "ddq": ddq})
     return per_state(lambda qi, vi, ai: _rnea_derivatives(ctx, qi, vi, ai)[0], [q, dq, ddq], (2, 2))
 
@@ -72,6 +74,8 @@ def torque_dv(
 ) -> Array:
     """``∂τ/∂q̇`` from ``computeRNEADerivatives`` (at ``q̈ = 0``; it does not depend on ``q̈``)."""
     ctx = context(params, model)
+    if is_dask(q, dq):
+        return lazily(torque_dv, (q, dq), params, model)
     q, dq = broadcast_vectors({"q": q, "dq": dq})
     zero = np.zeros(2)
     return per_state(lambda qi, vi: _rnea_derivatives(ctx, qi, vi, zero)[1], [q, dq], (2, 2))
@@ -85,6 +89,8 @@ def gravity_dq(
 ) -> Array:
     """``∂g/∂q`` (5.3)–(5.4) from ``computeGeneralizedGravityDerivatives``; shape (..., 2, 2)."""
     ctx = context(params, model)
+    if is_dask(q):
+        return lazily(gravity_dq, (q,), params, model)
     q = as_vectors("q", q)
     pin = ctx.pin
     return per_state(
@@ -103,6 +109,8 @@ def coriolis_torque_dq(
 ) -> Array:
     """``∂(C q̇)/∂q``: ``∂rnea/∂q`` at ``q̈ = 0`` minus ``∂g/∂q``, both from Pinocchio; (..., 2, 2)."""
     ctx = context(params, model)
+    if is_dask(q, dq):
+        return lazily(coriolis_torque_dq, (q, dq), params, model)
     q, dq = broadcast_vectors({"q": q, "dq": dq})
     pin, zero = ctx.pin, np.zeros(2)
 
@@ -132,6 +140,8 @@ def inertia_inverse(
 ) -> Array:
     """``M(q)⁻¹`` from ``computeMinverse`` (its upper triangle, mirrored); shape (..., 2, 2)."""
     ctx = context(params, model)
+    if is_dask(q):
+        return lazily(inertia_inverse, (q,), params, model)
     q = as_vectors("q", q)
 
     def one(qi: np.ndarray) -> np.ndarray:
@@ -151,6 +161,8 @@ def forward_dynamics_dq(
 ) -> Array:
     """``∂q̈/∂q`` from ``computeABADerivatives``; shape (..., 2, 2)."""
     ctx = context(params, model)
+    if is_dask(q, dq, tau):
+        return lazily(forward_dynamics_dq, (q, dq, tau), params, model)
     q, dq, tau = broadcast_vectors({"q": q, "dq": dq, "tau": tau})
     return per_state(lambda qi, vi, ti: _aba_derivatives(ctx, qi, vi, ti)[0], [q, dq, tau], (2, 2))
 
@@ -164,6 +176,8 @@ def forward_dynamics_dv(
 ) -> Array:
     """``∂q̈/∂q̇`` from ``computeABADerivatives`` (at ``τ = 0``; it does not depend on ``τ``)."""
     ctx = context(params, model)
+    if is_dask(q, dq):
+        return lazily(forward_dynamics_dv, (q, dq), params, model)
     q, dq = broadcast_vectors({"q": q, "dq": dq})
     zero = np.zeros(2)
     return per_state(lambda qi, vi: _aba_derivatives(ctx, qi, vi, zero)[1], [q, dq], (2, 2))
@@ -178,6 +192,8 @@ def state_derivative_dx(
 ) -> Array:
     """``∂f/∂x = [[0, I], [∂q̈/∂q, ∂q̈/∂q̇]]`` from ``computeABADerivatives``; (..., 4, 4)."""
     ctx = context(params, model)
+    if is_dask(x, tau):
+        return lazily(state_derivative_dx, (x, tau), params, model)
     x, tau = broadcast_vectors({"x": x, "tau": tau}, sizes={"x": 4})
 
     def one(xi: np.ndarray, ti: np.ndarray) -> np.ndarray:
@@ -196,6 +212,8 @@ def state_derivative_dtau(
 ) -> Array:
     """``∂f/∂τ = [[0], [∂q̈/∂τ]]`` from ``computeABADerivatives``; shape (..., 4, 2)."""
     ctx = context(params, model)
+    if is_dask(x, tau):
+        return lazily(state_derivative_dtau, (x, tau), params, model)
     x, tau = broadcast_vectors({"x": x, "tau": tau}, sizes={"x": 4})
 
     def one(xi: np.ndarray, ti: np.ndarray) -> np.ndarray:
@@ -225,6 +243,8 @@ def regressor(
 ) -> Array:
     """``Y`` with ``τ = Y θ`` from ``computeJointTorqueRegressor`` mapped onto ``θ``; (..., 2, 5)."""
     ctx = context(params, model)
+    if is_dask(q, dq, ddq):
+        return lazily(regressor, (q, dq, ddq), params, model)
     q, dq, ddq = broadcast_vectors({"q": q, "dq": dq, "ddq": ddq})
     pin, zero = ctx.pin, np.zeros(2)
 
@@ -245,6 +265,8 @@ def energy_regressor(
 ) -> Array:
     """``φ`` with ``E = φᵀ θ`` from Pinocchio's kinetic and potential energy regressors; (..., 5)."""
     ctx = context(params, model)
+    if is_dask(q, dq):
+        return lazily(energy_regressor, (q, dq), params, model)
     q, dq = broadcast_vectors({"q": q, "dq": dq})
     pin, zero = ctx.pin, np.zeros(2)
 

@@ -10,7 +10,7 @@ from numpy.typing import ArrayLike
 from .._validate import as_vectors, broadcast_vectors
 from ..face import Array
 from ..params import PelicanParams
-from .context import Context, context, per_state
+from .context import Context, context, is_dask, lazily, per_state
 
 if TYPE_CHECKING:
     import pinocchio as pin
@@ -57,6 +57,8 @@ def inertia(
 ) -> Array:
     """Inertia matrix ``M(q)`` from ``crba`` (compact form of (5.3)–(5.4)); (..., 2, 2)."""
     ctx = context(params, model)
+    if is_dask(q):
+        return lazily(inertia, (q,), params, model)
     q = as_vectors("q", q)
     return per_state(lambda qi: ctx.pin.crba(ctx.model, ctx.data, qi), [q], (2, 2))
 
@@ -70,6 +72,8 @@ def inertia_dot(
 ) -> Array:
     """``Ṁ(q, q̇) = Σ_k ∂M/∂q_k q̇_k`` from the RNEA derivatives (see the module text)."""
     ctx = context(params, model)
+    if is_dask(q, dq):
+        return lazily(inertia_dot, (q, dq), params, model)
     q, dq = broadcast_vectors({"q": q, "dq": dq})
     return per_state(lambda qi, dqi: _inertia_dot_one(ctx, qi, dqi), [q, dq], (2, 2))
 
@@ -83,6 +87,8 @@ def coriolis(
 ) -> Array:
     """Christoffel ``C(q, q̇)`` from ``computeCoriolisMatrix``; shape (..., 2, 2)."""
     ctx = context(params, model)
+    if is_dask(q, dq):
+        return lazily(coriolis, (q, dq), params, model)
     q, dq = broadcast_vectors({"q": q, "dq": dq})
     pin = ctx.pin
     return per_state(
@@ -102,6 +108,8 @@ def coriolis_exercise(
     Same ``C q̇`` as :func:`coriolis` because ``M`` does not depend on ``q1``; see the module text.
     """
     ctx = context(params, model)
+    if is_dask(q, dq):
+        return lazily(coriolis_exercise, (q, dq), params, model)
     q, dq = broadcast_vectors({"q": q, "dq": dq})
     pin = ctx.pin
 
@@ -120,6 +128,8 @@ def gravity(
 ) -> Array:
     """Gravity torques ``g(q)`` from ``computeGeneralizedGravity``; shape (..., 2)."""
     ctx = context(params, model)
+    if is_dask(q):
+        return lazily(gravity, (q,), params, model)
     q = as_vectors("q", q)
     return per_state(
         lambda qi: ctx.pin.computeGeneralizedGravity(ctx.model, ctx.data, qi), [q], (2,)
@@ -135,6 +145,8 @@ def nonlinear_effects(
 ) -> Array:
     """``C(q, q̇) q̇ + g(q)`` from ``nonLinearEffects``; shape (..., 2)."""
     ctx = context(params, model)
+    if is_dask(q, dq):
+        return lazily(nonlinear_effects, (q, dq), params, model)
     q, dq = broadcast_vectors({"q": q, "dq": dq})
     return per_state(
         lambda qi, dqi: ctx.pin.nonLinearEffects(ctx.model, ctx.data, qi, dqi), [q, dq], (2,)
@@ -151,6 +163,8 @@ def torque(
 ) -> Array:
     """Inverse dynamics ``τ = M q̈ + C q̇ + g`` (5.3)–(5.4) from ``rnea``; shape (..., 2)."""
     ctx = context(params, model)
+    if is_dask(q, dq, ddq):
+        return lazily(torque, (q, dq, ddq), params, model)
     q, dq, ddq = broadcast_vectors({"q": q, "dq": dq, "ddq": ddq})
     return per_state(
         lambda qi, dqi, ai: ctx.pin.rnea(ctx.model, ctx.data, qi, dqi, ai), [q, dq, ddq], (2,)
@@ -167,6 +181,8 @@ def forward_dynamics(
 ) -> Array:
     """Forward dynamics ``q̈ = M⁻¹ (τ - C q̇ - g)`` from ``aba``; shape (..., 2)."""
     ctx = context(params, model)
+    if is_dask(q, dq, tau):
+        return lazily(forward_dynamics, (q, dq, tau), params, model)
     q, dq, tau = broadcast_vectors({"q": q, "dq": dq, "tau": tau})
     return per_state(
         lambda qi, dqi, ti: ctx.pin.aba(ctx.model, ctx.data, qi, dqi, ti), [q, dq, tau], (2,)
@@ -182,6 +198,8 @@ def state_derivative(
 ) -> Array:
     """``d/dt [q; q̇] = [q̇; aba(q, q̇, τ)]`` with ``x = [q, q̇]``; shape (..., 4)."""
     ctx = context(params, model)
+    if is_dask(x, tau):
+        return lazily(state_derivative, (x, tau), params, model)
     x, tau = broadcast_vectors({"x": x, "tau": tau}, sizes={"x": 4})
     pin = ctx.pin
 
@@ -203,6 +221,8 @@ def kinetic_energy(
 ) -> Array:
     """Kinetic energy ``K = ½ q̇ᵀ M q̇`` from ``computeKineticEnergy``, J; shape (...)."""
     ctx = context(params, model)
+    if is_dask(q, dq):
+        return lazily(kinetic_energy, (q, dq), params, model)
     q, dq = broadcast_vectors({"q": q, "dq": dq})
     return per_state(
         lambda qi, dqi: ctx.pin.computeKineticEnergy(ctx.model, ctx.data, qi, dqi), [q, dq], ()
@@ -218,6 +238,8 @@ def potential_energy(
     """Potential energy (5.2) from ``computePotentialEnergy``, zero at ``y = 0`` of
     ``base_link`` wherever the model places it in the world, J; shape (...)."""
     ctx = context(params, model)
+    if is_dask(q):
+        return lazily(potential_energy, (q,), params, model)
     q = as_vectors("q", q)
     return per_state(
         lambda qi: ctx.pin.computePotentialEnergy(ctx.model, ctx.data, qi) + ctx.u_base, [q], ()
@@ -233,6 +255,8 @@ def total_energy(
 ) -> Array:
     """Total energy ``K + U`` from ``computeMechanicalEnergy``, J; shape (...)."""
     ctx = context(params, model)
+    if is_dask(q, dq):
+        return lazily(total_energy, (q, dq), params, model)
     q, dq = broadcast_vectors({"q": q, "dq": dq})
     return per_state(
         lambda qi, dqi: ctx.pin.computeMechanicalEnergy(ctx.model, ctx.data, qi, dqi) + ctx.u_base,
@@ -250,6 +274,8 @@ def lagrangian(
 ) -> Array:
     """Lagrangian ``L = K - U`` (Sect. 5.3) from Pinocchio's energies, J; shape (...)."""
     ctx = context(params, model)
+    if is_dask(q, dq):
+        return lazily(lagrangian, (q, dq), params, model)
     q, dq = broadcast_vectors({"q": q, "dq": dq})
     pin = ctx.pin
 

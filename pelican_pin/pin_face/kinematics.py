@@ -12,7 +12,7 @@ from .. import analytic
 from .._validate import as_vectors, broadcast_vectors, tolerance
 from ..face import Array, IKSolutions
 from ..params import PelicanParams
-from .context import Context, context, per_state
+from .context import Context, context, is_dask, lazily, per_state
 
 if TYPE_CHECKING:
     import pinocchio as pin
@@ -51,6 +51,8 @@ def fk(
 ) -> Array:
     """Tip position ``[x, y]`` in the book frame (Sect. 5.1), from Pinocchio; shape (..., 2)."""
     ctx = context(params, model)
+    if is_dask(q):
+        return lazily(fk, (q,), params, model)
     q = as_vectors("q", q)
     return per_state(lambda qi: _fk_one(ctx, qi), [q], (2,))
 
@@ -64,6 +66,8 @@ def jacobian(
     """Jacobian ``J(q)`` with ``ẋ = J q̇`` (Sect. 5.1): in-plane rows of the tip's
     ``LOCAL_WORLD_ALIGNED`` frame Jacobian, in the book frame; shape (..., 2, 2)."""
     ctx = context(params, model)
+    if is_dask(q):
+        return lazily(jacobian, (q,), params, model)
     q = as_vectors("q", q)
     return per_state(lambda qi: _jacobian_one(ctx, qi), [q], (2, 2))
 
@@ -77,6 +81,8 @@ def jacobian_dot(
 ) -> Array:
     """``J̇(q, q̇)`` (``ẍ = J̇ q̇ + J q̈``) from Pinocchio's Jacobian time variation; (..., 2, 2)."""
     ctx = context(params, model)
+    if is_dask(q, dq):
+        return lazily(jacobian_dot, (q, dq), params, model)
     q, dq = broadcast_vectors({"q": q, "dq": dq})
     pin = ctx.pin
 
@@ -98,6 +104,8 @@ def det_jacobian(
 ) -> Array:
     """Determinant of the Pinocchio Jacobian (``l1 l2 sin q2`` in the book, Fig. 5.4); (...)."""
     ctx = context(params, model)
+    if is_dask(q):
+        return lazily(det_jacobian, (q,), params, model)
     q = as_vectors("q", q)
 
     def one(qi: np.ndarray) -> float:
