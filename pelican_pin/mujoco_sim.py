@@ -78,8 +78,9 @@ def mujoco_model(
     * ``contacts=True`` (kept on): all collision geometry collides (``contype = conaffinity =
       1``), and parent–child filtering does not apply to the world body, into which
       ``base_link`` is fused. The shipped URDF's collision shapes are layered along the joint
-      axes (link 2 and the tip in the plane, link 1 behind, the motor housings behind link 1),
-      so none touches another body's at any configuration: no contact ever arises.
+      axes (link 2 and the tip in the plane, link 1 behind, the shoulder housing behind link 1,
+      the elbow housing behind it), so none touches another body's at any configuration, on
+      any arm: no contact ever arises.
       ``contacts=False`` switches collision detection off, for URDFs without that property.
     * ``joint_limits=False``: the URDF's ``±π`` position limits become limit constraints;
       the book's model (and ``aba``) has none.

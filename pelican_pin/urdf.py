@@ -74,7 +74,8 @@ _HEADER = """ The CICESE Pelican arm: Kelly, Santibanez and Loria, Control of Ro
      sphere. Effort limits: 150 N m (shoulder), 15 N m (elbow). Geometry: primitives only.
      Visuals lie in the plane z = 0; collisions are layered along z so that no two
      links (nor a link and the base) touch at any pose: link 2 and the tip at z = 0,
-     link 1 behind them, both motor housings behind link 1. """
+     link 1 behind them, the shoulder housing behind link 1, the elbow housing behind
+     the shoulder's. """
 
 #: The joint axis, +z of the parent frame: integers, written ``0 0 1``.
 _Z_AXIS = (0, 0, 1)
@@ -99,26 +100,28 @@ def _depths() -> dict[str, float]:
     * z = 0: link 2's bar and the tip ball, the plane in which the book's tip point moves;
     * link 1's bar, behind it, so link 2 folds over link 1 (q2 = ±π, Fig. 5.4) and the tip
       passes over the shoulder;
-    * the shoulder housing (on the base) and the elbow housing (on link 2, whose rotor it is),
-      behind link 1, as the motors of a direct-drive arm sit behind the links they turn; the
-      elbow housing circles the shoulder axis at radius l1, clear of the shoulder housing
-      while l1 > 0.11 m (the sum of their radii).
+    * the shoulder housing (on the base) behind link 1, as the motors of a direct-drive arm sit
+      behind the links they turn;
+    * the elbow housing (on link 2, whose rotor it is) behind the shoulder housing: it circles
+      the shoulder axis at radius l1, and side by side the two would overlap on arms with
+      l1 < 0.11 m (the sum of their radii).
 
-    So no two bodies' collision shapes touch at any configuration (shapes on one body overlap,
-    as a motor and its bar do): no consumer sees a contact, whether or not it filters adjacent
-    links or the world body.
+    So no two bodies' collision shapes touch at any configuration, on any arm (shapes on one
+    body overlap, as a motor and its bar do): no consumer sees a contact, whether or not it
+    filters adjacent links or the world body.
     """
     # In decimal arithmetic on the sizes' shortest texts, exact: 0.03, not 0.030000000000000002.
     g = {k: Decimal(repr(v)) for k, v in GEOMETRY.items()}
     front = max(g["link_thickness"] / 2, g["tip_radius"])  # the z = 0 layer reaches z = -front
     link1 = -(front + g["clearance"] + g["link_thickness"] / 2)
-    back = link1 - g["link_thickness"] / 2 - g["clearance"]  # front face of both housings
+    back = link1 - g["link_thickness"] / 2 - g["clearance"]  # front face of the shoulder's
+    elbow = back - g["shoulder_motor_length"] - g["clearance"]  # front face of the elbow's
     depths = {
         "link2": Decimal(0),
         "tip": Decimal(0),
         "link1": link1,
         "shoulder_motor": back - g["shoulder_motor_length"] / 2,
-        "elbow_motor": back - g["elbow_motor_length"] / 2,
+        "elbow_motor": elbow - g["elbow_motor_length"] / 2,
     }
     return {k: float(v) for k, v in depths.items()}
 

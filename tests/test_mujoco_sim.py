@@ -15,7 +15,7 @@ import numpy as np
 import pytest
 
 import book
-from pelican_pin import analytic, control, mujoco_sim, sim, urdf_path
+from pelican_pin import PELICAN, analytic, control, mujoco_sim, sim, urdf_path, urdf_string
 
 # In 1 s the elbow swings from 1.1 rad to -4.8 rad (past -π: MuJoCo's URDF limits would engage).
 STATE = (np.array([1.0, -0.5]), np.array([0.5, 2.0]))
@@ -484,3 +484,17 @@ def test_a_run_that_blows_up_is_reported_not_reset_to_zero(
     assert mujoco.get_mju_user_warning() is None
     calm = mujoco_sim.mujoco_simulate([0.0, 0.0], [0.0, 0.0], 0.1, tau=[1.0, 0.0])
     assert np.isfinite(calm.q).all() and calm.q[-1, 0] > 0.0  # a sane run is unchanged
+
+
+@pytest.mark.parametrize("l1", [0.05, 0.1, 0.11, 0.12])
+def test_short_upper_arms_touch_nothing_and_agree_with_the_simulator(l1, rng):
+    # The elbow housing circled the shoulder axis at radius l1 in the shoulder housing's layer:
+    # for l1 <= 0.11 m (the sum of their radii) they were always in contact, and a passive run
+    # was 0.39 rad off the simulator (l1 = 0.1) with no warning. It now has a layer of its own.
+    arm = PELICAN.replace(l1=l1, lc1=l1 / 2)
+    model = mujoco.MjModel.from_xml_string(urdf_string(arm))
+    assert _contacts(model, _joint_range(rng, n=500)).max() == 0
+    start = (np.array([0.3, 0.2]), np.zeros(2))
+    got = mujoco_sim.mujoco_simulate(*start, 1.0, params=arm)
+    want = sim.simulate(lambda t, q, dq: np.zeros_like(q), *start, 1.0, params=arm)
+    np.testing.assert_allclose(got.q, want.q, rtol=0, atol=1e-11)  # RK4 on both, 1 ms: same steps

@@ -338,7 +338,7 @@ def test_visuals_lie_in_the_plane_of_the_model(root):
     for v in root.iter("visual"):
         assert floats(v.find("origin").get("xyz"))[2] == 0.0
     depths = sorted(floats(c.find("origin").get("xyz"))[2] for c in root.iter("collision"))
-    assert depths == [-0.105, -0.085, -0.03, 0.0, 0.0]
+    assert depths == [-0.21, -0.105, -0.03, 0.0, 0.0]
 
 
 def test_layers_follow_the_geometry(monkeypatch):
@@ -348,4 +348,4 @@ def test_layers_follow_the_geometry(monkeypatch):
     root = ET.fromstring(urdf_string())
     depths = sorted(floats(c.find("origin").get("xyz"))[2] for c in root.iter("collision"))
     # link 1 at -(0.01 + 0.005 + 0.01); the housings' front faces 0.015 behind it
-    assert depths == [-0.1, -0.08, -0.025, 0.0, 0.0]
+    assert depths == [-0.205, -0.1, -0.025, 0.0, 0.0]

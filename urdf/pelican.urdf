@@ -12,7 +12,8 @@
      sphere. Effort limits: 150 N m (shoulder), 15 N m (elbow). Geometry: primitives only.
      Visuals lie in the plane z = 0; collisions are layered along z so that no two
      links (nor a link and the base) touch at any pose: link 2 and the tip at z = 0,
-     link 1 behind them, both motor housings behind link 1. -->
+     link 1 behind them, the shoulder housing behind link 1, the elbow housing behind
+     the shoulder's. -->
 <robot name="pelican">
   <link name="world"/>
   <link name="base_link">
@@ -74,7 +75,7 @@
       <geometry>
         <cylinder radius="0.045" length="0.08"/>
       </geometry>
-      <origin xyz="0 0 -0.085" rpy="0 0 0"/>
+      <origin xyz="0 0 -0.21" rpy="0 0 0"/>
     </collision>
     <collision>
       <geometry>
