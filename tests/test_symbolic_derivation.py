@@ -167,9 +167,11 @@ def test_the_derivation_has_the_expected_shape(d):
 
 
 def test_regressor_and_base_parameters(d):
+    # The book's grouping, read off M and g (it was row reduction's, whose first is a - d:
+    # two different θ called the base parameters in one verify report).
     p = d.p
     theta = [
-        p.I1 + p.m1 * p.lc1**2 + p.m2 * p.l1**2,
+        p.I1 + p.I2 + p.m1 * p.lc1**2 + p.m2 * (p.l1**2 + p.lc2**2),
         p.m2 * p.l1 * p.lc2,
         p.I2 + p.m2 * p.lc2**2,
         p.m1 * p.lc1 + p.m2 * p.l1,
@@ -177,6 +179,15 @@ def test_regressor_and_base_parameters(d):
     ]
     assert [sp.expand(a - b) for a, b in zip(d.theta, theta)] == [0] * 5
     assert all(zero(a - b, d) for a, b in zip(d.Y * d.theta, d.tau))
+    # Y by hand from (5.3)-(5.4) in this grouping: M = [[a + 2b c2, d + b c2], [d + b c2, d]]
+    q1, q2 = d.q
+    (v1, v2), (a1, a2), g = d.dq, d.ddq, p.g
+    s2, c2 = sp.sin(q2), sp.cos(q2)
+    by_hand = [
+        [a1, (2 * a1 + a2) * c2 - (2 * v1 + v2) * v2 * s2, a2, g * sp.sin(q1), g * sp.sin(q1 + q2)],
+        [0, a1 * c2 + v1**2 * s2, a1 + a2, 0, g * sp.sin(q1 + q2)],
+    ]
+    assert all(zero(d.Y[i, j] - by_hand[i][j], d) for i in range(2) for j in range(5))
     # The columns of Y are independent: a 5×5 minor of Y stacked at three states is not zero.
     q1, q2 = d.q
     states = [(0.3, 1.1, 0.5, -0.7, 2.0, 0.4), (1.2, -0.4, -1.5, 0.2, -1.0, 3.0), (-2.0, 2.5, 0.9, 1.3, 0.1, -2.2)]  # fmt: skip

@@ -184,3 +184,24 @@ def test_one_name_is_a_list_of_one():
 def test_names_that_are_not_strings_are_refused(names):
     with pytest.raises(PelicanError, match=r"names must be a proof name or an iterable"):
         symbolic.prove(names)
+
+
+def test_the_formulas_theta_must_be_the_derivation_s_not_only_of_its_span(monkeypatch):
+    # Row reduction's basis (θ1 = a - d, its column q̈1 alone) also gives τ = Y θ; the proof
+    # passed it as "of the same span", next to a derivation that said θ1 = a. It must be a.
+    right_y, right_theta = formulas.regressor, formulas.base_parameters
+
+    def rref_theta(p):
+        a, b, d, t4, t5 = right_theta(p)
+        return a - d, b, d, t4, t5
+
+    def rref_regressor(k, t, dq, ddq):
+        y = list(right_y(k, t, dq, ddq))
+        y[2], y[7] = ddq[0] + ddq[1], ddq[0] + ddq[1]  # d's column: q̈1 + q̈2 in both rows
+        return tuple(y)
+
+    monkeypatch.setattr(formulas, "base_parameters", rref_theta)
+    monkeypatch.setattr(formulas, "regressor", rref_regressor)
+    (pr,) = symbolic.prove(["formulas_regressor"])
+    assert not pr.ok and "the derivation's θ: False" in pr.detail
+    assert "τ" in pr.statement and not pr.failed  # τ = Y θ holds: only θ's grouping is refused

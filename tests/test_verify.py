@@ -11,7 +11,7 @@ import book
 import pelican_pin._io
 import pelican_pin.cli.verify as verify_cli
 import states
-from pelican_pin import PELICAN, PelicanError, PelicanParams, urdf_string, verify
+from pelican_pin import PELICAN, PelicanError, PelicanParams, urdf_path, urdf_string, verify
 from pelican_pin.cli import main
 from pelican_pin.quantities import FACE_QUANTITIES
 from pelican_pin.report import Check
@@ -446,3 +446,19 @@ def test_the_slow_proofs_run_with_all_proofs_and_are_named_otherwise(monkeypatch
     assert report.extra["derived"]["left"] == []
     names = {c.name for c in report.checks if c.section == "derived"}
     assert any(n.startswith("formulas.torque_dq") for n in names)
+
+
+def test_a_negative_mass_fails_and_its_centre_of_mass_is_undefined_not_a_number(tmp_path):
+    # The centre of mass of a link with mass -2.0458 kg was reported 7.2e63 m off.
+    text = urdf_path().read_text(encoding="utf-8")
+    path = tmp_path / "negative.urdf"
+    path.write_text(
+        text.replace(f'mass value="{book.M2}"', f'mass value="-{book.M2}"'), encoding="utf-8"
+    )
+    assert f'mass value="-{book.M2}"' in path.read_text(encoding="utf-8")
+    code, data, bad = verify_file(path, tmp_path)
+    assert code == 1 and {("book", "m2 (link 2 mass)"), ("book", "lc2 (centre of mass 2)")} <= bad
+    (lc2,) = [c for c in data["checks"] if c["name"] == "lc2 (centre of mass 2)"]
+    assert lc2["max_error"] is None  # inf in the report, null in JSON: no number
+    (lc1,) = [c for c in data["checks"] if c["name"] == "lc1 (centre of mass 1)"]
+    assert lc1["ok"] and lc1["max_error"] == 0.0

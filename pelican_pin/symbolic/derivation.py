@@ -9,10 +9,13 @@ torques (5.3)-(5.4), and from them ``M``, the Christoffel symbols of the first k
 Table 4.1. Nothing of :mod:`pelican_pin.formulas` is used (its ``Angles`` only carries sympy's
 sines and cosines to the proofs).
 
-The base parameters are the sums of the monomials of Table 5.1's parameters that multiply the
-same function of ``(q, q̇, q̈)`` in ``τ`` (``g`` stays in ``Y``): five, minimal for a regressor
-free of masses and lengths. With ``l1`` known, ``m2 l1 lc2 = l1 (m2 lc2)``: four are physically
-independent.
+The base parameters: the monomials of Table 5.1's parameters in ``τ``, grouped by row reduction
+of the functions of ``(q, q̇, q̈)`` they multiply (``g`` stays in ``Y``), give five, minimal for
+a regressor free of masses and lengths; they are then written in the book's grouping, read off
+the derived ``M = [[a + 2b cos q2, d + b cos q2], [d + b cos q2, d]]`` and ``g = (θ4 sin q1 +
+θ5 sin(q1 + q2), θ5 sin(q1 + q2)) g``: ``θ = (a, b, d, θ4, θ5)``, as
+:func:`pelican_pin.formulas.base_parameters` (row reduction alone gives ``a - d`` first). With
+``l1`` known, ``m2 l1 lc2 = l1 (m2 lc2)``: four are physically independent.
 """
 
 from __future__ import annotations
@@ -47,7 +50,8 @@ class Derivation:
     ``u`` (input torques) the joint symbols. Positions are columns in the book frame; ``tau``
     is Lagrange's equations (5.3)-(5.4) solved for the torques; ``christoffel[k]`` is the
     matrix ``C_{k+1}(q)`` of (5.6), entries ``c_ijk`` with ``C_kj = Σ_i c_ijk q̇_i``;
-    ``dtau_dq`` and ``dtau_dv`` are ``∂τ/∂q`` and ``∂τ/∂q̇``; ``τ = Y θ``; ``table_5_2`` the
+    ``dtau_dq`` and ``dtau_dv`` are ``∂τ/∂q`` and ``∂τ/∂q̇``; ``τ = Y θ`` with ``θ = (a, b,
+    d, m1 lc1 + m2 l1, m2 lc2)`` read off ``M`` and ``g`` (the module text); ``table_5_2`` the
     constants of Table 5.2 as functions of the parameters (n = 2).
     """
 
@@ -148,11 +152,12 @@ def _derive() -> Derivation:
         return Mat(*A.shape, lambda i, j: tidy(sum(A[i, j].diff(qk) * v for qk, v in zip(q, dq))))
 
     J = Mat(tip.jacobian(qv))
-    Y, theta = _regressor(tau, p, q, (*dq, *ddq))
+    g = Mat([tidy(sp.diff(U, qi)) for qi in q])
+    Y, theta = _book_basis(*_regressor(tau, p, q, (*dq, *ddq)), M, g, p, q)
     d = Derivation(
         p=p, q=q, dq=dq, ddq=ddq, u=u, com1=Mat(com1), com2=Mat(com2), tip=Mat(tip),
         K1=K1, K2=K2, U1=U1, U2=U2, K=K, U=U, L=L, tau=Mat(tau_m), M=Mat(M),
-        christoffel=christoffel, C=C, g=Mat([tidy(sp.diff(U, qi)) for qi in q]),
+        christoffel=christoffel, C=C, g=g,
         Mdot=dot(M), J=J, Jdot=dot(J), dtau_dq=Mat(tau_m.jacobian(qv).applyfunc(tidy)),
         dtau_dv=Mat(tau_m.jacobian(dqv).applyfunc(tidy)), Y=Y, theta=theta, table_5_2={},
     )  # fmt: skip
@@ -184,6 +189,34 @@ def _regressor(tau: list[Any], p: Any, q: tuple[Any, Any], rates: tuple[Any, ...
     cols.sort(key=lambda col: any(e.has(p.g) for e in col[0]))  # stable: gravity last
     Y = sp.ImmutableMatrix(2, len(cols), lambda i, j: tidy(cols[j][0][i]))
     return Y, sp.ImmutableMatrix([col[1] for col in cols])
+
+
+def _book_basis(Y: Any, theta: Any, M: Any, g: Any, p: Any, q: tuple[Any, Any]) -> tuple[Any, Any]:
+    """``Y``, ``θ`` of the row reduction rewritten in the book's grouping (module text): the
+    entries of ``θ_book`` read off ``M`` and ``g``, ``θ_book = T θ`` solved exactly for ``T``
+    over the parameters' monomials, and ``Y_book = Y T⁻¹`` (so ``Y_book θ_book = Y θ = τ``)."""
+    sp = require_sympy()
+    c2, s1, s12 = sp.cos(q[1]), sp.sin(q[0]), sp.sin(q[0] + q[1])
+    d = sp.expand(M[1, 1])
+    b = sp.expand(M[0, 1] - d).coeff(c2)
+    a = sp.expand(M[0, 0] - 2 * b * c2)
+    t5 = sp.simplify(g[1] / (p.g * s12))
+    t4 = sp.simplify((g[0] - t5 * p.g * s12) / (p.g * s1))
+    book = [a, b, d, t4, t5]
+    if any(e.has(*q) for e in book):  # (M of the book's form: a, b, d constants)
+        raise PelicanError(f"the derived M and g are not of the book's form: {book}")
+    gens = [getattr(p, n) for n in INERTIAL_PARAMETERS]
+    x = sp.symbols("x0:5")
+    rows = []
+    for e in book:  # e = Σ_j x_j θ_j, coefficient by coefficient of the monomials
+        residual = sp.expand(sum(xj * tj for xj, tj in zip(x, theta)) - e)
+        sol = sp.solve(sp.Poly(residual, *gens).coeffs(), x, dict=True)
+        if len(sol) != 1 or len(sol[0]) != len(x):
+            raise PelicanError(f"{e} is not one combination of the row-reduced θ {list(theta)}")
+        rows.append([sol[0][xj] for xj in x])
+    T = sp.Matrix(rows)
+    Y_book = (sp.Matrix(Y) * T.inv()).applyfunc(tidy)
+    return sp.ImmutableMatrix(Y_book), sp.ImmutableMatrix([sp.factor_terms(e) for e in book])
 
 
 # --- Table 5.2 from Table 4.1's rules ---------------------------------------------------------

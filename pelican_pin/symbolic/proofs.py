@@ -267,7 +267,7 @@ def _regressor_proofs(d: Derivation) -> dict[str, _Thunk]:
         return Proof("base_parameters", "θ is a minimal set of 5 base parameters", ok, detail)
 
     def of_formulas() -> Proof:
-        what = "formulas.regressor times formulas.base_parameters = τ, θ of the same span"
+        what = "formulas.regressor times formulas.base_parameters = τ, θ the derivation's"
         Yf, fn = _call(d, "regressor"), formulas.base_parameters
         first = next(iter(inspect.signature(fn).parameters), "p")
         thf = _flat(fn(formulas.combinations(d.p) if first == "k" else d.p))
@@ -276,10 +276,12 @@ def _regressor_proofs(d: Derivation) -> dict[str, _Thunk]:
             return Proof("formulas_regressor", what, False, f"{len(Yf)} entries, {m} parameters")
         yt = [sum(Yf[i * m + j] * thf[j] for j in range(m)) for i in range(2)]
         pr = _equal("formulas_regressor", what, yt, list(d.tau), ["τ1", "τ2"], d.q)
-        span = rank([*d.theta, *thf]) == 5 == m
+        same = m == 5 and all(sp.expand(a - b) == 0 for a, b in zip(thf, d.theta))
         free = not any(sp.sympify(e).has(p.m1, p.m2, p.I1, p.I2) for e in Yf)
-        detail = f"{pr.detail}; {m} parameters of the span of θ: {span}; Y free of masses: {free}"
-        return Proof("formulas_regressor", what, pr.ok and span and free, detail, pr.failed)
+        detail = (
+            f"{pr.detail}; {m} parameters, the derivation's θ: {same}; Y free of masses: {free}"
+        )
+        return Proof("formulas_regressor", what, pr.ok and same and free, detail, pr.failed)
 
     def energy() -> Proof:
         what = "formulas.energy_regressor times formulas.base_parameters = K + U"
@@ -359,13 +361,11 @@ def _names(names: Iterable[str] | str | None) -> list[str] | None:
 def prove(names: Iterable[str] | str | None = None) -> list[Proof]:
     """Every proof (or those named), on :mod:`pelican_pin.formulas` as it is at the call.
 
-    Formula proofs are named after the function (``"inertia"``, ``"torque"``, ...; the optional
-    ``torque_dq``, ``torque_dv``, ``gravity_dq`` when they exist); the others are
-    ``"euler_lagrange"``, ``"hessian"``, ``"christoffel_5_6"``, ``"symmetric"``, ``"skew"``,
-    ``"christoffel_identity"``, ``"exercise_product"``, ``"exercise_quadratic_form"``,
-    ``"M11_positive"``, ``"detM_positive"``, ``"exercise_witness"``, ``"regressor"``,
-    ``"base_parameters"``, ``"formulas_regressor"`` (when formulas has ``regressor`` and
-    ``base_parameters``) and ``"table_5_2_<constant>"``. One name is a list of one.
+    Formula proofs are named after the function of :mod:`pelican_pin.formulas` they prove
+    (``"inertia"``, ``"torque"``, ``"forward_dynamics_dq"``, ...); the others state identities
+    (``"euler_lagrange"``, ``"skew"``, ``"christoffel_identity"``, ``"regressor"``,
+    ``"base_parameters"``, ``"formulas_regressor"``, ``"table_5_2_<constant>"``, ...).
+    :func:`proof_names` lists them all, in order. One name is a list of one.
 
     Raises:
         PelicanError: sympy is missing, an item of ``names`` is not a string, or no proof has

@@ -218,8 +218,9 @@ def run(
             model gets ``params.g`` (a URDF carries no gravity).
 
     Raises:
-        PelicanError: ``samples`` < 1 or > :data:`MAX_SAMPLES`, ``seed`` < 0, bad ``params``, or the URDF is missing,
-            malformed or not a Pelican arm.
+        PelicanError: ``samples`` < 1 or > :data:`MAX_SAMPLES`, ``seed`` < 0, bad ``params``,
+            or the URDF is missing, malformed or not a chain of two revolute joints (one of
+            that structure whose numbers or form differ from the book's gives failed checks).
     """
     from ..model import default_model, load_model
 

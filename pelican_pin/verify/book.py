@@ -70,7 +70,12 @@ def book_section(
     in_base = [base.actInv(data.oMi[j]) for j in (1, 2)]  # joint frames in the book frame
     shoulder, elbow = (m.translation for m in in_base)
     tip = base.actInv(data.oMf[model.getFrameId("tip")]).translation
-    coms = [m.act(model.inertias[j].lever) for m, j in zip(in_base, (1, 2))]
+    # A centre of mass is undefined without mass: inf, not the lever Pinocchio keeps (7e63 m
+    # was printed for a mass of -2 kg).
+    coms = [
+        m.act(model.inertias[j].lever) if model.inertias[j].mass > 0 else np.full(3, np.inf)
+        for m, j in zip(in_base, (1, 2))
+    ]
     izz = [
         (m.rotation @ model.inertias[j].inertia @ m.rotation.T)[2, 2]
         for m, j in zip(in_base, (1, 2))
