@@ -1,5 +1,6 @@
 """Dask arrays in either face: a lazy dask array out, equal to the in-memory result."""
 
+import contextlib
 import re
 import sys
 import threading
@@ -51,21 +52,29 @@ def test_dask_bad_shapes_raise_at_once_and_bad_values_when_computed(rng):
         lazy.compute()
 
 
-@pytest.mark.slow
-def test_dask_on_a_local_cluster_with_two_workers(rng):
+@contextlib.contextmanager
+def two_worker_processes():
+    """A client of a local ``dask.distributed`` cluster of two worker processes on the loopback,
+    closed afterwards (the test asserts both workers took part)."""
     distributed = pytest.importorskip("distributed")
-    args = args_for("torque", (200_000,), rng)
     cluster = distributed.LocalCluster(
         n_workers=2, threads_per_worker=1, processes=True, host="127.0.0.1",
         dashboard_address=None,
     )  # fmt: skip
     try:
         with distributed.Client(cluster) as client:
-            lazy = A.torque(*[da.from_array(a, chunks=(50_000, -1)) for a in args])
-            got = client.compute(lazy).result()
+            yield client
             assert len(client.scheduler_info()["workers"]) == 2
     finally:
         cluster.close()
+
+
+@pytest.mark.slow
+def test_dask_on_a_local_cluster_with_two_workers(rng):
+    args = args_for("torque", (200_000,), rng)
+    with two_worker_processes() as client:
+        lazy = A.torque(*[da.from_array(a, chunks=(50_000, -1)) for a in args])
+        got = client.compute(lazy).result()
     np.testing.assert_array_equal(got, A.torque(*args))
 
 
@@ -215,19 +224,10 @@ def test_pin_face_ik_of_a_dask_target_is_the_analytic_face_s(rng):
 @pytest.mark.slow
 def test_pin_face_dask_on_a_local_cluster_with_two_worker_processes(rng):
     # pinocchio.Model pickles: a model given to the face travels to the workers with the graph.
-    distributed = pytest.importorskip("distributed")
     model = load_model(params=PelicanParams(**VARIANT))
     args = pin_args("torque", (2_000,), rng)
-    cluster = distributed.LocalCluster(
-        n_workers=2, threads_per_worker=1, processes=True, host="127.0.0.1",
-        dashboard_address=None,
-    )  # fmt: skip
-    try:
-        with distributed.Client(cluster) as client:
-            got = client.compute(P.torque(*lazy(args, 500), model=model)).result()
-            book = client.compute(P.gravity(*lazy(args[:1], 500))).result()
-            assert len(client.scheduler_info()["workers"]) == 2
-    finally:
-        cluster.close()
+    with two_worker_processes() as client:
+        got = client.compute(P.torque(*lazy(args, 500), model=model)).result()
+        book = client.compute(P.gravity(*lazy(args[:1], 500))).result()
     np.testing.assert_array_equal(got, P.torque(*args, model=model))
     np.testing.assert_array_equal(book, P.gravity(args[0]))

@@ -123,6 +123,12 @@ def test_quantum_takes_numpy_scalars_as_every_other_number(clean):
             clean.with_noise(sigma=SIGMA, quantum=bad)
 
 
+def _save_with_meta(path, meta):
+    """A three-sample record whose meta entry is the JSON of ``meta``."""
+    zeros = np.zeros((3, 2))
+    np.savez(path, t=np.arange(3.0), q=zeros, tau=zeros, meta=np.array(json.dumps(meta)))
+
+
 @pytest.mark.parametrize(
     ("meta", "message"),
     [
@@ -165,13 +171,7 @@ def test_quantum_takes_numpy_scalars_as_every_other_number(clean):
 def test_a_malformed_meta_is_refused_naming_the_file_and_key(tmp_path, meta, message):
     # These were TypeError, ValueError and AttributeError tracebacks in `pelican-pin identify`.
     path = tmp_path / "bad-meta.npz"
-    np.savez(
-        path,
-        t=np.arange(3.0),
-        q=np.zeros((3, 2)),
-        tau=np.zeros((3, 2)),
-        meta=np.array(json.dumps(meta)),
-    )
+    _save_with_meta(path, meta)
     with pytest.raises(PelicanError, match=rf"^{re.escape(str(path))}: " + message):
         I.Record.load_npz(path)
 
@@ -179,19 +179,7 @@ def test_a_malformed_meta_is_refused_naming_the_file_and_key(tmp_path, meta, mes
 def test_a_well_formed_meta_is_kept(tmp_path):
     meta = {"params": PELICAN.replace(m2=3.0).as_dict(), "period": 4.0, "note": "any other key"}
     path = tmp_path / "good-meta.npz"
-    np.savez(
-        path,
-        t=np.arange(3.0),
-        q=np.zeros((3, 2)),
-        tau=np.zeros((3, 2)),
-        meta=np.array(json.dumps(meta)),
-    )
+    _save_with_meta(path, meta)
     assert I.Record.load_npz(path).meta == meta
-    np.savez(
-        path,
-        t=np.arange(3.0),
-        q=np.zeros((3, 2)),
-        tau=np.zeros((3, 2)),
-        meta=np.array(json.dumps({"period": None})),
-    )
+    _save_with_meta(path, {"period": None})
     assert I.Record.load_npz(path).meta == {"period": None}
