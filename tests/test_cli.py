@@ -225,6 +225,10 @@ def test_a_negative_dt_is_refused_by_the_check_not_by_the_parser(capsys):
         (["identify", "--excite", "--out", "{dir}/r.txt"], r"identification record .* \.npz"),
         (["verify", "--urdf", "{urdf}", "--json", "{dir}/./arm.urdf"],
          r"--urdf and --json name the same file"),
+        # urdf wrote the URDF over its --params file; verify its report over a second one
+        (["urdf", "--params", "{a}", "--out", "{a}"], r"--params .*a\.json and --out name the same"),
+        (["verify", "--params", "{a}", "{c}", "--json", "{c}"],
+         r"--params .*c\.json and --json name the same file"),
     ],
 )  # fmt: skip
 def test_an_output_is_never_written_over_an_input_or_another_output(
@@ -240,13 +244,17 @@ def test_an_output_is_never_written_over_an_input_or_another_output(
     page.write_text("a page")
     urdf = tmp_path / "arm.urdf"
     urdf.write_text(urdf_string(PELICAN))
-    before = {p: p.read_bytes() for p in (run, page, urdf)}
-    names = {"run": run, "page": page, "urdf": urdf, "dir": tmp_path}
+    a, c = tmp_path / "a.json", tmp_path / "c.json"
+    a.write_text('{"m2": 3.0}')
+    c.write_text('{"l1": 0.3}')
+    before = {p: p.read_bytes() for p in (run, page, urdf, a, c)}
+    names = {"run": run, "page": page, "urdf": urdf, "dir": tmp_path, "a": a, "c": c}
     assert main([a.format(**names) for a in argv]) == 2
     err = capsys.readouterr().err
     assert re.search(message, err), err
     assert {p: p.read_bytes() for p in before} == before
-    assert sorted(p.name for p in tmp_path.iterdir()) == ["arm.urdf", "page.html", "run.npz"]
+    listing = ["a.json", "arm.urdf", "c.json", "page.html", "run.npz"]
+    assert sorted(p.name for p in tmp_path.iterdir()) == listing
     assert np.load(run)["t"].size == 11
 
 
@@ -305,3 +313,47 @@ def test_the_streams_are_left_alone_where_they_encode_the_symbols():
     finally:
         sys.stdout, sys.stderr = saved
     assert (ascii_out.errors, utf8_out.errors) == ("replace", "strict")
+
+
+def test_an_unknown_option_is_said_by_its_command_with_the_closest_name(capsys):
+    # argparse said "pelican-pin: error: unrecognized arguments" with the top level's usage.
+    with pytest.raises(SystemExit) as exit_:
+        main(["simulate", "--kpp", "3"])
+    assert exit_.value.code == 2
+    err = capsys.readouterr().err
+    assert "usage: pelican-pin simulate" in err
+    assert (
+        "pelican-pin simulate: error: unrecognized arguments: --kpp 3 (did you mean '--kp'?)" in err
+    )
+    with pytest.raises(SystemExit):
+        main(["verify", "--sampels=3"])
+    assert (
+        "pelican-pin verify: error: unrecognized arguments: --sampels=3 (did you mean '--samples'?)"
+        in capsys.readouterr().err
+    )
+    with pytest.raises(SystemExit) as exit_:
+        main(["verfy"])
+    assert exit_.value.code == 2
+    err = capsys.readouterr().err
+    assert (
+        "pelican-pin: error: unknown command 'verfy' (did you mean 'verify'?); the commands: verify, view"
+        in err
+    )
+    with pytest.raises(SystemExit) as exit_:
+        main(["--version"])
+    assert exit_.value.code == 0 and capsys.readouterr().out.startswith("pelican-pin ")
+
+
+def test_a_reader_that_leaves_ends_the_command_quietly():
+    # `pelican-pin verify | head -1` gave a BrokenPipeError traceback and exit 1 ("a check failed").
+    read, write = os.pipe()
+    os.close(read)  # the reader has gone before the first line
+    try:
+        done = subprocess.run(
+            [sys.executable, "-m", "pelican_pin", "urdf"], stdout=write, stderr=subprocess.PIPE,
+            text=True, timeout=120,
+        )  # fmt: skip
+    finally:
+        os.close(write)
+    assert done.returncode == 141, done.stderr
+    assert "Traceback" not in done.stderr and "BrokenPipe" not in done.stderr

@@ -48,9 +48,10 @@ def test_cli_regulator_default_set_point_and_saturation(capsys):
 
 def test_cli_too_large_step_says_diverged(capsys):
     assert main(["simulate", "--controller", "pd", "--dt", "0.2"]) == 2
-    err = capsys.readouterr().err
-    assert err.startswith("pelican-pin simulate: error: the simulation diverged at t = ")
-    assert "use a smaller dt" in err and "--dt" in err
+    warning, error = capsys.readouterr().err.splitlines()  # said before the run, then stopped
+    assert warning.startswith("pelican-pin simulate: warning: dt = 0.2 s is too long for method")
+    assert error.startswith("pelican-pin simulate: error: the simulation diverged at t = ")
+    assert "use a smaller dt" in error and "--dt" in error
 
 
 def test_cli_control_period(capsys, tmp_path):
@@ -154,3 +155,19 @@ def test_cli_gravity_compensation_holds_every_pose(capsys):
     assert main(argv) == 0
     out = capsys.readouterr().out
     assert "GravityCompensation(" in out and "q(T)   = [+0.700000, -1.100000] rad" in out
+
+
+def test_cli_says_the_steps_it_took(capsys):
+    # "1 steps of 1 s" was printed for a run of one 0.5 s step (t = [0, 0.5]).
+    assert main(["simulate", "--t-final", "0.5", "--dt", "1"]) == 0
+    assert (
+        "1 step of 0.5 s (--t-final is shorter than --dt 1 s) (rk4, analytic face)"
+        in capsys.readouterr().out
+    )
+    assert main(["simulate", "--t-final", "0.0105"]) == 0
+    assert (
+        "11 steps of 0.001 s, the last 0.0005 s (the run ends on --t-final)"
+        in capsys.readouterr().out
+    )
+    assert main(["simulate", "--t-final", "0.01"]) == 0
+    assert "\n10 steps of 0.001 s (rk4, analytic face)\n" in capsys.readouterr().out

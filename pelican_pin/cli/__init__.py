@@ -9,10 +9,13 @@ values and never prints. :func:`main` is the entry point.
 from __future__ import annotations
 
 import argparse
+import functools
 import importlib
 import logging
+import os
 import re
 import sys
+import warnings
 from collections.abc import Sequence
 from typing import Any
 
@@ -51,6 +54,7 @@ def build_parser() -> argparse.ArgumentParser:
     parser.add_argument("--version", action="version", version=f"pelican-pin {__version__}")
     sub = parser.add_subparsers(dest="command", metavar="COMMAND")
     sub.required = True
+    parser.commands = sub.choices  # type: ignore[attr-defined]  # (for main's messages)
     for name in _CLI_MODULES:
         try:
             module = importlib.import_module(f"{__package__}.{name}")
@@ -82,19 +86,57 @@ def _plain_streams() -> None:
                 reconfigure(errors="replace")
 
 
+def _parse(parser: argparse.ArgumentParser, argv: Sequence[str] | None) -> argparse.Namespace:
+    """``parser.parse_args``, with an unknown command or option said by its command's parser,
+    with the closest name (argparse gave the top level's usage, and no hint)."""
+    from .._names import did_you_mean
+
+    words = list(sys.argv[1:] if argv is None else argv)
+    commands: dict[str, argparse.ArgumentParser] = parser.commands  # type: ignore[attr-defined]
+    first = next((w for w in words if not w.startswith("-")), None)
+    if (
+        first is not None
+        and first not in commands
+        and not {"-h", "--help", "--version"} & set(words[: words.index(first)])
+    ):
+        parser.error(
+            f"unknown command {first!r}{did_you_mean(first, commands)}; the commands: "
+            f"{', '.join(commands)}"
+        )
+    args, extra = parser.parse_known_args(words)
+    if extra:
+        command = commands[args.command]
+        options = [o for a in command._actions for o in a.option_strings]
+        hint = did_you_mean(extra[0].split("=")[0], options) if extra[0].startswith("-") else ""
+        command.error(f"unrecognized arguments: {' '.join(extra)}{hint}")
+    return args
+
+
+def _warning(command: str, message: Warning | str, *args: Any, **kwargs: Any) -> None:
+    print(f"pelican-pin {command}: warning: {message}", file=sys.stderr, flush=True)
+
+
 def main(argv: Sequence[str] | None = None) -> int:
     _plain_streams()
     parser = build_parser()
-    args = parser.parse_args(argv)
+    args = _parse(parser, argv)
     log, handler = logging.getLogger("pelican_pin"), _Stderr()
     level = log.level
     log.addHandler(handler)  # for this command only: the library is left as it was found
     log.setLevel(logging.INFO)
     try:
-        return int(args.func(args) or 0)
+        with warnings.catch_warnings():  # the library's warnings, one line each, as errors are
+            warnings.showwarning = functools.partial(_warning, args.command)
+            code = int(args.func(args) or 0)
+        sys.stdout.flush()  # (a closed pipe is found here, not at the interpreter's exit)
+        return code
     except PelicanError as exc:
         print(f"pelican-pin {args.command}: error: {exc}", file=sys.stderr)
         return 2
+    except BrokenPipeError:  # the reader left (``pelican-pin verify | head -1``): no traceback
+        devnull = os.open(os.devnull, os.O_WRONLY)
+        os.dup2(devnull, sys.stdout.fileno())  # what is still buffered goes nowhere
+        return 141  # as a shell reports a command ended by SIGPIPE
     except KeyboardInterrupt:
         return 130
     finally:

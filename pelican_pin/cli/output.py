@@ -2,12 +2,14 @@
 
 from __future__ import annotations
 
+import os
 import sys
+from collections.abc import Sequence
 from pathlib import Path
 
 from ..params import PELICAN, PelicanParams
 
-__all__ = ["arm_name", "emit"]
+__all__ = ["arm_name", "emit", "params_files"]
 
 
 def arm_name(params: PelicanParams) -> str:
@@ -15,6 +17,19 @@ def arm_name(params: PelicanParams) -> str:
     book = PELICAN.as_dict()
     changed = [f"{k} = {v:g}" for k, v in params.as_dict().items() if v != book[k]]
     return "Table 5.1 with " + ", ".join(changed) if changed else "Table 5.1"
+
+
+def params_files(values: Sequence[str] | None) -> dict[str, str]:
+    """The files among ``--params`` values (those without ``=``), each once, keyed for
+    :func:`pelican_pin._io.distinct` (``"--params NAME"``): none may be an output too."""
+    files: dict[str, str] = {}
+    seen = set()
+    for value in values or ():
+        key = os.path.realpath(Path(value).expanduser()) if "=" not in value else None
+        if key is not None and key not in seen:  # (one file read twice is no clash)
+            seen.add(key)
+            files[f"--params {value}"] = value
+    return files
 
 
 def emit(text: str, out: Path | None, what: str) -> None:

@@ -9,6 +9,7 @@ Options have the names of :func:`pelican_pin.sim.simulate`'s arguments (``--t-fi
 from __future__ import annotations
 
 import argparse
+import math
 from typing import Any
 
 from ..errors import PelicanError
@@ -160,7 +161,13 @@ def simulate_command(args: argparse.Namespace) -> int:
         print(f"control: sample and hold every {args.control_period:g} s ({hold} steps)")
     if params != PELICAN:
         print(f"arm: {arm_name(params)} (simulated, and the controller's model)")
-    print(f"{res.steps} steps of {res.dt:g} s ({res.method}, {res.face} face)")
+    last = float(res.t[-1] - res.t[-2]) if len(res.t) > 1 else res.dt
+    steps = f"{res.steps} {'step' if res.steps == 1 else 'steps'} of {res.dt:g} s"
+    if res.steps == 1 and not math.isclose(last, res.dt, rel_tol=1e-9):
+        steps = f"1 step of {last:g} s (--t-final is shorter than --dt {res.dt:g} s)"
+    elif not math.isclose(last, res.dt, rel_tol=1e-9):
+        steps += f", the last {last:g} s (the run ends on --t-final)"
+    print(f"{steps} ({res.method}, {res.face} face)")
     print(f"q(T)   = [{res.q[-1, 0]:+.6f}, {res.q[-1, 1]:+.6f}] rad")
     if res.error is not None:
         e = res.error

@@ -6,17 +6,18 @@ import argparse
 import sys
 from typing import Any
 
-from .output import emit
+from .output import emit, params_files
 
 __all__ = ["register_cli"]
 
 
 def _urdf_command(args: argparse.Namespace) -> int:
-    from .._io import output_path
+    from .._io import distinct, output_path
     from ..params import STANDARD_GRAVITY, parse_params
     from ..urdf import urdf_string
 
     out = None if args.out == "-" else output_path(args.out, "URDF file (--out)")
+    distinct(**params_files(args.params), **{"--out": out})  # (--out never over --params)
     params = parse_params(args.params)
     if params.g != STANDARD_GRAVITY:
         print(

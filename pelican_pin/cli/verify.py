@@ -11,6 +11,7 @@ from ..errors import PelicanError
 from ..params import PELICAN, parse_params
 from ..verify import run
 from ..verify.book import changes
+from .output import params_files
 
 __all__ = ["register_cli"]
 
@@ -18,8 +19,7 @@ __all__ = ["register_cli"]
 def _command(args: argparse.Namespace) -> int:
     # Checked before the work: the JSON file's folder and the parameters.
     json_path = output_path(args.json, "the JSON report") if args.json not in (None, "-") else None
-    files = [p for p in args.params or () if "=" not in p]  # a parameter file
-    distinct(**{"--urdf": args.urdf, "--params": files[0] if files else None, "--json": json_path})
+    distinct(**{"--urdf": args.urdf, **params_files(args.params), "--json": json_path})
     params = parse_params(args.params)
     report = run(
         urdf=args.urdf,

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import math
+import warnings
 from collections.abc import Callable
 from typing import TYPE_CHECKING, Any
 
@@ -29,6 +30,7 @@ from ..trajectory import time_grid
 from .integrators import Trajectory, run_dop853, run_fixed
 from .result import SaturationMonitor, SimResult, frozen
 from .rhs import RightHandSide, controller_failed, fits, torque_error
+from .stability import step_warning
 
 if TYPE_CHECKING:
     import pinocchio as pin
@@ -133,6 +135,10 @@ def simulate(
     _check_controller_output(ctrl, q0a, dq0a, z0)
     effort = np.array(limits.effort)
     rhs = RightHandSide(ctrl, arm, effort if saturate else None)
+    if method != "dop853" and hold is None:  # (DOP853 adapts its step; a held torque is sampled)
+        unstable = step_warning(rhs, q0a, dq0a, z0, dt, method)
+        if unstable is not None:
+            warnings.warn(unstable, RuntimeWarning, stacklevel=2)
     monitor = SaturationMonitor(limits, batch)
 
     try:

@@ -1,0 +1,107 @@
+"""The check of the fixed step before a run (pelican_pin.sim.stability): decaying modes that the
+step would make grow are said, with the longest step that keeps them."""
+
+import math
+import re
+import warnings
+
+import numpy as np
+import pytest
+
+from pelican_pin import analytic, sim
+from pelican_pin.cli import main
+from pelican_pin.control import Passive, PDGravity, make_controller
+from pelican_pin.sim.rhs import RightHandSide
+from pelican_pin.sim.stability import amplification, step_warning
+
+#: Where RK4's and Euler's stability regions cross the negative real axis: |R(-x)| = 1.
+RK4_REAL_LIMIT = 2.785293563405282
+EULER_REAL_LIMIT = 2.0
+
+
+def test_amplification_is_each_method_s_stability_function():
+    z = np.array([0.0, -1.0, -RK4_REAL_LIMIT, -3.0, 0.5j])
+    rk4 = 1 + z + z**2 / 2 + z**3 / 6 + z**4 / 24
+    np.testing.assert_allclose(amplification("rk4", z), np.abs(rk4), rtol=1e-15)
+    np.testing.assert_allclose(amplification("euler", z), np.abs(1 + z), rtol=1e-15)
+    assert amplification("rk4", np.array(-RK4_REAL_LIMIT)) == pytest.approx(1.0, abs=1e-12)
+    assert amplification("euler", np.array(-EULER_REAL_LIMIT)) == 1.0
+
+
+def _fastest_pd_gravity_mode(kp, kv):
+    """PD + g(q) at rest at q = 0: gravity cancels and C q̇ is quadratic in q̇, so the loop
+    linearises to ẍ = -M(0)⁻¹ (Kp x + Kv ẋ); its fastest decaying mode, by hand."""
+    m = analytic.inertia(np.zeros(2))
+    a = np.block(
+        [[np.zeros((2, 2)), np.eye(2)], [-np.linalg.solve(m, kp), -np.linalg.solve(m, kv)]]
+    )
+    lam = np.linalg.eigvals(a)
+    return lam[np.argmax(np.abs(lam))]
+
+
+def _rhs(ctrl):
+    return RightHandSide(ctrl, analytic.AnalyticFace(), None)
+
+
+@pytest.mark.parametrize(
+    ("method", "limit"), [("rk4", RK4_REAL_LIMIT), ("euler", EULER_REAL_LIMIT)]
+)
+def test_the_longest_stable_step_is_the_fastest_mode_s(method, limit):
+    kp, kv = np.diag([30.0, 30.0]), np.diag([7.0, 3.0])
+    ctrl = PDGravity(kp, kv, [math.pi / 10, math.pi / 30])
+    lam = _fastest_pd_gravity_mode(kp, kv)
+    assert abs(lam.imag) < 1e-9 * abs(lam)  # an overdamped elbow: a real mode, -266.8 1/s
+    bound = limit / abs(lam.real)
+    zero = np.zeros(2)
+    assert step_warning(_rhs(ctrl), zero, zero, None, 0.99 * bound, method) is None
+    text = step_warning(_rhs(ctrl), zero, zero, None, 1.05 * bound, method)
+    assert text is not None and f"method {method!r}" in text
+    said = float(re.search(r"Steps below (\S+) s keep", text).group(1))
+    assert said == pytest.approx(bound, rel=1e-3)  # (4 digits printed)
+    assert f"λ = {lam.real:.4g} 1/s that decays" in text
+
+
+def test_undamped_and_unstable_modes_are_left_alone():
+    # A free swing has undamped modes (Euler's known drift, not a step too long); an
+    # upright start has a growing mode, which no step makes decay.
+    for q0 in ([0.0, 0.0], [math.pi, 0.0]):
+        assert step_warning(_rhs(Passive()), np.array(q0), np.zeros(2), None, 0.05, "euler") is None
+
+
+def test_a_controller_state_is_part_of_the_loop():
+    # PID: the integral adds two modes; the check runs on the augmented state (k = 6).
+    pid = make_controller("pid")
+    z0 = pid.initial_state(())
+    zero = np.zeros(2)
+    assert step_warning(_rhs(pid), zero, zero, z0, 1e-3, "rk4") is None
+    assert "too long for method 'rk4'" in step_warning(_rhs(pid), zero, zero, z0, 0.02, "rk4")
+
+
+def test_a_batch_is_checked_state_by_state():
+    # One state of the batch starts where the loop is fast (a stiff arm there): the batch warns.
+    ctrl = PDGravity(np.diag([30.0, 30.0]), np.diag([7.0, 3.0]), [0.3, 0.1])
+    q0 = np.zeros((5, 2))
+    dq0 = np.zeros((5, 2))
+    assert step_warning(_rhs(ctrl), q0, dq0, None, 1e-3, "rk4") is None
+    assert step_warning(_rhs(ctrl), q0, dq0, None, 0.012, "rk4") is not None
+
+
+def test_simulate_warns_before_a_run_its_step_would_spoil():
+    # dt = 12 ms ended 0.04 rad off the set point, "converged", with nothing said.
+    ctrl = make_controller("pd-gravity")
+    with pytest.warns(RuntimeWarning, match=r"dt = 0\.012 s is too long for method 'rk4'"):
+        sim.simulate(ctrl, [0.0, 0.0], [0.0, 0.0], 0.1, dt=0.012)
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")  # none at the default step, nor where it does not apply
+        sim.simulate(ctrl, [0.0, 0.0], [0.0, 0.0], 0.1)
+        sim.simulate(ctrl, [0.0, 0.0], [0.0, 0.0], 0.1, dt=0.012, method="dop853")
+        sim.simulate(ctrl, [0.0, 0.0], [0.0, 0.0], 0.12, dt=0.012, control_period=0.012)
+
+
+def test_the_command_line_says_it_as_a_warning_line(capsys):
+    assert main(["simulate", "--dt", "0.012", "--t-final", "0.12"]) == 0
+    err = capsys.readouterr().err
+    assert err.startswith(
+        "pelican-pin simulate: warning: dt = 0.012 s is too long for method 'rk4'"
+    )
+    assert "Traceback" not in err and "RuntimeWarning" not in err
