@@ -92,6 +92,21 @@ def write_atomically(path: Path, text: str) -> None:
     os.replace(tmp, path)
 
 
+def mutation_section(path: Path) -> str:
+    """The README's section on ``make mutation``: each target's line (without its test files)
+    and the kill rate, from the run's output ``path``, dated by the file."""
+    lines = path.read_text(encoding="utf-8").rstrip().splitlines()
+    targets = [line.split("; tests: ")[0] for line in lines if " mutants run, " in line]
+    rate = [line for line in lines if line.startswith("kill rate:")]
+    when = datetime.fromtimestamp(path.stat().st_mtime, timezone.utc)
+    summary = "\n".join([*targets, "", *rate[-1:]])
+    return (
+        "## Mutation testing (`make mutation`)\n\nThe last run's summary "
+        f"(`benchmarks/mutation.txt`, {when:%Y-%m-%d %H:%M} UTC; the survivors, each excused or "
+        f"a known equivalent with its reason, are listed there):\n\n```\n{summary}\n```\n"
+    )
+
+
 def main() -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--only", nargs="*", help="scripts to run (default: every bench_*.py)")
@@ -110,13 +125,7 @@ def main() -> int:
                      f"{seconds:.0f} s:\n\n```\n{out}\n```\n")  # fmt: skip
     mutation = HERE / "mutation.txt"
     if mutation.is_file():
-        text = mutation.read_text(encoding="utf-8").rstrip().splitlines()
-        tail = "\n".join(text[-40:])
-        when = datetime.fromtimestamp(mutation.stat().st_mtime, timezone.utc)
-        parts.append(
-            "## Mutation testing (`make mutation`)\n\nThe last run's summary "
-            f"(`benchmarks/mutation.txt`, {when:%Y-%m-%d %H:%M} UTC):\n\n```\n{tail}\n```\n"
-        )
+        parts.append(mutation_section(mutation))
     write_atomically(Path(args.out), "\n".join(parts))
     print(f"wrote {args.out}")
     return 1 if failed else 0
