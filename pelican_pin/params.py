@@ -234,7 +234,7 @@ def parse_params(
     spec: str | os.PathLike[str] | Iterable[str] | Mapping[str, Any] | PelicanParams | None,
     base: PelicanParams | None = None,
 ) -> PelicanParams:
-    """An arm from the command line's ``--params`` / ``--set`` or from Python, based on ``base``.
+    """An arm from the command line's ``--params`` or from Python, based on ``base``.
 
     ``spec`` is None (``base``, Table 5.1 by default), a :class:`PelicanParams` (returned as
     is), a mapping ``{name: number}``, a path of a ``.json`` or ``.toml`` file holding one

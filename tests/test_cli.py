@@ -53,10 +53,10 @@ def test_import_stays_light():
     assert run.stdout.strip() == ""
 
 
-# --- pelican-pin urdf: --set, and the output path checked first -----------------------------------
+# --- pelican-pin urdf: --params, and the output path checked first -----------------------------
 
 
-def test_urdf_set_writes_the_urdf_of_that_arm(capsys, tmp_path):
+def test_urdf_params_writes_the_urdf_of_that_arm(capsys, tmp_path):
     assert main(["urdf", "--params", "m2=3.0", "l1=0.3"]) == 0
     assert capsys.readouterr().out == urdf_string(PELICAN.replace(m2=3.0, l1=0.3))
     arm = tmp_path / "arm.toml"
@@ -73,7 +73,7 @@ def test_urdf_set_rejects_bad_parameters(capsys, tmp_path):
         ("m2=heavy", "'heavy' is not a number"),
         ("m2=0", "m2 must be > 0"),
     ]:
-        assert main(["urdf", "--set", bad, "--out", str(out)]) == 2
+        assert main(["urdf", "--params", bad, "--out", str(out)]) == 2
         err = capsys.readouterr().err
         assert err.startswith("pelican-pin urdf: error:") and message in err
         assert "accepted names: l1, l2, lc1, lc2, m1, m2, I1, I2, g" in err
@@ -81,7 +81,7 @@ def test_urdf_set_rejects_bad_parameters(capsys, tmp_path):
 
 
 def test_urdf_set_g_says_a_urdf_has_no_gravity(capsys):
-    assert main(["urdf", "--set", "g=3.7"]) == 0
+    assert main(["urdf", "--params", "g=3.7"]) == 0
     captured = capsys.readouterr()
     assert captured.out == urdf_string()  # gravity is not part of the file
     assert "a URDF carries no gravity" in captured.err
@@ -116,7 +116,7 @@ def test_urdf_is_written_atomically(monkeypatch, tmp_path):
         raise KeyboardInterrupt
 
     monkeypatch.setattr(pelican_pin._io.os, "fsync", interrupted)
-    assert main(["urdf", "--set", "m2=3.0", "--out", str(target)]) == 130  # interrupted
+    assert main(["urdf", "--params", "m2=3.0", "--out", str(target)]) == 130  # interrupted
     assert target.read_text(encoding="utf-8") == "the previous file"  # not half a new one
     assert [p.name for p in tmp_path.iterdir()] == ["p.urdf"]  # no temporary left behind
 
@@ -357,3 +357,17 @@ def test_a_reader_that_leaves_ends_the_command_quietly():
         os.close(write)
     assert done.returncode == 141, done.stderr
     assert "Traceback" not in done.stderr and "BrokenPipe" not in done.stderr
+
+
+def test_a_library_message_naming_its_command_is_said_once(capsys):
+    pytest.importorskip("sympy")
+    assert main(["latex", "MM"]) == 2
+    err = capsys.readouterr().err
+    assert err.startswith("pelican-pin latex: error: unknown ['MM'] (did you mean 'M'?)")
+    assert "latex: latex:" not in err and "error: latex:" not in err
+
+
+def test_urdf_takes_params_as_every_command_does(capsys):
+    with pytest.raises(SystemExit):  # --set was urdf's own second name for --params
+        main(["urdf", "--set", "m2=3.0"])
+    assert "unrecognized arguments: --set m2=3.0" in capsys.readouterr().err

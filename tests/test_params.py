@@ -97,7 +97,7 @@ def test_joint_limits_validation(kwargs, message):
         JointLimits(**kwargs)
 
 
-# --- parse_params: the one parser of --params / --set ------------------------------------------
+# --- parse_params: the one parser of --params -------------------------------------------------
 
 
 def test_parse_params_pairs_mapping_and_passthrough():

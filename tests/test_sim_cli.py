@@ -171,3 +171,19 @@ def test_cli_says_the_steps_it_took(capsys):
     )
     assert main(["simulate", "--t-final", "0.01"]) == 0
     assert "\n10 steps of 0.001 s (rk4, analytic face)\n" in capsys.readouterr().out
+
+
+@pytest.mark.parametrize(
+    ("argv", "message"),
+    [
+        (["--t-final", "-1"], "--t-final must be a number > 0 (seconds), got -1.0"),
+        (["--dt", "nan"], "--dt must be a finite number, got nan"),
+        (["--control-period", "-0.01"], "--control-period must be a number > 0 (seconds)"),
+        (["--control-period", "0.0015"], "use e.g. 0.001, 0.002 s, or no control period"),
+    ],
+)
+def test_cli_says_its_options_by_their_names(argv, message, capsys):
+    # "t_final must be..." and "or None for continuous control" were the library's words.
+    assert main(["simulate", *argv]) == 2
+    err = capsys.readouterr().err
+    assert message in err and "t_final" not in err and "None" not in err

@@ -131,7 +131,8 @@ def main(argv: Sequence[str] | None = None) -> int:
         sys.stdout.flush()  # (a closed pipe is found here, not at the interpreter's exit)
         return code
     except PelicanError as exc:
-        print(f"pelican-pin {args.command}: error: {exc}", file=sys.stderr)
+        text = str(exc).removeprefix(f"{args.command}: ")  # (latex's own, said once)
+        print(f"pelican-pin {args.command}: error: {text}", file=sys.stderr)
         return 2
     except BrokenPipeError:  # the reader left (``pelican-pin verify | head -1``): no traceback
         devnull = os.open(os.devnull, os.O_WRONLY)

@@ -109,6 +109,7 @@ def simulate_command(args: argparse.Namespace) -> int:
     from .. import sim
     from .._extras import require
     from .._io import distinct, figure_path, output_path
+    from .._validate import positive_time
     from ..control.registry import controller_entry, make_controller, takes_motion
     from ..params import PELICAN, parse_params
     from .output import arm_name
@@ -137,9 +138,11 @@ def simulate_command(args: argparse.Namespace) -> int:
         qd=qd,
         face=params,  # the controller's model is the arm simulated
     )
-    t_final, dt = args.t_final, args.dt
-    # (a bar for long runs; inf and nan are for simulate to refuse, with its message)
-    steps = t_final / dt if t_final > 0 and dt > 0 else 0.0
+    # (the options by their names here; the library's messages say t_final, dt)
+    t_final, dt = positive_time("--t-final", args.t_final), positive_time("--dt", args.dt)
+    if args.control_period is not None:
+        positive_time("--control-period", args.control_period)
+    steps = t_final / dt  # (a bar for long runs)
     res = sim.simulate(
         ctrl,
         args.q0,
@@ -162,12 +165,12 @@ def simulate_command(args: argparse.Namespace) -> int:
     if params != PELICAN:
         print(f"arm: {arm_name(params)} (simulated, and the controller's model)")
     last = float(res.t[-1] - res.t[-2]) if len(res.t) > 1 else res.dt
-    steps = f"{res.steps} {'step' if res.steps == 1 else 'steps'} of {res.dt:g} s"
+    taken = f"{res.steps} {'step' if res.steps == 1 else 'steps'} of {res.dt:g} s"
     if res.steps == 1 and not math.isclose(last, res.dt, rel_tol=1e-9):
-        steps = f"1 step of {last:g} s (--t-final is shorter than --dt {res.dt:g} s)"
+        taken = f"1 step of {last:g} s (--t-final is shorter than --dt {res.dt:g} s)"
     elif not math.isclose(last, res.dt, rel_tol=1e-9):
-        steps += f", the last {last:g} s (the run ends on --t-final)"
-    print(f"{steps} ({res.method}, {res.face} face)")
+        taken += f", the last {last:g} s (the run ends on --t-final)"
+    print(f"{taken} ({res.method}, {res.face} face)")
     print(f"q(T)   = [{res.q[-1, 0]:+.6f}, {res.q[-1, 1]:+.6f}] rad")
     if res.error is not None:
         e = res.error

@@ -69,7 +69,10 @@ def plot_reference(
 
 
 def _plot_reference_command(args: argparse.Namespace) -> int:
-    path = plot_reference(args.out, t_final=args.t_final, params=args.params)
+    from .._validate import positive_time
+
+    t_final = positive_time("--t-final", args.t_final)  # (by the option's name)
+    path = plot_reference(args.out, t_final=t_final, params=args.params)
     print(f"wrote {path}")
     return 0
 

@@ -36,13 +36,12 @@ def register_cli(sub: Any) -> None:
         "urdf",
         help="print or write the generated URDF (Table 5.1, or another arm with --params)",
         description="Print or write the URDF generated from Table 5.1, or from Table 5.1 with "
-        "some parameters changed (--params m2=3.0 l1=0.3, or a .json/.toml file of them; "
-        "--set is the same option). The file is written atomically; its folder must exist.",
+        "some parameters changed (--params m2=3.0 l1=0.3, or a .json/.toml file of them). "
+        "The file is written atomically; its folder must exist.",
     )
     p.add_argument("--out", default="-", help="file to write ('-' for standard output)")
     p.add_argument(
         "--params",
-        "--set",
         dest="params",
         nargs="+",
         default=None,

@@ -342,6 +342,6 @@ def _hold_steps(control_period: float | None, dt: float) -> int | None:
         raise PelicanError(
             f"control_period must be a whole number of steps dt = {dt:g} s (the torque is "
             f"held over whole steps), got {period:g} s = {period / dt:.6g} dt; "
-            f"use e.g. {near} s, or None for continuous control"
+            f"use e.g. {near} s, or no control period (continuous control)"
         )
     return n
