@@ -214,3 +214,27 @@ def test_g_is_the_record_s_or_given(tmp_path):
         identify_report(zero_path, period=4.0)
     assert "implied l1 = b/θ5 = 0.26 " in identify_report(zero_path, period=4.0, g=1.62)
     assert isinstance(PelicanParams(**zero.meta["params"]), PelicanParams)
+
+
+def test_run_picks_one_run_of_a_batch_file(tmp_path):
+    # "identify takes one run" with no way to choose, where animate and picture take --run K.
+    ctrl = make_controller("computed-torque")
+    two = sim.simulate(ctrl, [[0.0, 0.0], [0.2, -0.2]], [0.0, 0.0], 8.0)
+    path = two.save_npz(tmp_path / "batch.npz")
+    with pytest.raises(
+        PelicanError,
+        match=r"holds a batch of 2 runs \(shape \(2,\)\); choose one with --run K, 0 <= K < 2$",
+    ):
+        identify_report(path, use_dq=True)
+    with pytest.raises(PelicanError, match=r"0 <= K < 2 \(got 2\)"):
+        identify_report(path, use_dq=True, run=2)
+    one = sim.simulate(ctrl, [0.2, -0.2], [0.0, 0.0], 8.0)
+    single = one.save_npz(tmp_path / "one.npz")
+    # run 1 of the batch is the run from (0.2, -0.2): the same report as that run alone
+    assert identify_report(path, use_dq=True, run=1) == identify_report(single, use_dq=True)
+    assert identify_report(path, use_dq=True, run=0) != identify_report(single, use_dq=True)
+    with pytest.raises(PelicanError, match=r"one\.npz holds a single run; --run 1 does not exist"):
+        identify_report(single, run=1)
+    with pytest.raises(PelicanError, match=r"--run picks a run of a recorded file"):
+        identify_report(None, excite=True, run=0)
+    assert parser().parse_args(["identify", str(path), "--run", "1"]).which == 1

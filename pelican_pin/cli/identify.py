@@ -16,6 +16,7 @@ from typing import Any
 from .._io import output_path
 from ..errors import PelicanError
 from ..params import STANDARD_GRAVITY, PelicanParams
+from .output import run_index
 
 __all__ = ["identify_report"]
 
@@ -51,6 +52,7 @@ def identify_report(
     smoothing: float = 0.1,
     use_dq: bool = False,
     g: float | None = None,
+    run: int | None = None,
 ) -> str:
     """What ``pelican-pin identify --from RUN.npz`` (or ``--excite [--out RUN.npz]``) prints.
 
@@ -60,7 +62,7 @@ def identify_report(
     ``period``: seconds, ``"auto"`` (the record's own period, from its ``meta``, if it has
     one, else local differentiation) or ``"none"``/None (local). The arm in the record's
     ``meta`` (``params``), if any, is the reference of the error column. ``g`` (m/s²) None:
-    the record's arm's (its ``meta``), else 9.81.
+    the record's arm's (its ``meta``), else 9.81. ``run``: which run of a file holding a batch.
     """
     from .. import identification as ident
     from ..identification import records
@@ -68,6 +70,8 @@ def identify_report(
 
     lines = []
     _period(period, None)  # a malformed period is refused before any simulation
+    if excite and run is not None:
+        raise PelicanError("--run picks a run of a recorded file (--from): --excite makes one")
     if excite:  # the options the simulated record will meet, checked before simulating it
         seconds = _period(period, ident.EXCITATION.period)
         dt = inspect.signature(records.simulate_excitation).parameters["dt"].default  # its step
@@ -97,10 +101,12 @@ def identify_report(
                 "identify needs a record: --from RUN.npz, or --excite to simulate one"
             )
         rec = ident.Record.load_npz(path)
-    if rec.q.ndim != 2:
-        raise PelicanError(
-            f"{path} holds a batch of runs (q has shape {rec.q.shape}); identify takes one run"
-        )
+    index = run_index(path, rec.q.shape[1:-1], run) if rec.q.ndim > 1 else None
+    if index is not None:  # one run of a batch (its arrays are (T, *batch, 2))
+        def one(a: Any) -> Any:
+            return None if a is None else a.reshape(len(a), -1, 2)[:, index]
+
+        rec = records.Record(rec.t, one(rec.q), one(rec.tau), one(rec.dq), rec.meta)
     seconds = _period(period, rec.meta.get("period"))
     reference = PelicanParams(**rec.meta["params"]) if "params" in rec.meta else None
     if g is None:
@@ -158,6 +164,7 @@ def _identify_command(args: argparse.Namespace) -> int:
             smoothing=args.smoothing,
             use_dq=args.use_dq,
             g=args.g,
+            run=args.which,
         )
     )
     return 0
@@ -209,6 +216,10 @@ def register_cli(subparsers: Any) -> None:
         help="local differentiation window, s (0.1)",
     )  # fmt: skip
     p.add_argument("--use-dq", action="store_true", help="use the file's dq, not differentiated q")
+    p.add_argument(
+        "--run", dest="which", type=int, default=None, metavar="K",
+        help="which run of a file holding a batch of runs (0 <= K < the batch's size)",
+    )  # fmt: skip
     p.add_argument(
         "--g", type=float, default=None, metavar="G",
         help="gravity, m/s^2 (default: the record's arm's, from its meta; else 9.81)",

@@ -2,14 +2,16 @@
 
 from __future__ import annotations
 
+import math
 import os
 import sys
 from collections.abc import Sequence
 from pathlib import Path
 
+from ..errors import PelicanError
 from ..params import PELICAN, PelicanParams
 
-__all__ = ["arm_name", "emit", "params_files"]
+__all__ = ["arm_name", "emit", "params_files", "run_index"]
 
 
 def arm_name(params: PelicanParams) -> str:
@@ -30,6 +32,23 @@ def params_files(values: Sequence[str] | None) -> dict[str, str]:
             seen.add(key)
             files[f"--params {value}"] = value
     return files
+
+
+def run_index(path: object, batch: tuple[int, ...], run: int | None) -> int | None:
+    """The run ``--run K`` of a file whose runs form the batch ``batch`` (() for one run): its
+    index into the flattened batch, None for a file of one run; else the error saying how to
+    choose."""
+    if batch:
+        runs = math.prod(batch)
+        if run is None or not 0 <= run < runs:
+            raise PelicanError(
+                f"{path} holds a batch of {runs} runs (shape {batch}); choose one with "
+                f"--run K, 0 <= K < {runs}" + ("" if run is None else f" (got {run})")
+            )
+        return run
+    if run not in (None, 0):
+        raise PelicanError(f"{path} holds a single run; --run {run} does not exist")
+    return None
 
 
 def emit(text: str, out: Path | None, what: str) -> None:

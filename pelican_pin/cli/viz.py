@@ -22,6 +22,7 @@ from .._validate import positive, positive_time
 from ..errors import PelicanError
 from ..params import PelicanParams
 from ..viz.framing import FRAMINGS
+from .output import run_index
 
 __all__ = ["register_cli"]
 
@@ -72,17 +73,9 @@ def _recording(path: str, run: int | None) -> Recording:
 
     result = SimResult.load_npz(path)
     t, q = np.asarray(result.t, dtype=float), np.asarray(result.q, dtype=float)
-    batch = q.shape[1:-1]
-    if batch:
-        runs = int(np.prod(batch))
-        if run is None or not 0 <= run < runs:
-            raise PelicanError(
-                f"{path} holds a batch of {runs} runs (shape {batch}); choose one with "
-                f"--run K, 0 <= K < {runs}" + ("" if run is None else f" (got {run})")
-            )
-        q = q.reshape(len(t), runs, 2)[:, run]
-    elif run not in (None, 0):
-        raise PelicanError(f"{path} holds a single run; --run {run} does not exist")
+    index = run_index(path, q.shape[1:-1], run)
+    if index is not None:
+        q = q.reshape(len(t), -1, 2)[:, index]
     return Recording(t, q, result.params)
 
 
