@@ -263,7 +263,7 @@ def test_plot_reference_bad_arguments(tmp_path, capsys):
     assert main(["plot", "reference", "--out", str(tmp_path / "no" / "x.png")]) == 2
     assert "does not exist" in capsys.readouterr().err
     assert main(["plot", "reference", "--out", str(tmp_path / "x.png"), "--t-final", "0"]) == 2
-    assert "t_final" in capsys.readouterr().err
+    assert "--t-final must be a number > 0" in capsys.readouterr().err  # (by its name)
     with pytest.raises(SystemExit):
         main(["plot", "reference"])  # --out is required
 

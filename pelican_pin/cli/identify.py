@@ -103,6 +103,7 @@ def identify_report(
         rec = ident.Record.load_npz(path)
     index = run_index(path, rec.q.shape[1:-1], run) if rec.q.ndim > 1 else None
     if index is not None:  # one run of a batch (its arrays are (T, *batch, 2))
+
         def one(a: Any) -> Any:
             return None if a is None else a.reshape(len(a), -1, 2)[:, index]
 
