@@ -238,3 +238,11 @@ def test_run_picks_one_run_of_a_batch_file(tmp_path):
     with pytest.raises(PelicanError, match=r"--run picks a run of a recorded file"):
         identify_report(None, excite=True, run=0)
     assert parser().parse_args(["identify", str(path), "--run", "1"]).which == 1
+
+
+def test_a_batch_file_whose_arrays_differ_in_shape_is_refused(tmp_path):
+    path = tmp_path / "odd.npz"
+    t = np.arange(10) * 1e-3
+    np.savez(path, t=t, q=np.zeros((10, 2, 2)), tau=np.zeros((10, 2)))
+    with pytest.raises(PelicanError, match=r"odd\.npz: a batch of runs needs one shape for"):
+        identify_report(path, run=1)

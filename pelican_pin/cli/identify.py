@@ -103,6 +103,10 @@ def identify_report(
         rec = ident.Record.load_npz(path)
     index = run_index(path, rec.q.shape[1:-1], run) if rec.q.ndim > 1 else None
     if index is not None:  # one run of a batch (its arrays are (T, *batch, 2))
+        shapes = {n: a.shape for n, a in (("q", rec.q), ("tau", rec.tau), ("dq", rec.dq))
+                  if a is not None}  # fmt: skip
+        if len(set(shapes.values())) > 1:
+            raise PelicanError(f"{path}: a batch of runs needs one shape for {shapes}")
 
         def one(a: Any) -> Any:
             return None if a is None else a.reshape(len(a), -1, 2)[:, index]
