@@ -10,7 +10,7 @@ import pytest
 
 from pelican_pin import analytic, sim
 from pelican_pin.cli import main
-from pelican_pin.control import Passive, PDGravity, make_controller
+from pelican_pin.control import FunctionController, Passive, PDGravity, make_controller
 from pelican_pin.sim.rhs import RightHandSide
 from pelican_pin.sim.stability import amplification, step_warning
 
@@ -105,3 +105,73 @@ def test_the_command_line_says_it_as_a_warning_line(capsys):
         "pelican-pin simulate: warning: dt = 0.012 s is too long for method 'rk4'"
     )
     assert "Traceback" not in err and "RuntimeWarning" not in err
+
+
+def _gain_law(kp, kv):
+    """``τ = g(q) - Kp(t, q) q - Kv(q) q̇``, gains as functions of (t, q): a loop whose speed is
+    set state by state (and time by time) for the tests below."""
+
+    def law(t, q, dq):
+        return analytic.gravity(q) - kp(t, q)[..., None] * q - kv(q)[..., None] * dq
+
+    return FunctionController(law)
+
+
+def test_the_loop_is_linearised_at_t_0():
+    # Gains that grow with time: stiff at t = 1 s, gentle at t = 0, where the run starts.
+    ctrl = _gain_law(lambda t, q: 30.0 + 1e7 * t + 0 * q[..., 0], lambda q: 5.0 + 0 * q[..., 0])
+    zero = np.zeros(2)
+    assert step_warning(_rhs(ctrl), zero, zero, None, 1e-3, "rk4") is None
+
+
+def test_every_state_of_a_small_batch_is_linearised_and_a_batch_of_any_rank():
+    # One state of five, index 3, sits where the loop is stiff (Kv = 500 N m s/rad: a mode
+    # near -1400 1/s, past RK4 at 5 ms); the other four are the default PD's (fine at 5 ms).
+    stiff = lambda q: q[..., 0] > 1.0  # noqa: E731
+    ctrl = _gain_law(lambda t, q: 30.0 + 0 * q[..., 0], lambda q: np.where(stiff(q), 500.0, 3.0))
+    q0 = np.zeros((5, 2))
+    q0[3, 0] = 2.0
+    zero = np.zeros((5, 2))
+    assert step_warning(_rhs(ctrl), np.zeros((5, 2)), zero, None, 5e-3, "rk4") is None
+    assert step_warning(_rhs(ctrl), q0, zero, None, 5e-3, "rk4") is not None
+    # a (2, 3) batch: the same verdicts, state by state
+    pd = PDGravity(np.diag([30.0, 30.0]), np.diag([7.0, 3.0]), [0.3, 0.1])
+    assert (
+        step_warning(_rhs(pd), np.zeros((2, 3, 2)), np.zeros((2, 3, 2)), None, 1e-3, "rk4") is None
+    )
+    assert step_warning(_rhs(pd), np.zeros((2, 3, 2)), np.zeros((2, 3, 2)), None, 0.012, "rk4")
+
+
+def test_a_free_swing_away_from_rest_is_left_alone():
+    # Linearised away from rest, a free swing has modes of real part about -1e-4 1/s: Euler
+    # keeps them at |R| = 1 to 1e-7; that is the method's drift, not a step too long.
+    # At (0.7, -0.7) moving at (3, 2.9) rad/s a mode decays at 0.013 1/s, 0.013 % a 10 ms
+    # step, less than the 0.1 % a step that counts as decaying (Euler grows it 0.2 % a step).
+    swing = (np.array([0.7, -0.7]), np.array([3.0, 2.9]))
+    assert step_warning(_rhs(Passive()), *swing, None, 1e-2, "euler") is None
+    for dt in (1e-3, 1e-2):
+        assert (
+            step_warning(
+                _rhs(Passive()), np.array([1.0, 0.5]), np.array([0.5, -0.3]), None, dt, "euler"
+            )
+            is None
+        )
+
+
+def test_the_mode_named_is_the_one_the_step_spoils_most():
+    # At 50 ms several modes grow; the message names the fastest, whose |R| is the largest.
+    kp, kv = np.diag([30.0, 30.0]), np.diag([7.0, 3.0])
+    lam = _fastest_pd_gravity_mode(kp, kv)
+    text = step_warning(
+        _rhs(PDGravity(kp, kv, [0.3, 0.1])), np.zeros(2), np.zeros(2), None, 0.05, "rk4"
+    )
+    assert f"λ = {lam.real:.4g} 1/s that decays" in text
+    factor = float(re.search(r"multiplies by (\S+);", text).group(1))
+    assert factor == pytest.approx(float(amplification("rk4", np.array(lam * 0.05))), rel=1e-2)
+
+
+def test_an_oscillating_mode_is_named_as_a_complex_number():
+    # Light damping: the fast mode is a decaying oscillation, -Kv/2M ± i √(Kp/M - ...).
+    ctrl = PDGravity(np.diag([30.0, 4e4]), np.diag([7.0, 30.0]), [0.3, 0.1])
+    text = step_warning(_rhs(ctrl), np.zeros(2), np.zeros(2), None, 0.01, "rk4")
+    assert re.search(r"λ = -[\d.e+]+[+-][\d.e+]+j 1/s that decays", text), text

@@ -19,7 +19,8 @@ Each mutant is the repository with one small change:
 - ``pelican_pin/pin_face/context.py`` (the Pinocchio face's model context: link lengths, the
   regressor's directions, the parameters measured on a model), its check of the book's form
   ``pelican_pin/pin_face/form.py``, verify's tolerances ``pelican_pin/verify/tolerances.py``,
-  the inequality sampler of Table 5.2 ``pelican_pin/properties/sampling.py``,
+  the inequality sampler of Table 5.2 ``pelican_pin/properties/sampling.py``, the check of the
+  step before a run ``pelican_pin/sim/stability.py``,
   ``pelican_pin/control/gains.py``, ``pelican_pin/_names.py`` and ``pelican_pin/_frozen.py``,
   by their syntax trees.
 - ``urdf/pelican.urdf``: each number of an ``<inertial>`` (mass, origin, inertia) or of a
@@ -502,6 +503,18 @@ EQUIVALENT: list[tuple[str, str, str]] = [
         "the floor only matters for K = 0, which is symmetric either way and then refused as "
         "not positive definite",
     ),
+    # sim/stability.py: a stateless loop's x has 4 columns (2:5 is 2:4), and numpy's reshape
+    # takes any negative size as its one unknown.
+    (
+        "pelican_pin/sim/stability.py",
+        r"^return np\.concatenate\(\[x\[\.\.\., 2:4\], ddq\], axis=-1\) \| `4`: 4 -> 5$",
+        "without a controller state x has 4 columns: x[..., 2:5] is x[..., 2:4]",
+    ),
+    (
+        "pelican_pin/sim/stability.py",
+        r"^return jac\.reshape\(-1, k, k\) \| `1`: 1 -> 2$",
+        "numpy's reshape reads any negative size as the one unknown: -2 is -1",
+    ),
     # properties/sampling.py: the stand-in divisor of the floor's direction, for y = x only.
     (
         "pelican_pin/properties/sampling.py",
@@ -527,6 +540,49 @@ EXCUSED: list[tuple[str, str, str]] = [
         "pelican_pin/verify/tolerances.py",
         r"^MAX_CONDITION = 1e14 \| `1e14`: 100000000000000\.0 -> 100000000000001\.0$",
         "the exact limit of cond(M): no arm's conditioning is set to within 1 of 1e14",
+    ),
+    # sim/stability.py: the check's numerical settings. Each moves a verdict only for a mode
+    # within a hair of a threshold; the tests' modes sit far from every one, on both sides.
+    (
+        "pelican_pin/sim/stability.py",
+        r"^MAX_STATES = 256 \| `256`: 256 -> 257$",
+        "how many states of a large batch are linearised (a bound on the check's cost); every "
+        "batch of the tests is smaller",
+    ),
+    (
+        "pelican_pin/sim/stability.py",
+        r"^h = 1e-6 \* np\.maximum\(1\.0, np\.abs\(x\[\.\.\., i\]\)\) \| ",
+        "the central differences' step (1e-6 or 2e-6, relative or not): the Jacobian moves by "
+        "about 1e-9, far inside every verdict's margin",
+    ),
+    (
+        "pelican_pin/sim/stability.py",
+        r"^decaying = lam\[lam\.real \* dt < -1e-3\] \| `1e-3`: 0\.001 -> 0\.002$",
+        "the threshold of a decaying mode (Re λ dt < -1e-3; -2e-3 mutated): the free swing's "
+        "mode has Re λ dt = -1.3e-4, the modes that the tests' steps spoil below -2",
+    ),
+    (
+        "pelican_pin/sim/stability.py",
+        r"^(grows = decaying|if \(amplification).* \| `(1\.0 \+ 1e-9`: \+ -> -|1e-9`: 1e-09 -> 2e-09)$",
+        "the margin of |R| = 1 against rounding (1e-9): the tests' modes have |R| at most 0.98 "
+        "or at least 1.1, and the bisection's bound moves by 1e-9 relative, below its 4 digits",
+    ),
+    (
+        "pelican_pin/sim/stability.py",
+        r"^worst = complex\(.*\| `grows \* dt`: \* -> /$",
+        "which growing mode is named: |R| rises with |λ dt| along the negative axis, so any "
+        "positive scale names the same (real) mode of the tests' loops",
+    ),
+    (
+        "pelican_pin/sim/stability.py",
+        r"^mode = f\".* \| `(1e-9 \* abs\(worst\)`: \* -> /|1e-9`: 1e-09 -> 2e-09)$",
+        "when a mode is printed as real: numpy gives real eigenvalues of the tests' loops an "
+        "imaginary part of exactly 0, and their complex ones one above 0.1 |λ|",
+    ),
+    (
+        "pelican_pin/sim/stability.py",
+        r"^for _ in range\(60\): \| `60`: 60 -> 61$",
+        "one more halving of the bisection, past the 52 that reach float64's resolution",
     ),
     (
         "pelican_pin/analytic/",
@@ -663,6 +719,13 @@ TARGETS = [
         "pelican_pin/properties/sampling.py",
         python_mutants,
         _EXISTING("tests/test_properties_sampling.py"),
+        _NO_NUMBA,
+    ),
+    Target(
+        "sim-stability",
+        "pelican_pin/sim/stability.py",
+        python_mutants,
+        _EXISTING("tests/test_sim_stability.py"),
         _NO_NUMBA,
     ),
     Target(
