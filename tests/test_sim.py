@@ -25,6 +25,10 @@ from pelican_pin.control import (
     PDPlus,
 )
 
+#: These tests take steps too long on purpose (to see divergence reported); the warning
+#: that says so before the run is tested in test_sim_stability.py.
+LONG_STEPS = pytest.mark.filterwarnings("ignore:dt = .* is too long for method:RuntimeWarning")
+
 KP = np.diag([30.0, 30.0])  # λmin(Kp) = 30 > kg = 23.94 (Table 5.2)
 KV = np.diag([7.0, 3.0])
 KI = np.diag([70.0, 100.0])
@@ -390,6 +394,7 @@ def test_a_run_too_large_for_memory_says_what_it_needs(monkeypatch, method):
         sim.simulate(PDGravity(KP, KV, QD), np.zeros((3, 2)), [0.0, 0.0], 0.01, method=method)
 
 
+@LONG_STEPS
 def test_the_grid_is_the_trajectory_s_time_grid():
     for t_final, dt in ((0.3, 0.1), (0.7, 0.1), (0.05, 1e-3), (0.0105, 1e-3), (1e-4, 1e-3)):
         res = sim.simulate(PDGravity(KP, KV, QD), [0.0, 0.0], [0.0, 0.0], t_final, dt=dt)

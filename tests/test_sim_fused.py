@@ -16,6 +16,10 @@ import pytest
 from pelican_pin import PelicanError, _engine, analytic, sim
 from pelican_pin.control import PD, PID, ComputedTorque, PDDesiredGravity, PDGravity, PDPlus
 
+#: These tests take steps too long on purpose (to see divergence reported); the warning
+#: that says so before the run is tested in test_sim_stability.py.
+LONG_STEPS = pytest.mark.filterwarnings("ignore:dt = .* is too long for method:RuntimeWarning")
+
 
 @pytest.fixture(autouse=True)
 def numpy_step(monkeypatch):
@@ -75,6 +79,7 @@ def same_saturation(a, b):
     np.testing.assert_array_equal(a.runs, b.runs)
 
 
+@LONG_STEPS
 def test_compiled_passes_report_divergence_and_saturation(monkeypatch):
     monkeypatch.setattr(sim, "FUSE_AT", 0)
     with pytest.raises(PelicanError, match="the simulation diverged at t = "):
@@ -122,6 +127,7 @@ def test_compiled_passes_name_a_controller_going_wrong(wrong, when, match, perio
 
 
 @pytest.mark.parametrize("checks_its_input", [False, True], ids=["plain", "validating"])
+@LONG_STEPS
 def test_compiled_passes_still_report_a_diverging_python_controller(checks_its_input, monkeypatch):
     """NaN torques from a state that blew up, or a controller refusing that state, are
     divergence at the time the numpy step gives, not the controller's fault nor bad input."""
@@ -166,6 +172,7 @@ def test_the_pinocchio_face_and_euler_never_take_the_compiled_passes(monkeypatch
 
 
 @pytest.mark.parametrize("fuse", [0, 10**12], ids=["compiled", "numpy"])
+@LONG_STEPS
 def test_a_run_blowing_up_while_finite_is_reported_as_diverged(monkeypatch, fuse):
     # dt = 0.05 s against a closed loop of 100 rad/s: |q̇| reaches ~1e11 rad/s, still finite
     monkeypatch.setattr(sim, "FUSE_AT", fuse)

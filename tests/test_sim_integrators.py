@@ -15,6 +15,10 @@ import pytest
 from pelican_pin import PelicanError, control, sim
 from pelican_pin.control import PD, PID, PDGravity
 
+#: These tests take steps too long on purpose (to see divergence reported); the warning
+#: that says so before the run is tested in test_sim_stability.py.
+LONG_STEPS = pytest.mark.filterwarnings("ignore:dt = .* is too long for method:RuntimeWarning")
+
 KP = np.diag([30.0, 30.0])  # λmin(Kp) = 30 > kg = 23.94 (Table 5.2)
 KV = np.diag([7.0, 3.0])
 KI = np.diag([70.0, 100.0])
@@ -45,6 +49,7 @@ def test_rk4_is_fourth_order_and_euler_first(passive_states):
     assert 1.4 < err["euler", 1e-2] / err["euler", 5e-3] < 2.8
 
 
+@LONG_STEPS
 def test_divergence_is_an_error_not_nan():
     stiff = PD(1e6, 1.0, QD)  # explicit Euler at 10 ms cannot follow a 1e6 N m/rad spring
     with pytest.raises(PelicanError, match="the simulation diverged"):
@@ -63,6 +68,7 @@ def diverged_at(message):
 
 @pytest.mark.parametrize("face", ["analytic", "pinocchio"])
 @pytest.mark.parametrize("method", ["rk4", "euler"])
+@LONG_STEPS
 def test_a_too_large_step_is_reported_as_divergence(method, face):
     ctrl, dt = PD(KP, KV, QD), 0.2  # the elbow's closed-loop pole (~ -330 /s) needs dt < ~8 ms
     with pytest.raises(PelicanError) as exc:
@@ -211,6 +217,7 @@ def test_nan_at_the_last_instant_is_not_recorded(method):
 
 
 @pytest.mark.parametrize("method", ["rk4", "dop853"])
+@LONG_STEPS
 def test_a_step_too_large_is_reported_before_the_state_overflows(method):
     ctrl = PDGravity(kp=30.0, kv=[7.0, 3.0], qd=[math.pi / 10, math.pi / 30])
     if method == "rk4":  # dt = 0.25 s: |q̇| ~ 1e19 rad/s after two steps, no NaN yet
