@@ -12,6 +12,7 @@ import numpy as np
 import pytest
 from scipy.linalg import expm
 from scipy.optimize import fsolve
+from sim_support import LONG_STEPS
 
 import book
 from pelican_pin import PELICAN, PelicanError, analytic, control, sim, trajectory
@@ -24,10 +25,6 @@ from pelican_pin.control import (
     PDGravity,
     PDPlus,
 )
-
-#: These tests take steps too long on purpose (to see divergence reported); the warning
-#: that says so before the run is tested in test_sim_stability.py.
-LONG_STEPS = pytest.mark.filterwarnings("ignore:dt = .* is too long for method:RuntimeWarning")
 
 KP = np.diag([30.0, 30.0])  # λmin(Kp) = 30 > kg = 23.94 (Table 5.2)
 KV = np.diag([7.0, 3.0])

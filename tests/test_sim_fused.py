@@ -12,13 +12,10 @@ import math
 
 import numpy as np
 import pytest
+from sim_support import LONG_STEPS
 
 from pelican_pin import PelicanError, _engine, analytic, sim
 from pelican_pin.control import PD, PID, ComputedTorque, PDDesiredGravity, PDGravity, PDPlus
-
-#: These tests take steps too long on purpose (to see divergence reported); the warning
-#: that says so before the run is tested in test_sim_stability.py.
-LONG_STEPS = pytest.mark.filterwarnings("ignore:dt = .* is too long for method:RuntimeWarning")
 
 
 @pytest.fixture(autouse=True)

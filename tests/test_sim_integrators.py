@@ -11,13 +11,10 @@ import re
 
 import numpy as np
 import pytest
+from sim_support import LONG_STEPS
 
 from pelican_pin import PelicanError, control, sim
 from pelican_pin.control import PD, PID, PDGravity
-
-#: These tests take steps too long on purpose (to see divergence reported); the warning
-#: that says so before the run is tested in test_sim_stability.py.
-LONG_STEPS = pytest.mark.filterwarnings("ignore:dt = .* is too long for method:RuntimeWarning")
 
 KP = np.diag([30.0, 30.0])  # λmin(Kp) = 30 > kg = 23.94 (Table 5.2)
 KV = np.diag([7.0, 3.0])
