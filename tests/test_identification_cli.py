@@ -166,6 +166,9 @@ def test_a_record_named_twice_or_not_at_all_is_refused(argv, message, tmp_path, 
         ({"harmonics": 0}, r"^harmonics must be an integer >= 1, got 0$"),
         ({"smoothing": 0.0}, r"^smoothing must be a number > 0 \(seconds\), got 0\.0$"),
         ({"form": "power"}, r"^form must be one of"),
+        ({"interval": 0.0}, r"^interval must be a number > 0 \(seconds\), got 0\.0$"),
+        ({"max_condition": 0.5}, r"^max_condition must be a number >= 1 "),
+        ({"l2": -1.0}, r"^l2 must be a length > 0 \(m\) or None, got -1\.0$"),
     ],
 )
 def test_excite_checks_the_identification_s_options_before_simulating(
@@ -246,3 +249,29 @@ def test_a_batch_file_whose_arrays_differ_in_shape_is_refused(tmp_path):
     np.savez(path, t=t, q=np.zeros((10, 2, 2)), tau=np.zeros((10, 2)))
     with pytest.raises(PelicanError, match=r"odd\.npz: a batch of runs needs one shape for"):
         identify_report(path, run=1)
+
+
+def test_interval_max_condition_and_l2_reach_the_estimate(record):
+    # The command line had none of identify()'s interval, max_condition and l2.
+    args = parser().parse_args(["identify", str(record)])
+    assert (args.interval, args.max_condition, args.l2) == (0.1, 1e4, None)
+    args = parser().parse_args(
+        ["identify", str(record), "--interval", "0.2", "--max-condition", "inf", "--l2", "0.01"]
+    )
+    assert (args.interval, args.max_condition, args.l2) == (0.2, math.inf, 0.01)
+    rec = I.Record.load_npz(record)
+    kw = {"period": I.EXCITATION.period}
+    for interval in (0.1, 0.2):
+        est = I.identify(rec.t, rec.q, rec.tau, form="energy", interval=interval, **kw)
+        text = identify_report(record, form="energy", interval=interval)
+        assert f"{est.condition:.4g}" in text and f"{est.theta[0]:13.6e}" in text
+    assert identify_report(record, form="energy", interval=0.2) != identify_report(
+        record, form="energy"
+    )
+    # the book's lc2 = 0.0151 m: inside l2 = 0.26 m, outside 0.01 m
+    assert identify_report(record, l2=0.26).endswith("\nphysically consistent")
+    assert identify_report(record, l2=0.01).endswith("(fails: lc2 <= l2)")
+    cond = I.identify(rec.t, rec.q, rec.tau, **kw).condition
+    with pytest.raises(PelicanError, match=r"--max-condition inf\) to accept it$"):
+        identify_report(record, max_condition=cond * 0.99)
+    assert "condition number" in identify_report(record, max_condition=cond * 1.01)

@@ -53,6 +53,9 @@ def identify_report(
     use_dq: bool = False,
     g: float | None = None,
     run: int | None = None,
+    interval: float = 0.1,
+    max_condition: float = 1e4,
+    l2: float | None = None,
 ) -> str:
     """What ``pelican-pin identify --from RUN.npz`` (or ``--excite [--out RUN.npz]``) prints.
 
@@ -63,6 +66,7 @@ def identify_report(
     one, else local differentiation) or ``"none"``/None (local). The arm in the record's
     ``meta`` (``params``), if any, is the reference of the error column. ``g`` (m/s²) None:
     the record's arm's (its ``meta``), else 9.81. ``run``: which run of a file holding a batch.
+    ``interval``, ``max_condition``, ``l2``: as :func:`~pelican_pin.identification.identify`.
     """
     from .. import identification as ident
     from ..identification import records
@@ -70,13 +74,15 @@ def identify_report(
 
     lines = []
     _period(period, None)  # a malformed period is refused before any simulation
+    settings = {"interval": interval, "max_condition": max_condition, "l2": l2}
+    check_options(form, harmonics, smoothing, **settings)  # and so is any other option
     if excite and run is not None:
         raise PelicanError("--run picks a run of a recorded file (--from): --excite makes one")
     if excite:  # the options the simulated record will meet, checked before simulating it
         seconds = _period(period, ident.EXCITATION.period)
         dt = inspect.signature(records.simulate_excitation).parameters["dt"].default  # its step
         per = None if seconds is None else round(seconds / dt)
-        check_options(form, harmonics, smoothing, per)
+        check_options(form, harmonics, smoothing, per, **settings)
         if path is not None:
             output_path(path, "identification record", (".npz",))  # before the simulation
         rec = ident.simulate_excitation(periods=periods, sigma=sigma, quantum=quantum, seed=seed)
@@ -133,6 +139,7 @@ def identify_report(
         harmonics=harmonics,
         smoothing=smoothing,
         g=g,
+        **settings,
     )
     lines.append(est.summary(reference))
     if excite and path is not None:  # written once the identification succeeded
@@ -170,6 +177,9 @@ def _identify_command(args: argparse.Namespace) -> int:
             use_dq=args.use_dq,
             g=args.g,
             run=args.which,
+            interval=args.interval,
+            max_condition=args.max_condition,
+            l2=args.l2,
         )
     )
     return 0
@@ -219,6 +229,18 @@ def register_cli(subparsers: Any) -> None:
     p.add_argument(
         "--smoothing", type=float, default=0.1, metavar="S",
         help="local differentiation window, s (0.1)",
+    )  # fmt: skip
+    p.add_argument(
+        "--interval", type=float, default=0.1, metavar="S",
+        help="energy form: the integration windows, s (0.1)",
+    )  # fmt: skip
+    p.add_argument(
+        "--max-condition", type=float, default=1e4, metavar="K",
+        help="refuse a regressor whose condition number is larger (1e4; inf accepts any)",
+    )  # fmt: skip
+    p.add_argument(
+        "--l2", type=float, default=None, metavar="M",
+        help="the length of link 2, m: adds lc2 <= l2 to the consistency check",
     )  # fmt: skip
     p.add_argument("--use-dq", action="store_true", help="use the file's dq, not differentiated q")
     p.add_argument(

@@ -159,13 +159,26 @@ def _samples(name: str, value: Any, n: int) -> np.ndarray:
     return arr
 
 
-def check_options(form: Any, harmonics: Any, smoothing: Any, per_period: int | None = None) -> None:
-    """Raise unless ``form``, ``harmonics`` and ``smoothing`` are as :func:`identify` takes them
-    (and ``harmonics`` fits ``per_period`` samples a period, when given): before any work."""
+def check_options(
+    form: Any,
+    harmonics: Any,
+    smoothing: Any,
+    per_period: int | None = None,
+    *,
+    interval: Any = 0.1,
+    max_condition: Any = 1e4,
+    l2: Any = None,
+) -> None:
+    """Raise unless ``form``, ``harmonics``, ``smoothing``, ``interval``, ``max_condition`` and
+    ``l2`` are as :func:`identify` takes them (and ``harmonics`` fits ``per_period`` samples a
+    period, when given): before any work."""
     if not isinstance(form, str) or form not in FORMS:
         raise PelicanError(f"form must be one of {FORMS}, got {form!r}")
     harmonics = count("harmonics", harmonics, 1)
     positive_time("smoothing", smoothing)
+    positive_time("interval", interval)
+    _max_condition(max_condition)
+    as_length(l2)
     if per_period is not None and 2 * harmonics + 1 > per_period:
         raise PelicanError(
             f"harmonics must be < {per_period // 2} for {per_period} samples per period"
@@ -416,7 +429,8 @@ def _solve(
             f"the data do not excite every base parameter: the regressor's condition number is "
             f"{cond:.3g} > max_condition = {max_condition:g}; the least excited direction of θ is "
             f"{weak}. Record a richer motion (e.g. identification.EXCITATION; a constant pose "
-            "excites only the gravity terms), or pass max_condition=math.inf to accept it"
+            "excites only the gravity terms), or pass max_condition=math.inf (on the command "
+            "line, --max-condition inf) to accept it"
         )
     theta = np.linalg.lstsq(rows, rhs, rcond=None)[0]
     res = (rhs - rows @ theta).reshape(np.shape(y))
