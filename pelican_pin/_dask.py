@@ -1,7 +1,8 @@
 """Dask arrays in, a lazy dask array out: each block evaluated by a face's in-memory path.
 
-Used by :func:`pelican_pin._engine.evaluate` (the analytic face) and by every batched function
-of :mod:`pelican_pin.pin_face` when an argument is a dask array (the optional ``dask`` extra).
+Used by :func:`pelican_pin._engine.evaluate` (the analytic face), by every batched function
+of :mod:`pelican_pin.pin_face` and by both faces' ``ik`` (:func:`ik_lazily`) when an argument
+is a dask array (the optional ``dask`` extra).
 Batch axes are broadcast and their chunks aligned; the last axis of every argument becomes one
 chunk. Each output block is the in-memory result on the matching input blocks (the engine's
 compiled loops, or the Pinocchio face's per-state loop, in the workers), so the numbers are
@@ -18,9 +19,18 @@ import numpy as np
 
 from ._validate import shape_error
 from .errors import PelicanError
-from .quantities import Quantity
+from .quantities import FACE_QUANTITIES, Quantity
 
-__all__ = ["evaluate_lazily"]
+__all__ = ["evaluate_lazily", "ik_lazily", "is_dask"]
+
+
+def is_dask(*values: Any) -> bool:
+    """Whether any of ``values`` is a dask array (by its type's module; a numpy array is
+    passed at the cost of one comparison)."""
+    for v in values:  # noqa: SIM110 (a loop: any() on a generator doubles its 0.18 µs)
+        if type(v) is not np.ndarray and type(v).__module__.startswith("dask"):
+            return True
+    return False
 
 
 def evaluate_lazily(
@@ -79,3 +89,16 @@ def evaluate_lazily(
     return da.blockwise(
         block, index + tail, *pairs, new_axes=new_axes, dtype=np.float64, concatenate=True
     )
+
+
+def ik_lazily(solve: Callable[[np.ndarray], tuple[np.ndarray, np.ndarray]], p: Any) -> Any:
+    """``(q_pos, q_neg)`` of the dask target ``p`` as two lazy dask arrays: each block the
+    in-memory ``solve`` (``ik`` with its options bound) on the matching block of ``p``, both
+    branches from one evaluation. An unreachable target raises when its block is computed."""
+    qty = FACE_QUANTITIES["ik"]
+
+    def both(block: np.ndarray) -> np.ndarray:
+        return np.stack(solve(block), axis=-2)  # (..., 2 branches, 2 joints)
+
+    lazy = evaluate_lazily(both, qty._replace(shape=(2, 2)), (p,))
+    return lazy[..., 0, :], lazy[..., 1, :]

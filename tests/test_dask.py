@@ -52,6 +52,38 @@ def test_dask_bad_shapes_raise_at_once_and_bad_values_when_computed(rng):
         lazy.compute()
 
 
+@pytest.mark.parametrize("face", [A, P], ids=["analytic", "pinocchio"])
+def test_ik_of_a_dask_target_is_lazy_and_equal_to_the_in_memory_result(face, rng):
+    # ik read a dask target into memory (np.asarray of the whole array) on both faces.
+    p = A.fk(rng.uniform(-3, 3, (40, 30, 2)))
+    target = da.from_array(p, chunks=(7, 11, 2))
+    lazy = face.ik(target)
+    assert all(isinstance(x, da.Array) and x.shape == (40, 30, 2) for x in lazy)
+    assert lazy.q_pos.chunks[:2] == target.chunks[:2]
+    q_pos, q_neg = dask.compute(*lazy)
+    mem = face.ik(p)
+    np.testing.assert_array_equal(q_pos, mem.q_pos)
+    np.testing.assert_array_equal(q_neg, mem.q_neg)
+    assert (q_pos[..., 1] >= 0).all() and (q_neg[..., 1] <= 0).all()
+
+
+def test_ik_of_a_dask_target_refuses_bad_shapes_at_once_and_far_targets_when_computed(rng):
+    with pytest.raises(PelicanError, match=r"^p must have shape \(\.\.\., 2\)"):
+        A.ik(da.zeros((3, 3)))
+    with pytest.raises(PelicanError, match=r"^p must hold real numbers"):
+        P.ik(da.zeros((3, 2), dtype=complex))
+    p = A.fk(rng.uniform(-3, 3, (20, 2)))
+    p[13] = [5.0, 5.0]  # 7.07 m away; the arm reaches 0.52 m
+    lazy = A.ik(da.from_array(p, chunks=(5, 2)))  # no error yet: nothing is computed
+    with pytest.raises(PelicanError, match=r"^target p is unreachable"):
+        lazy.q_pos.compute()
+    nan = A.ik(da.from_array(p, chunks=(5, 2)), on_unreachable="nan").q_neg.compute()
+    assert np.isnan(nan).all(axis=-1).nonzero()[0].tolist() == [13]
+    np.testing.assert_array_equal(
+        np.delete(nan, 13, 0), np.delete(A.ik(p, on_unreachable="nan").q_neg, 13, 0)
+    )
+
+
 @contextlib.contextmanager
 def two_worker_processes():
     """A client of a local ``dask.distributed`` cluster of two worker processes on the loopback,

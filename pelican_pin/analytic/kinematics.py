@@ -3,11 +3,13 @@
 
 from __future__ import annotations
 
+from functools import partial
 from typing import Literal
 
 import numpy as np
 from numpy.typing import ArrayLike
 
+from .._dask import ik_lazily, is_dask
 from .._engine import evaluate as _evaluate
 from .._validate import as_vectors, params_or_book, tolerance
 from ..errors import PelicanError
@@ -102,11 +104,16 @@ def ik(
     A target outside the annulus ``|l1 - l2| <= r <= l1 + l2`` raises :class:`PelicanError`
     (``on_unreachable="raise"``) or yields NaN rows (``"nan"``, for batches). Targets outside
     by at most ``tol`` (relative to ``2 l1 l2`` in ``c``) are projected onto the boundary.
+    A dask target gives two lazy dask arrays (an unreachable target raises when its block is
+    computed).
     """
     params = params_or_book(params)
     if on_unreachable not in ("raise", "nan"):
         raise PelicanError(f"on_unreachable must be 'raise' or 'nan', got {on_unreachable!r}")
     tol = tolerance(tol)
+    if is_dask(p):
+        lazy = ik_lazily(partial(ik, params=params, on_unreachable=on_unreachable, tol=tol), p)
+        return IKSolutions(*lazy)
     p = as_vectors("p", p)
     x, y = p[..., 0], p[..., 1]
     l1, l2 = params.l1, params.l2

@@ -74,7 +74,7 @@ def identify_report(
 
     lines = []
     _period(period, None)  # a malformed period is refused before any simulation
-    settings = {"interval": interval, "max_condition": max_condition, "l2": l2}
+    settings: dict[str, Any] = {"interval": interval, "max_condition": max_condition, "l2": l2}
     check_options(form, harmonics, smoothing, **settings)  # and so is any other option
     if excite and run is not None:
         raise PelicanError("--run picks a run of a recorded file (--from): --excite makes one")

@@ -20,6 +20,7 @@ from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
+from .._dask import is_dask
 from .._validate import allocation_error, params_or_book
 from ..errors import PelicanError
 from ..face import differences, same_arm
@@ -206,15 +207,6 @@ def per_state(
         out[i] = one(*(f[i] for f in flat))
     out = out.reshape(batch + tail)
     return out[()] if out.ndim == 0 else out
-
-
-def is_dask(*values: Any) -> bool:
-    """Whether any of ``values`` is a dask array (by its type's module, as the analytic
-    engine tells; a numpy array is passed at the cost of one comparison)."""
-    for v in values:  # noqa: SIM110 (a loop: any() on a generator doubles its 0.18 µs)
-        if type(v) is not np.ndarray and type(v).__module__.startswith("dask"):
-            return True
-    return False
 
 
 def lazily(fn: Callable[..., Any], values: tuple[Any, ...], params: Any, model: Any) -> Any:
