@@ -71,7 +71,10 @@ _REVOLUTE = {"JointModelRX", "JointModelRY", "JointModelRZ", "JointModelRevolute
 MIN_MASS = 1e-14
 
 
-def _check_structure(model: pin.Model, where: str) -> None:
+def _check_structure(model: pin.Model, where: str, physical: bool = True) -> None:
+    """Raise unless ``model`` is a chain of the book's two revolute joints with its frames,
+    and (``physical``) every link's mass and rotational inertia are those of a body: finite, the
+    mass >= 0 and the inertia positive semi-definite."""
     for j in range(1, model.njoints):
         kind = model.joints[j].shortname()
         if kind.startswith("JointModelRUB"):  # revolute, unbounded
@@ -86,9 +89,25 @@ def _check_structure(model: pin.Model, where: str) -> None:
                 f"a {kind}; the book's two joints are revolute"
             )
         mass = float(model.inertias[j].mass)
+        inertia = np.asarray(model.inertias[j].inertia)
+        link = f"the link of joint '{model.names[j]}'"
+        if physical and not (np.isfinite(mass) and mass >= 0.0):
+            raise PelicanError(
+                f"{where}: {link} has mass {mass:g} kg; a body's mass is a number >= 0 (the "
+                "Pinocchio model's dynamics would be meaningless)"
+            )
+        if physical and not (
+            np.isfinite(inertia).all()
+            and np.linalg.eigvalsh(inertia).min() >= -1e-12 * np.abs(inertia).max()
+        ):
+            raise PelicanError(
+                f"{where}: {link} has the rotational inertia {np.round(inertia, 9).tolist()} "
+                "kg m², which is not positive semi-definite, as a body's is (its <inertia> "
+                "ixx ... izz)"
+            )
         if 0.0 < mass < MIN_MASS:
             raise PelicanError(
-                f"{where}: the link of joint '{model.names[j]}' has mass {mass:g} kg, below "
+                f"{where}: {link} has mass {mass:g} kg, below "
                 f"{MIN_MASS:g} kg, which Pinocchio's inertia algebra does not hold (its centre "
                 "of mass would move); use units in which the masses are larger"
             )
@@ -173,7 +192,7 @@ def _parser_output() -> Iterator[list[str]]:
 _URDF_IS = "a URDF file is an XML document <robot name=...>...</robot>"
 
 
-def _build(text: str, where: str, geometry: bool):
+def _build(text: str, where: str, geometry: bool, physical: bool = True):
     import pinocchio as pin
 
     _check_xml(text, where)
@@ -192,7 +211,7 @@ def _build(text: str, where: str, geometry: bool):
         raise PelicanError(f"malformed URDF ({where}): {detail}") from failure
     for line in said:  # warnings of the parser
         _LOG.warning("%s: %s", where, line)
-    _check_structure(model, where)
+    _check_structure(model, where, physical)
     if not geometry:
         return model, None, None
     try:
@@ -217,10 +236,18 @@ def load_model(params: PelicanParams | None = None, urdf: str | Path | None = No
         urdf: load this URDF file instead of the shipped one.
 
     Raises:
-        PelicanError: both arguments given, the file is missing, malformed, or not a Pelican.
+        PelicanError: both arguments given, the file is missing, malformed, or not a Pelican
+            (not two revolute joints, or a link whose mass is < 0 or whose rotational inertia is
+            not positive semi-definite).
     """
+    return _load_model(params, urdf, physical=True)
+
+
+def _load_model(params: PelicanParams | None, urdf: str | Path | None, physical: bool) -> pin.Model:
+    """:func:`load_model`; ``physical=False`` also loads links no body has (``verify`` reports
+    their numbers as failed checks)."""
     text, path = _source(params, urdf)
-    model, _, _ = _build(text, path or "generated URDF", geometry=False)
+    model, _, _ = _build(text, path or "generated URDF", geometry=False, physical=physical)
     _set_gravity(model, params)
     return model
 

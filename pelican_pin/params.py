@@ -7,6 +7,7 @@ import math
 import os
 from collections.abc import Iterable, Mapping, Sequence
 from dataclasses import dataclass, fields
+from functools import partial
 from pathlib import Path
 from typing import Any
 
@@ -169,6 +170,24 @@ def _check_values(values: Any, where: str) -> None:
             )
 
 
+def _once(path: Path, pairs: list[tuple[str, Any]]) -> dict[str, Any]:
+    """A JSON object of ``path`` as a dict, refused when it gives a name twice (``json``
+    would keep the last silently)."""
+    table: dict[str, Any] = {}
+    for name, value in pairs:
+        if name in table:
+            raise PelicanError(f"parameter {name} is given twice (in {str(path)!r})")
+        table[name] = value
+    return table
+
+
+def names_a_file(token: str) -> bool:
+    """Whether the ``params`` entry ``token`` names a parameter file (an existing file, or a
+    path ending in .json or .toml without ``=``) rather than ``NAME=VALUE`` pairs."""
+    path = Path(token)
+    return path.is_file() or (path.suffix.lower() in _FILE_SUFFIXES and "=" not in token)
+
+
 def _read_file(path: Path) -> dict[str, Any]:
     """The top-level table of a JSON or TOML parameter file."""
     suffix = path.suffix.lower()
@@ -183,7 +202,7 @@ def _read_file(path: Path) -> dict[str, Any]:
         raise PelicanError(f"cannot read parameter file {str(path)!r}: {exc}") from exc
     try:
         if suffix == ".json":
-            data = json.loads(raw.decode("utf-8"))
+            data = json.loads(raw.decode("utf-8"), object_pairs_hook=partial(_once, path))
         else:
             try:
                 import tomllib
@@ -196,6 +215,8 @@ def _read_file(path: Path) -> dict[str, Any]:
                         "package; or give a .json file or NAME=VALUE pairs"
                     ) from None
             data = tomllib.loads(raw.decode("utf-8"))
+    except PelicanError:  # (a ValueError too): a name given twice, from _once
+        raise
     except (ValueError, UnicodeDecodeError) as exc:  # JSONDecodeError and TOMLDecodeError
         raise PelicanError(f"malformed parameter file {str(path)!r}: {exc}") from exc
     if not isinstance(data, dict):
@@ -269,7 +290,7 @@ def parse_params(
             )
         path = Path(token)
         text = os.fspath(token)
-        if path.is_file() or (path.suffix.lower() in _FILE_SUFFIXES and "=" not in text):
+        if names_a_file(text):
             if not path.is_file():
                 raise PelicanError(f"parameter file not found: {text!r}")
             found, where = _read_file(path), text

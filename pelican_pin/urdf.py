@@ -24,6 +24,7 @@ yourdfpy (with trimesh) is imported on the first call, so ``import pelican_pin``
 from __future__ import annotations
 
 import math
+import textwrap
 from decimal import Decimal
 from importlib import resources
 from pathlib import Path
@@ -34,7 +35,7 @@ import numpy as np
 from ._io import output_path, write_text
 from ._validate import params_or_book
 from .errors import PelicanError
-from .params import PELICAN_LIMITS, JointLimits, PelicanParams
+from .params import PELICAN, PELICAN_LIMITS, JointLimits, PelicanParams
 
 __all__ = ["urdf_path", "urdf_string", "write_urdf"]
 
@@ -76,6 +77,28 @@ _HEADER = """ The CICESE Pelican arm: Kelly, Santibanez and Loria, Control of Ro
      links (nor a link and the base) touch at any pose: link 2 and the tip at z = 0,
      link 1 behind them, the shoulder housing behind link 1, the elbow housing behind
      the shoulder's. """
+
+_SHIPPED = "; do not\n     edit by hand (a test keeps this file equal to the generator's output)."
+_EFFORTS = "Effort limits: 150 N m (shoulder), 15 N m (elbow)."
+
+
+def _header(params: PelicanParams, limits: JointLimits) -> str:
+    """The head comment: :data:`_HEADER` for the shipped arm; for another, the same words with
+    the parameters it writes that differ from Table 5.1 (exact) and its effort limits (``g``
+    is in no URDF: the same arm under another gravity is the same file)."""
+    book = PELICAN.as_dict()
+    changed = [
+        f"{k} = {float(v)!r}" for k, v in params.as_dict().items() if v != book[k] and k != "g"
+    ]
+    if not changed and limits == PELICAN_LIMITS:
+        return _HEADER
+    text = _HEADER.replace(_SHIPPED, ".").replace(
+        "Table 5.1.", f"Table 5.1 with {', '.join(changed)}." if changed else "Table 5.1."
+    )
+    e1, e2 = limits.effort
+    text = text.replace(_EFFORTS, f"Effort limits: {e1!r} N m (shoulder), {e2!r} N m (elbow).")
+    return " " + textwrap.fill(" ".join(text.split()), 86, subsequent_indent="     ") + " "
+
 
 #: The joint axis, +z of the parent frame: integers, written ``0 0 1``.
 _Z_AXIS = (0, 0, 1)
@@ -260,7 +283,7 @@ def urdf_string(params: PelicanParams | None = None, *, limits: JointLimits | No
     tree = yourdfpy.URDF(robot=robot, build_scene_graph=False, load_meshes=False).write_xml()
     root = tree.getroot()
     _unsigned_zeros(root)
-    root.addprevious(etree.Comment(_HEADER))
+    root.addprevious(etree.Comment(_header(params, limits)))
     return '<?xml version="1.0"?>\n' + etree.tostring(tree, encoding="unicode", pretty_print=True)
 
 

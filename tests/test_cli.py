@@ -258,6 +258,23 @@ def test_an_output_is_never_written_over_an_input_or_another_output(
     assert np.load(run)["t"].size == 11
 
 
+@pytest.mark.parametrize("command, option", [("urdf", "--out"), ("verify", "--json")])
+def test_a_params_file_whose_path_holds_an_equals_sign_is_not_written_over(
+    command, option, tmp_path, capsys
+):
+    # a path with "=" was taken for NAME=VALUE pairs by the clash check, yet read as a file:
+    # `urdf --params run=1/p.json --out run=1/p.json` wrote the URDF over it with exit 0
+    folder = tmp_path / "run=1"
+    folder.mkdir()
+    arm = folder / "p.json"
+    arm.write_text('{"m2": 3.0}')
+    assert main([command, "--params", str(arm), option, str(arm)]) == 2
+    assert re.search(
+        rf"--params .*p\.json and {option} name the same file", capsys.readouterr().err
+    )
+    assert arm.read_text() == '{"m2": 3.0}' and [p.name for p in folder.iterdir()] == ["p.json"]
+
+
 def test_a_write_keeps_a_link_and_never_replaces_a_device_or_a_pipe(tmp_path):
     """The atomic write renamed its file over whatever was there: write_urdf('/dev/null'), as
     root, replaced the device with a plain file, and a symbolic link with a copy."""

@@ -1,6 +1,7 @@
 """Pinocchio loaders: structure, hand-computed dynamics under default gravity, variants, errors."""
 
 import math
+import re
 from pathlib import Path
 
 import numpy as np
@@ -305,6 +306,31 @@ def test_masses_pinocchio_cannot_hold_are_refused():
     small = PELICAN.replace(m1=1e-13, m2=1e-13, I1=1e-16, I2=1e-16)
     model = load_model(params=small)  # held exactly from here up
     assert [float(model.inertias[j].lever[1]) for j in (1, 2)] == [-PELICAN.lc1, -PELICAN.lc2]
+
+
+@pytest.mark.parametrize(
+    "old, new, message",
+    [
+        ('mass value="2.0458"', 'mass value="-2.0458"',
+         r"the link of joint 'elbow' has mass -2\.0458 kg; a body's mass is a number >= 0"),
+        ('izz="0.0116"', 'izz="-0.0116"',
+         r"the link of joint 'elbow' has the rotational inertia \[\[0\.0116, .*-0\.0116\]\] "
+         r"kg m², which is not positive semi-definite"),
+        ('ixx="0.1213" ixy="0"', 'ixx="0.1213" ixy="0.5"',  # a positive diagonal, det < 0
+         r"the link of joint 'shoulder' has the rotational inertia \[\[0\.1213, 0\.5, 0\.0\], "),
+    ],
+)  # fmt: skip
+def test_links_no_body_has_are_refused_by_the_loaders(old, new, message, tmp_path):
+    """A URDF with a negative mass loaded silently: pin.rnea gave [-4.69e64, 0.0375] N m."""
+    path = tmp_path / "arm.urdf"
+    assert urdf_string().count(old) == 1
+    path.write_text(urdf_string().replace(old, new), encoding="utf-8")
+    for loader in (load_model, pelican_pin.load):
+        with pytest.raises(PelicanError, match=rf"^{re.escape(str(path))}: {message}"):
+            loader(urdf=path)
+    zero = tmp_path / "zero.urdf"  # a massless link is a body (verify reports it as a failure)
+    zero.write_text(urdf_string().replace('mass value="2.0458"', 'mass value="0"'))
+    assert load_model(urdf=zero).inertias[2].mass == 0.0
 
 
 @pytest.mark.parametrize(

@@ -174,6 +174,13 @@ def test_parse_params_rejects_a_name_given_twice(tmp_path):
     (tmp_path / "arm.json").write_text('{"m2": 3.0}', encoding="utf-8")
     with pytest.raises(PelicanError, match="m2 is given twice"):
         parse_params([str(tmp_path / "arm.json"), "m2=2"])
+    # json keeps the last of two equal keys: {"m2": 3, "m2": 4} was m2 = 4, silently
+    (tmp_path / "dup.json").write_text('{"m2": 3.0, "l1": 0.3, "m2": 4.0}', encoding="utf-8")
+    with pytest.raises(PelicanError, match=r"^parameter m2 is given twice \(in '.*dup\.json'\)$"):
+        parse_params(tmp_path / "dup.json")
+    (tmp_path / "dup.toml").write_text("m2 = 3.0\nm2 = 4.0\n", encoding="utf-8")
+    with pytest.raises(PelicanError, match=r"malformed parameter file"):  # tomllib refuses it
+        parse_params(tmp_path / "dup.toml")
 
 
 @pytest.mark.parametrize("spec", ["", 3.0, [3.0]], ids=repr)

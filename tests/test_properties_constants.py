@@ -173,6 +173,30 @@ def test_tight_closed_form_equals_the_numerical_search(params):
         assert getattr(found, name) == pytest.approx(getattr(exact, name), rel=1e-12), name
 
 
+def test_tight_lambda_min_of_an_ill_conditioned_arm_to_its_last_digits():
+    """λMin as the difference mean - radius lost κ = λMax/λMin ≈ 1e6 ulps (4.3e-10 relative,
+    and above the true minimum, so not a lower bound); det M / λMax keeps them."""
+    from decimal import Decimal, getcontext
+
+    getcontext().prec = 50
+    arm = PelicanParams(l1=1.0, l2=1.0, lc1=0.5, lc2=0.5, m1=1e-6, m2=1.0, I1=1e-6, I2=1e-6)
+    v = {k: Decimal(x) for k, x in arm.as_dict().items()}  # the floats' exact values
+    lows = []
+    for c in (1, -1):  # (5.3)'s M at q2 = 0 and π, in exact decimal arithmetic
+        m11 = v["m1"] * v["lc1"] ** 2 + v["m2"] * (
+            v["l1"] ** 2 + v["lc2"] ** 2 + 2 * v["l1"] * v["lc2"] * c
+        ) + v["I1"] + v["I2"]  # fmt: skip
+        m12 = v["m2"] * (v["lc2"] ** 2 + v["l1"] * v["lc2"] * c) + v["I2"]
+        m22 = v["m2"] * v["lc2"] ** 2 + v["I2"]
+        lows.append((m11 + m22) / 2 - (((m11 - m22) / 2) ** 2 + m12**2).sqrt())
+    exact = float(min(lows))
+    assert P.tight_bounds(params=arm).lambda_min == pytest.approx(exact, rel=4e-16)
+    # the search reads the face's M: κ ≈ 1.9e6 ulps (2.2e-16 each) of it, as its docstring says
+    kappa = P.tight_bounds(params=arm).lambda_max / exact
+    found = P.search_bounds(params=arm, grid=64).lambda_min
+    assert found == pytest.approx(exact, rel=kappa * 2.2e-16 * 2)
+
+
 def test_tight_search_on_the_pinocchio_face(pin_face):
     exact = P.tight_bounds()
     found = P.search_bounds(face=pin_face, grid=33)  # a coarse grid: the refinement does the rest

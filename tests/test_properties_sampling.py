@@ -212,8 +212,12 @@ def test_the_verdict_allows_the_rounding_of_the_arm(changes):
 
 
 @pytest.mark.parametrize("changes", [{"m2": 1e-9}, {"lc1": 1e-12, "lc2": 1e-12}])
-def test_an_arm_whose_inequalities_float64_cannot_sample_is_refused(changes):
+def test_an_arm_whose_inequalities_float64_cannot_sample_is_refused(changes, monkeypatch):
+    from pelican_pin.properties import sampling
+
     arm = PELICAN.replace(**changes)
+    # refused before the pairs are drawn (it came after 4.9 s of work at 3e6 samples)
+    monkeypatch.setattr(sampling, "_sample_pairs", lambda *a: pytest.fail("sampled first"))
     with pytest.raises(PelicanError, match=r"float64 rounds the kM inequality's ratios by up to "
                        r"[\d.]+, more than 0\.1, so a sampled check cannot tell"):  # fmt: skip
         P.check_bounds(params=arm, samples=100)

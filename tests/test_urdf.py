@@ -74,6 +74,22 @@ def test_header_comment_cites_the_book_and_the_units():
     assert text.isascii()
 
 
+def test_a_variant_s_header_names_its_numbers_not_the_book_s():
+    # a variant's header said "Table 5.1" and "150 N m (shoulder), 15 N m (elbow)" whatever
+    # the arm and the limits written below it
+    text = urdf_string(PELICAN.replace(m2=3.0, l1=0.1 + 0.2, g=1.62),
+                       limits=JointLimits(effort=(40, 4.5)))  # fmt: skip
+    header = " ".join(text[: text.index("-->")].split())
+    assert "Table 5.1 with l1 = 0.30000000000000004, m2 = 3.0." in header  # (no URDF has g)
+    assert "Effort limits: 40.0 N m (shoulder), 4.5 N m (elbow)." in header
+    assert "150 N m" not in header and "do not edit" not in header  # (only the shipped file)
+    limits_only = urdf_string(limits=JointLimits(effort=(40, 4.5)))
+    assert "Table 5.1. Generated" in " ".join(limits_only.split()) and "40.0 N m" in limits_only
+    assert urdf_string(PELICAN.replace(g=1.62)) == urdf_string()
+    assert all(len(line) <= 90 for line in text[: text.index("-->")].splitlines())
+    ET.fromstring(text)  # still well-formed
+
+
 def test_numbers_read_back_bit_exact():
     # Awkward doubles: each must come back as the same double, not a rounded neighbour.
     p = PelicanParams(
@@ -227,8 +243,11 @@ def test_numbers_round_trip_shortest():
 
 
 def test_variant_changes_exactly_the_mass_line():
-    base = urdf_string().splitlines()
-    variant = urdf_string(PelicanParams(m2=3.0)).splitlines()
+    def body(text):
+        return text[text.index("-->") :].splitlines()
+
+    base = body(urdf_string())
+    variant = body(urdf_string(PelicanParams(m2=3.0)))
     diff = [(a, b) for a, b in zip(base, variant) if a != b]
     assert len(base) == len(variant)
     assert diff == [('      <mass value="2.0458"/>', '      <mass value="3.0"/>')]

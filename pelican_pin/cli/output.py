@@ -9,7 +9,7 @@ from collections.abc import Sequence
 from pathlib import Path
 
 from ..errors import PelicanError
-from ..params import PELICAN, PelicanParams
+from ..params import PELICAN, PelicanParams, names_a_file
 
 __all__ = ["arm_name", "emit", "params_files", "run_index"]
 
@@ -22,12 +22,13 @@ def arm_name(params: PelicanParams) -> str:
 
 
 def params_files(values: Sequence[str] | None) -> dict[str, str]:
-    """The files among ``--params`` values (those without ``=``), each once, keyed for
-    :func:`pelican_pin._io.distinct` (``"--params NAME"``): none may be an output too."""
+    """The files among ``--params`` values (as :func:`~pelican_pin.params.parse_params` tells
+    them from pairs), each once, keyed for :func:`pelican_pin._io.distinct` (``"--params
+    NAME"``): none may be an output too."""
     files: dict[str, str] = {}
     seen = set()
     for value in values or ():
-        key = os.path.realpath(Path(value).expanduser()) if "=" not in value else None
+        key = os.path.realpath(Path(value).expanduser()) if names_a_file(value) else None
         if key is not None and key not in seen:  # (one file read twice is no clash)
             seen.add(key)
             files[f"--params {value}"] = value

@@ -176,7 +176,7 @@ def context(params: Any, model: Any) -> Context:
     if ctx is not None and ctx.current(model):
         cache.move_to_end(key)
     else:
-        _check_structure(model, "model")
+        _check_structure(model, "model", physical=False)  # (its masses: book_form, next)
         ctx = Context(model)
         cache[key] = ctx
         if len(cache) > _CACHE_SIZE:

@@ -279,7 +279,10 @@ def tight_bounds(*, params: PelicanParams | None = None) -> TightBounds:
 
     * ``lambda_max``, ``lambda_min``: ``λmax`` of an affine matrix family is convex in ``c`` and
       ``λmin`` concave, so the extremes over ``c ∈ [-1, 1]`` sit at ``c = ±1`` (``q2 = 0`` or
-      ``π``); both are the closed-form eigenvalues there. For Table 5.1: 0.3614, 0.0109 at q2 = 0.
+      ``π``); both are the closed-form eigenvalues there, ``λmin`` as ``det M / λmax`` with
+      ``det M = (m1 lc1² + I1)(m2 lc2² + I2) + m2 l1² I2`` at both ends, a sum of positive terms
+      (``λmax - 2·rad`` cancels: κ = λmax/λmin ulps, 4e-10 relative at κ = 1e6). For Table
+      5.1: 0.3614, 0.0109 at q2 = 0.
     * ``kM = (1 + √2) b``: ``M(x) - M(y) = (cos x2 - cos y2) b [[2, 1], [1, 0]]``, the 2-norm of
       that matrix is ``1 + √2`` and ``|cos x2 - cos y2| <= |x2 - y2| <= ‖x - y‖`` with the ratio
       approaching 1 for ``x → y`` at ``q2 = ±π/2``.
@@ -298,7 +301,9 @@ def tight_bounds(*, params: PelicanParams | None = None) -> TightBounds:
     p = params_or_book(params)
     b = p.m2 * p.l1 * p.lc2
     ends = as_face(p).inertia(np.array([[0.0, 0.0], [0.0, math.pi]]))
-    lo, hi = _sym_eig2(ends)
+    hi = _sym_eig2(ends).high
+    with np.errstate(over="ignore"):  # (an arm beyond float64 is refused by _computed)
+        det = (p.m1 * p.lc1**2 + p.I1) * (p.m2 * p.lc2**2 + p.I2) + p.m2 * p.l1**2 * p.I2
     sigma = _coriolis_shape_max().sigma
     corners = np.array([[0.0, 0.0], [0.0, math.pi], [math.pi, 0.0], [math.pi, math.pi]])
     glo, ghi = _sym_eig2(_gravity_jacobian(corners, p))
@@ -306,7 +311,7 @@ def tight_bounds(*, params: PelicanParams | None = None) -> TightBounds:
         TightBounds,
         "the closed-form tight constant",
         lambda_max=float(hi.max()),
-        lambda_min=float(lo.min()),
+        lambda_min=float(np.where(hi > 0.0, det / np.where(hi > 0.0, hi, 1.0), 0.0).min()),
         kM=(1.0 + math.sqrt(2.0)) * b,
         kC1=sigma * b,
         kC2=sigma * b,
@@ -392,8 +397,9 @@ def search_bounds(
     * ``kg``: ``‖∂g/∂q‖₂`` over ``(q1, q2)`` (``grid²``).
 
     ``grid``: an integer from 16 to :data:`MAX_GRID` (4096, about 2.4 GB).
-    Accuracy: about 1e-12 relative (the refinement), on any arm float64 holds.
-    With the analytic face this takes ~0.1 s plus the scipy import.
+    Accuracy: about 1e-12 relative (the refinement), on any arm float64 holds; ``λmin``, found
+    as ``λmax - 2·rad`` from ``M``'s entries, to about κ = λMax/λMin ulps on top (4e-10 at
+    κ = 1e6), the rounding of the face's ``M``. With the analytic face this takes ~0.1 s plus the scipy import.
     """
     f = as_face(face, params=params)
     grid = count("grid (points per searched axis)", grid, 16, MAX_GRID)

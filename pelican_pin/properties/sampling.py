@@ -305,9 +305,9 @@ def check_bounds_many(
             f"got {constants!r}"
         )
     sets = [_constants(k, p) for k in constants]
+    tol = ratio_tolerances(p)  # an arm float64 cannot sample is refused before the sampling
     arrays = _sample_pairs(samples, seed, p)
     terms = _lhs_terms(f, *arrays)
-    tol = ratio_tolerances(p)
     return [_worst(_ratios(terms, k), arrays, k, samples, seed, tol) for k in sets]
 
 

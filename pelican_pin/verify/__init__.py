@@ -222,7 +222,7 @@ def run(
             or the URDF is missing, malformed or not a chain of two revolute joints (one of
             that structure whose numbers or form differ from the book's gives failed checks).
     """
-    from ..model import default_model, load_model
+    from ..model import _load_model, default_model
 
     # At most 1e7 states: about 90 µs a state here (the Pinocchio face loops over them), so a
     # quarter of an hour and a few GB; more is a typo, refused before any work.
@@ -237,7 +237,7 @@ def run(
     if urdf is None:
         model = default_model(None if is_book else params)
     else:
-        model = load_model(urdf=urdf)
+        model = _load_model(None, urdf, physical=False)  # a link no body has: failed checks
         if params.g != STANDARD_GRAVITY:
             model.gravity.linear = np.array([0.0, 0.0, -params.g])
     start = time.perf_counter()
