@@ -107,9 +107,11 @@ def evaluate(
     if kern is not None and backend == "auto" and type(workers) is int and workers == 1:
         last, _, vec = _LAST[0]
         v0 = values[0]
-        if params is last and vec is not None and type(v0) is np.ndarray:
+        if params is last and vec is not None and type(v0) is _ND:
             try:
-                if v0.ndim == 1 and out is None:  # one state: the loop checks the sizes
+                if v0.ndim == 1 and out is None and _arrays(values):  # one state: the loop
+                    # checks the sizes; every argument an ndarray (not a masked array, whose
+                    # data numba's dispatch may read as an ndarray's, nor a list)
                     res = np.empty(qty.ncomp)
                     if kern[0](vec, *values, res) == 0:
                         shape = qty.shape
@@ -121,6 +123,17 @@ def evaluate(
             except _DISPATCH_ERRORS:  # not float64 arrays, or out of another rank or dtype
                 pass
     return _general(qty, values, params, out, workers, backend)
+
+
+_ND = np.ndarray
+
+
+def _arrays(values: Sequence[Any]) -> bool:
+    """All are numpy arrays of no subclass."""
+    for v in values:  # noqa: SIM110 (a loop: all() on a generator costs twice as much)
+        if type(v) is not _ND:
+            return False
+    return True
 
 
 def _rows(values: Sequence[Any]) -> bool:
@@ -146,6 +159,11 @@ def _general(qty, values, params, out, workers, backend):
         )
     k, vec = constants(params)
     if any(type(v).__module__.startswith("dask") for v in values):
+        if out is not None:  # (it was ignored: the buffer left as it was)
+            raise PelicanError(
+                "out= takes no dask result: a dask argument gives a lazy dask array; compute "
+                "it into memory (np.asarray) or store it (dask.array.store) instead"
+            )
         from ._dask import evaluate_lazily
 
         return evaluate_lazily(evaluate, qty, values, params, backend)

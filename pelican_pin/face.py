@@ -133,6 +133,11 @@ def as_face(
             "face must be None, 'analytic', 'pinocchio', a PelicanParams, or a face, got "
             f"{face!r}{did_you_mean(face, ('analytic', 'pinocchio'))}"
         )
+    if isinstance(face, type):  # a class has the protocol's members too, as functions
+        raise PelicanError(
+            "face must be None, 'analytic', 'pinocchio', a PelicanParams, or a face object "
+            f"(an instance, e.g. PinocchioFace()), got the class {face.__name__}"
+        )
     # The package's faces first: the protocol check reads every member, and a Pinocchio face
     # measures its ``params`` only when they are read (a model not of the book's form has none).
     if isinstance(face, (AnalyticFace, PinocchioFace, Face)):  # in this order

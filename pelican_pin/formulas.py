@@ -264,14 +264,15 @@ def torque(
 def forward_dynamics(
     k: Combinations, t: Angles, dq: tuple[Any, Any], tau: tuple[Any, Any]
 ) -> tuple[Any, Any]:
-    """``q̈ = M(q)⁻¹ (τ - C(q, q̇) q̇ - g(q))``, the 2×2 inverse in closed form."""
+    """``q̈ = M(q)⁻¹ (τ - C(q, q̇) q̇ - g(q))``, the 2×2 inverse in closed form, divided through
+    by ``M22`` as in :func:`inertia_inverse`."""
     M11, M12, M21, M22 = inertia(k, t)
     n1, n2 = nonlinear_effects(k, t, dq)
     r1 = tau[0] - n1
     r2 = tau[1] - n2
-    det = M11 * M22 - M12 * M21
-    ddq1 = (M22 * r1 - M12 * r2) / det
-    ddq2 = (M11 * r2 - M21 * r1) / det
+    s = M11 - M12 * (M21 / M22)  # det M / M22
+    ddq1 = (r1 - M12 / M22 * r2) / s
+    ddq2 = (M11 / M22 * r2 - M21 / M22 * r1) / s
     return ddq1, ddq2
 
 
@@ -361,10 +362,15 @@ def torque_dv(k: Combinations, t: Angles, dq: tuple[Any, Any]) -> tuple[Any, Any
 
 
 def inertia_inverse(k: Combinations, t: Angles) -> tuple[Any, Any, Any, Any]:
-    """``M(q)⁻¹`` ((5.3)-(5.4)), the 2×2 inverse in closed form; it is also ``∂q̈/∂τ``."""
+    """``M(q)⁻¹`` ((5.3)-(5.4)), the 2×2 inverse in closed form; it is also ``∂q̈/∂τ``.
+
+    ``M⁻¹ = [[M22, -M12], [-M21, M11]] / det M``, with every entry divided by ``M22 > 0``
+    first: ``s = det M / M22 = M11 - M12 M21 / M22`` (the Schur complement of ``M22``) forms
+    no product of two entries of ``M``, which overflows or underflows float64 on arms of
+    extreme scale (masses of 1e160 or 1e-160 kg) where the entries themselves do not."""
     M11, M12, M21, M22 = inertia(k, t)
-    det = M11 * M22 - M12 * M21
-    return M22 / det, -M12 / det, -M21 / det, M11 / det
+    s = M11 - M12 * (M21 / M22)  # det M / M22
+    return 1.0 / s, -(M12 / M22) / s, -(M21 / M22) / s, (M11 / M22) / s
 
 
 def forward_dynamics_dq(

@@ -20,7 +20,7 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 import book
-from pelican_pin import PELICAN, PelicanError, PelicanParams
+from pelican_pin import PELICAN, PelicanError, PelicanParams, pin_face
 from pelican_pin import analytic as A
 from pelican_pin.quantities import FACE_QUANTITIES
 from states import ARG_KINDS, VARIANT, make_arg
@@ -856,3 +856,38 @@ def test_ik_is_exact_next_to_the_shoulder(radius):
     # within two ulps of π (4.4e-16 each)
     assert q_pos[1] == pytest.approx(expected_q2, abs=9e-16)
     assert q_neg[1] == pytest.approx(-expected_q2, abs=9e-16)
+
+
+@pytest.mark.parametrize("face", [A, pin_face], ids=["analytic", "pinocchio"])
+def test_ik_wraps_q1_into_the_half_open_interval_even_next_to_pi(face):
+    # q1 = π - mod(π - q1, 2π): mod of a tiny negative number rounds to 2π, so q1 was -π
+    # exactly, outside the documented (-π, π], for a target straight up
+    p = np.array([1.0745380049674381e-08, 0.5199999999999998])
+    for q in face.ik(p):
+        assert -math.pi < q[0] <= math.pi
+        np.testing.assert_allclose(A.fk(q), p, rtol=0, atol=1e-15)
+    rng = np.random.default_rng(7)
+    up = np.stack([rng.uniform(-1e-7, 1e-7, 10_000), np.full(10_000, 0.52 - 1e-16)], -1)
+    for q in face.ik(up):
+        assert (q[:, 0] > -math.pi).all() and (q[:, 0] <= math.pi).all()
+
+
+@pytest.mark.parametrize("scale", [1e150, 1e160, 1e300, 1e-150, 1e-160, 1e-170, 1e-300])
+def test_inverse_and_forward_dynamics_at_extreme_scales_of_the_masses(scale):
+    """Masses, inertias and torques scaled together leave q̈ as it is. det M = M11 M22 - M12
+    M21 overflowed (NaN at masses of 1e160 kg) or lost digits in subnormals (1 % off at 1e-160
+    kg); divided through by M22 first, the inverse is the book arm's scaled, to rounding."""
+    q, dq, tau = np.array([0.3, -0.7]), np.array([0.1, 0.2]), np.array([1.0, 2.0])
+    arm = PELICAN.replace(
+        m1=6.5225 * scale, m2=2.0458 * scale, I1=0.1213 * scale, I2=0.0116 * scale
+    )
+    for backend in ("numpy", "numba"):
+        want = A.forward_dynamics(q, dq, tau, backend=backend)
+        got = A.forward_dynamics(q, dq, tau * scale, params=arm, backend=backend)
+        np.testing.assert_allclose(got, want, rtol=1e-14)
+        inv = A.inertia_inverse(q, params=arm, backend=backend)
+        np.testing.assert_allclose(inv * scale, A.inertia_inverse(q, backend=backend), rtol=1e-14)
+    if 1.0 <= scale <= 1e160:  # (Pinocchio holds no mass below 1e-14 kg, MIN_MASS)
+        np.testing.assert_allclose(
+            pin_face.forward_dynamics(q, dq, tau * scale, params=arm), want, rtol=1e-12
+        )

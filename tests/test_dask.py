@@ -84,6 +84,16 @@ def test_ik_of_a_dask_target_refuses_bad_shapes_at_once_and_far_targets_when_com
     )
 
 
+def test_out_with_a_dask_argument_is_refused_not_ignored(rng):
+    # fk(dask_q, out=buf) left buf as it was, and accepted out="not an array"
+    q = da.from_array(rng.uniform(-3, 3, (10, 2)), chunks=5)
+    for out in (np.zeros((10, 2)), "not an array"):
+        with pytest.raises(PelicanError, match=r"^out= takes no dask result: .*dask\.array\.store"):
+            A.fk(q, out=out)
+    with pytest.raises(PelicanError, match=r"^out= takes no dask result"):
+        A.torque(np.zeros((10, 2)), q, q, out=np.zeros((10, 2)))
+
+
 @contextlib.contextmanager
 def two_worker_processes():
     """A client of a local ``dask.distributed`` cluster of two worker processes on the loopback,

@@ -65,6 +65,20 @@ def test_a_partial_face_is_rejected_naming_what_it_lacks():
         as_face(Partial())
 
 
+@pytest.mark.parametrize("cls", [PinocchioFace, AnalyticFace, Face])
+def test_a_face_class_is_refused_not_taken_for_a_face(cls):
+    # as_face(PinocchioFace) returned the class (its params property and methods satisfy the
+    # protocol check); required_torque(t, face=PinocchioFace) then raised a TypeError
+    with pytest.raises(
+        PelicanError, match=rf"a face object \(an instance, .*got the class {cls.__name__}$"
+    ):
+        as_face(cls)
+    from pelican_pin import trajectory
+
+    with pytest.raises(PelicanError, match=r"got the class"):
+        trajectory.required_torque(0.5, face=cls)
+
+
 def test_both_faces_have_one_method_per_registry_entry():
     members = {n for n, v in vars(Face).items() if callable(v) and not n.startswith("_")}
     assert members == set(FACE_QUANTITIES)

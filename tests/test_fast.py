@@ -795,6 +795,13 @@ def test_precompile(rng):
     assert {"fk", "inertia"} <= set(_engine._KERNELS)
     with pytest.raises(PelicanError, match=r"unknown quantities \['mass'\]"):
         A.precompile("mass")
+    # a list raised TypeError (unhashable); ik was "unknown ... did you mean 'fk'"
+    with pytest.raises(PelicanError, match=r"^precompile takes quantity names as separate .*list"):
+        A.precompile(["torque", "fk"])
+    with pytest.raises(PelicanError, match=r"^ik has no compiled loop to precompile \(not one"):
+        A.precompile("torque", "ik")
+    with pytest.raises(PelicanError, match=r"^is_singular, base_parameters have no compiled loop"):
+        A.precompile("is_singular", "base_parameters")
 
 
 # --- memory and imports --------------------------------------------------------------------------
@@ -887,6 +894,27 @@ def test_the_compiled_fast_path_hands_what_it_cannot_read_to_the_checks():
     for backend in ("auto", "numpy", "numba"):
         with pytest.raises(PelicanError, match=r"^out must be a writeable, .* got matrix$"):
             A.torque(zeros, zeros, zeros, out=np.matrix(np.empty((5, 2))), backend=backend)
+
+
+def test_a_masked_or_list_argument_never_reaches_the_compiled_single_state_loop():
+    """After one call with a strided argument, numba's dispatch read a masked array as a plain
+    one: torque(q, dq masked at 1e3, q) gave [-7.67, -7847] N m, not the refusal; an empty
+    list as dq raised numba's ValueError (cannot compute fingerprint of empty list)."""
+    A.precompile("torque", "coriolis")
+    q = np.array([0.3, -0.7])
+    strided = np.array([0.3, 9.0, -0.7, 9.0])[::2]
+    np.testing.assert_array_equal(A.torque(q, strided, q), A.torque(q, np.array([0.3, -0.7]), q))
+    A.coriolis(strided, strided)
+    masked = np.ma.array([1e3, -0.7], mask=[True, False])  # its masked entry holds garbage
+    for _ in range(2):
+        with pytest.raises(PelicanError, match=r"^dq is a masked array with masked entries"):
+            A.torque(q, masked, q)
+        with pytest.raises(PelicanError, match=r"^dq is a masked array with masked entries"):
+            A.coriolis(q, masked)
+    for empty, why in (([], r"got shape \(0,\)"), ([[]], r"got shape \(1, 0\)"),
+                       (set(), r"got an object array")):  # fmt: skip
+        with pytest.raises(PelicanError, match=rf"^dq must .*{why}"):
+            A.torque(q, empty, q)
 
 
 def test_huge_angles_and_targets_raise_no_numpy_warning(recwarn):

@@ -15,7 +15,15 @@ import pytest
 import book
 import pelican_pin
 import states
-from pelican_pin import PELICAN, PelicanError, PelicanParams, pin_face
+from pelican_pin import (
+    PELICAN,
+    AnalyticFace,
+    PelicanError,
+    PelicanParams,
+    PinocchioFace,
+    load_model,
+    pin_face,
+)
 from pelican_pin import analytic as A
 from pelican_pin import pin_face as P
 from pelican_pin.face import Face
@@ -429,3 +437,23 @@ def test_the_elbow_must_hang_from_the_shoulder_and_the_tip_from_the_elbow():
         PelicanError, match=r"not a Pelican arm: its frame 'tip' is on joint 'shoulder'"
     ):
         pin_face.PinocchioFace(model)
+
+
+def test_a_face_s_params_follow_its_model_changed_in_place():
+    # the numbers followed the changed model (its contexts are rebuilt) but params kept the
+    # old arm: m2 read 2.0458 while gravity used 3 kg, and so did whatever read face.params
+    import pickle
+
+    model = load_model()
+    given = PinocchioFace(model, params=PELICAN)
+    face = PinocchioFace(model)
+    assert face.params.m2 == given.params.m2 == book.M2
+    old = model.inertias[2]
+    model.inertias[2] = pin.Inertia(3.0, old.lever, old.inertia)
+    q = np.array([0.3, -0.7])
+    for f in (face, given):
+        assert f.params.m2 == pytest.approx(3.0, rel=1e-15)
+        np.testing.assert_allclose(f.gravity(q), AnalyticFace(f.params).gravity(q), rtol=1e-13)
+    again = pickle.loads(pickle.dumps(face))
+    assert again.params == face.params
+    np.testing.assert_array_equal(again.gravity(q), face.gravity(q))

@@ -122,7 +122,25 @@ __all__ = [
 
 
 def precompile(*names: str) -> None:
-    """Compile (or load from numba's disk cache) the loops of ``names``, default all, now."""
+    """Compile (or load from numba's disk cache) the loops of ``names``, default all, now.
+
+    ``names`` are quantities with a compiled loop (one formula per state): all but ``ik``,
+    ``is_singular`` and ``base_parameters``, which run on numpy."""
+    from ..quantities import FACE_QUANTITIES
+
+    if any(not isinstance(n, str) for n in names):
+        bad = next(n for n in names if not isinstance(n, str))
+        raise PelicanError(
+            f"precompile takes quantity names as separate arguments (precompile('torque', "
+            f"'fk')), got {type(bad).__name__} {bad!r}"
+        )
+    loopless = [n for n in names if n in FACE_QUANTITIES and n not in _Q]
+    if loopless:
+        raise PelicanError(
+            f"{', '.join(loopless)} {'has' if len(loopless) == 1 else 'have'} no compiled loop "
+            f"to precompile (not one formula per state: numpy evaluates "
+            f"{'it' if len(loopless) == 1 else 'them'}); quantities with one: {', '.join(_Q)}"
+        )
     unknown = [n for n in names if n not in _Q]
     if unknown:
         hint = did_you_mean(unknown[0], _Q) if len(unknown) == 1 else ""

@@ -142,7 +142,8 @@ def ik(
     for sign in (1.0, -1.0):
         q2s = sign * q2
         q1 = base - np.arctan2(l2 * np.sin(q2s), l1 + l2 * np.cos(q2s))
-        q1 = np.pi - np.mod(np.pi - q1, 2.0 * np.pi)  # wrap to (-π, π]
+        q1 = np.pi - np.mod(np.pi - q1, 2.0 * np.pi)  # wrap to (-π, π]; np.mod of a tiny
+        q1 = np.where(q1 > -np.pi, q1, np.pi)  # negative number rounds to 2π, leaving -π
         sol = _vec(q1, q2s)
         if np.any(bad):
             sol = np.where(bad[..., None], np.nan, sol)

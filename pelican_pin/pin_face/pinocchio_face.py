@@ -39,12 +39,22 @@ class PinocchioFace:
     name = "pinocchio"
 
     def __init__(self, model: pin.Model | None = None, *, params: PelicanParams | None = None):
+        import pinocchio as pin
+
         self.model: pin.Model = context(params, model).model
         self._params = params_or_book(params) if model is None or params is not None else None
+        # a model given: as it is now, to tell when it is changed in place (the numbers follow
+        # it, context(), and so must params); the default models are shared, never changed
+        self._seen = None if model is None else pin.Model(model)
 
     @property
     def params(self) -> PelicanParams:
-        """The arm's parameters: as given, or measured on the model (read on first use)."""
+        """The arm's parameters: as given, or measured on the model (read on first use, and
+        again after the model was changed in place)."""
+        if self._seen is not None and self.model != self._seen:
+            import pinocchio as pin
+
+            self._params, self._seen = None, pin.Model(self.model)
         if self._params is None:
             self._params = context(None, self.model).params()
         return self._params
