@@ -150,13 +150,13 @@ def test_exported_page_draws_the_arm_where_it_stands(chromium, tmp_path, q):
 
 
 def test_exported_animation_renders(chromium, tmp_path):
-    # The animation holds one pose while the static placement is another: the screenshot
-    # shows the animated pose only if the page plays the keyframes and they are right.
+    # The animation starts at one pose (the static placement) and holds another from 10 ms
+    # on: the screenshot shows the held pose only if the page plays the keyframes and they
+    # are right. (A later display() would replace the clip: a still is not an animation.)
     q, elsewhere = (1.0, -1.5), (-1.0, 1.5)
-    t = np.linspace(0.0, 2.0, 9)
+    t = np.append(0.0, np.linspace(0.01, 2.0, 9))
     with viz.Viewer() as v:
-        v.animate(t, np.tile(q, (len(t), 1)), trail=False)
-        v.display(elsewhere)
+        v.animate(t, np.vstack([elsewhere, np.tile(q, (9, 1))]), trail=False)
         html = v.export_html(tmp_path / "anim.html")
     assert_arm_drawn_at(shoot(chromium, html, "browser-animation"), q)
 

@@ -101,7 +101,19 @@ def test_cli_animate_writes_the_reference_trajectory(tmp_path, capsys):
     keys = {tr["name"]: tr for tr in clip["tracks"]}[".position"]["keys"]
     t = np.linspace(0.0, 2.0, 21)
     qd = trajectory.reference(t)[0]
-    assert np.allclose([k["value"] for k in keys], book_point(qd, book.L1, book.L2), atol=1e-12)
+    # the 21 samples are keyframes (at 30 clip frames a second), with keyframes added between
+    # them, linearly in joint space, so that no joint moves more than 0.05 rad from one to the
+    # next (meshcat interpolates each link's placement on its own)
+    times = np.array([k["time"] for k in keys]) / 30.0
+    tips = np.array([k["value"] for k in keys])
+    at = np.searchsorted(times, t - 1e-9)
+    np.testing.assert_allclose(times[at], t, rtol=0, atol=1e-12)
+    assert np.allclose(tips[at], book_point(qd, book.L1, book.L2), atol=1e-12)
+    from pelican_pin.viz.inputs import pose_at
+
+    between = np.array([pose_at(t, qd, x) for x in times])
+    assert np.allclose(tips, book_point(between, book.L1, book.L2), atol=1e-12)
+    assert np.abs(np.diff(between, axis=0)).max() <= 0.05 + 1e-12 and len(keys) > 21
     # --reference, as picture takes it, names the default: the same page
     again = tmp_path / "again.html"
     assert (
@@ -153,9 +165,7 @@ def test_cli_animate_plays_a_saved_simulation(saved_runs, tmp_path, capsys):
     cmds = commands(out.read_text(encoding="utf-8"))
     times, tips = tip_keys(cmds)
     t, q = np.asarray(run.t), np.asarray(run.q)
-    assert np.allclose(times, np.linspace(0.0, 0.5, 11), atol=1e-9)  # resampled at 20 fps
-    at = np.stack([np.interp(times, t, q[:, k]) for k in range(2)], -1)
-    assert np.allclose(tips, book_point(at, book.L1, book.L2), atol=1e-12)
+    on_the_resampled_path(times, tips, t, q, np.linspace(0.0, 0.5, 11))  # at 20 fps
     (line,) = [
         c for c in cmds if c["type"] == "set_object" and c["path"] == "/meshcat/pelican/path"
     ]
@@ -173,8 +183,17 @@ def test_cli_animate_picks_one_run_of_a_batch(saved_runs, tmp_path, capsys):
     assert main(["animate", "--from", str(path), "--out", str(out), "--run", "1"]) == 0
     times, tips = tip_keys(commands(out.read_text(encoding="utf-8")))
     t, q = np.asarray(run.t), np.asarray(run.q)[:, 1]
-    at = np.stack([np.interp(times, t, q[:, k]) for k in range(2)], -1)
-    assert np.allclose(tips, book_point(at, book.L1, book.L2), atol=1e-12)
+    on_the_resampled_path(times, tips, t, q, np.append(np.arange(15) / 30.0, 0.5))  # 30 fps
+
+
+def on_the_resampled_path(times, tips, t, q, samples):
+    """The keyframes hold the run resampled at ``samples`` (linearly), and between them more
+    keyframes on the straight joint-space segments, no joint moving more than 0.05 rad."""
+    at = np.stack([np.interp(samples, t, q[:, k]) for k in range(2)], -1)
+    assert np.isin(np.round(samples, 9), np.round(times, 9)).all()
+    between = np.stack([np.interp(times, samples, at[:, k]) for k in range(2)], -1)
+    assert np.allclose(tips, book_point(between, book.L1, book.L2), atol=1e-12)
+    assert np.abs(np.diff(between, axis=0)).max() <= 0.05 + 1e-12
 
 
 def _no_work(*args, **kwargs):

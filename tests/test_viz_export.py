@@ -112,13 +112,18 @@ def test_animation_page_holds_every_frame_and_the_tip_path(tmp_path):
     clip = clips["/meshcat/pelican/visuals/tip_0"]
     tracks = {tr["name"]: tr for tr in clip["tracks"]}
     keys = tracks[".position"]["keys"]
-    assert len(keys) == len(t)
-    # Key times are in frames of the clip's rate: time (s) = key / fps.
-    times = np.array([k["time"] for k in keys]) / clip["fps"]
-    assert np.allclose(times, t - t[0], atol=1e-12)
+    # Key times are in frames of the clip's rate: time (s) = key / fps. Every sample is a
+    # keyframe; between them, keyframes on the straight joint-space segments, no joint moving
+    # more than 0.05 rad from one to the next (meshcat moves each link on its own: samples
+    # 0.1 rad apart left link 2's origin off link 1's end by up to r Δ² / 8)
+    times = np.array([k["time"] for k in keys]) / clip["fps"] + t[0]
+    at = np.searchsorted(times, t - 1e-9)
+    np.testing.assert_allclose(times[at], t, rtol=0, atol=1e-12)
+    between = np.stack([np.interp(times, t, q[:, k]) for k in range(2)], -1)
+    assert np.abs(np.diff(between, axis=0)).max() <= 0.05 + 1e-12 < np.abs(np.diff(q, axis=0)).max()
     positions = np.array([k["value"] for k in keys])
-    assert np.allclose(positions, book_point(q, book.L1, book.L2), atol=1e-12)
-    assert len(tracks[".quaternion"]["keys"]) == len(t)
+    assert np.allclose(positions, book_point(between, book.L1, book.L2), atol=1e-12)
+    assert len(tracks[".quaternion"]["keys"]) == len(keys)
     # The tip's path: one line through every sample (float32 in the page: ~3e-8 m).
     lines = [c for c in cmds if c["type"] == "set_object" and c["path"] == "/meshcat/pelican/path"]
     assert len(lines) == 1

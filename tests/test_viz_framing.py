@@ -104,3 +104,35 @@ def test_a_camera_and_the_framings():
     assert framing.check_framing("fit") == "fit"
     with pytest.raises(PelicanError, match="framing must be one of 'workspace', 'fit'"):
         framing.check_framing("tight")
+
+
+def test_fit_framing_holds_a_single_excursion_among_thousands_of_poses():
+    # Only 1,000 evenly spread poses were framed: a one-frame swing in 3,000 put the tip at
+    # 2.14 times the half-picture, outside it.
+    q = np.zeros((3000, 2))
+    q[1501] = [math.pi / 2, 0.0]  # one frame stretched out to the right
+    with viz.Viewer() as v:
+        camera = v.frame(q)
+        half_w = camera.distance * math.tan(math.radians(camera.fov / 2)) * 4 / 3
+        reach = book.L1 + book.L2 + GEOMETRY["tip_radius"]
+        assert reach - camera.center[0] <= half_w  # the excursion's tip is inside
+        whole = framing.drawn_points(v._robot.model, framing.attached_points(
+            v._robot.model, v._robot.visual_model, None), q)  # fmt: skip
+        assert camera == framing.fit_camera(whole, 4 / 3)  # the reduced points: the same camera
+
+
+@pytest.mark.parametrize(
+    "call, message",
+    [
+        (lambda v: v.frame(np.zeros((0, 2))), r"^q must hold at least one configuration"),
+        (lambda v: v.frame(aspect=1e-320), r"^aspect must be a picture's width / height, from"),
+        (lambda v: v.frame(Q, aspect=1e-200), r"^aspect must be a picture's width / height"),
+        (lambda v: v.frame(Q, aspect=101.0), r"from 1/100 to 100, got 101\.0$"),
+    ],
+)
+def test_framing_refuses_no_pose_and_absurd_pictures(call, message):
+    # numpy's "need at least one array to concatenate"; an OverflowError; a camera 1e200 m away
+    with viz.Viewer() as v:
+        with pytest.raises(PelicanError, match=message):
+            call(v)
+        assert v.frame(Q, aspect=100.0).distance < 1.0 < v.frame(Q, aspect=0.01).distance < 200.0

@@ -22,6 +22,23 @@ def test_screenshot_rejects_bad_input(tmp_path):
         viz.screenshot(page, tmp_path / "x.png", chromium="/bin/false")
 
 
+def test_screenshot_writes_only_a_png_and_never_over_its_page(tmp_path):
+    # screenshot(page, "shot.jpg") wrote PNG bytes into a .jpg; screenshot(p, p) wrote the PNG
+    # over the page it rendered
+    page = tmp_path / "p.html"
+    page.write_text("<html></html>")
+    with pytest.raises(PelicanError, match=r"PNG file .*shot\.jpg.* must end in \.png"):
+        viz.screenshot(page, tmp_path / "shot.jpg", chromium="/bin/true")
+    with pytest.raises(PelicanError, match=r"must end in \.png"):
+        viz.screenshot(page, page, chromium="/bin/true")
+    odd = tmp_path / "page.png"  # a page named .png, photographed onto itself
+    odd.write_text("<html></html>")
+    with pytest.raises(PelicanError, match=r"^html_path and png_path name the same file"):
+        viz.screenshot(odd, odd, chromium="/bin/true")
+    assert page.read_text() == odd.read_text() == "<html></html>"
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["p.html", "page.png"]
+
+
 def test_chromium_is_looked_up_or_named(monkeypatch):
     monkeypatch.setattr(screenshots, "find_chromium", lambda: None)
     assert screenshots.chromium_path("/bin/true") == "/bin/true"  # given: used, if it runs

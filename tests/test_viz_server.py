@@ -98,6 +98,22 @@ def test_server_stops_when_its_parent_is_killed():
     assert wait_gone(int(done.stdout.split()[-1]), within=10)
 
 
+def test_the_server_imports_nothing_from_the_current_folder(tmp_path, monkeypatch):
+    # `python -c` put the current folder first on the server's path: a tornado.py where the
+    # user ran `pelican-pin view` was imported and run in place of the library
+    for name in ("tornado", "zmq", "meshcat"):
+        (tmp_path / f"{name}.py").write_text(
+            f"open({str(tmp_path / (name + '.ran'))!r}, 'w').close()\nraise SystemExit(3)\n"
+        )
+    monkeypatch.chdir(tmp_path)
+    server = Server()
+    try:
+        assert server.alive() and ask_web_url(server.zmq_url) == server.web_url
+    finally:
+        server.stop()
+    assert not list(tmp_path.glob("*.ran"))
+
+
 def test_a_server_alone_answers_on_loopback_and_stops_once():
     server = Server()
     try:

@@ -50,3 +50,76 @@ def test_tip_positions_are_the_books_kinematics():
 def test_viewer_rejects_bad_options(kwargs, match):
     with pytest.raises(PelicanError, match=match):
         viz.Viewer(**kwargs)
+
+
+def _clips(v: viz.Viewer) -> list[dict]:
+    return [c for c in support.commands(v.static_html()) if c["type"] == "set_animation"]
+
+
+def _paths(v: viz.Viewer) -> int:
+    cmds = support.commands(v.static_html())
+    return sum(c["type"] == "set_object" and c["path"] == "/meshcat/pelican/path" for c in cmds)
+
+
+def test_a_still_replaces_the_animation_and_its_path():
+    # After animate(), display(q) left the clip and its path in the scene: the exported page
+    # replayed the old motion and ended at its last pose, not at q, and frame(q) framed the
+    # old path too; animate(trail=False) kept the first animation's path.
+    t = np.linspace(0.0, 2.0, 61)
+    q = np.stack([np.linspace(0.0, 1.5, 61), np.linspace(0.0, 1.0, 61)], -1)
+    with viz.Viewer() as v:
+        v.animate(t, q)
+        (clip,) = _clips(v)
+        assert clip["animations"] and _paths(v) == 1
+        v.display([-1.0, -0.5])
+        *_, last = _clips(v)
+        assert last["animations"] == [] and _paths(v) == 0  # no clip, no path: the still
+        tip = support.last_transform(
+            support.commands(v.static_html()), "/meshcat/pelican/visuals/tip_0"
+        )
+        assert np.allclose(tip[:3, 3], book_point(np.array([-1.0, -0.5]), 0.26, 0.26), atol=1e-12)
+        alone = v.frame([-1.0, -0.5])
+        v.animate(t, q)
+        v.animate(t[:31], -q[:31], trail=False)  # the first one's path goes with its clip
+        assert _paths(v) == 0 and _clips(v)[-1]["animations"]
+        v.display([-1.0, -0.5])
+        assert v.frame([-1.0, -0.5]) == alone
+        v.draw_path(q)  # a path drawn on its own stays with a still
+        v.display(q[30])
+        assert _paths(v) == 1
+
+
+def test_frame_triads_shown_after_a_pose_are_placed_at_it():
+    # displayFrames made the triads at the world origin: shown after display(q), they sat
+    # there until the next display
+    q = np.array([0.7, -1.1])
+    with viz.Viewer() as v:
+        v.display(q)
+        v.set_options(frames=True)
+        cmds = support.commands(v.static_html())
+    tip = [c for c in cmds if c["type"] == "set_transform" and c["path"].endswith("frames/tip")]
+    assert tip, "the tip triad is never placed"
+    placed = np.array(tip[-1]["matrix"], dtype=float).reshape(4, 4).T
+    assert np.allclose(placed[:3, 3], book_point(q, 0.26, 0.26), atol=1e-12)
+
+
+def test_an_attached_viewer_sets_its_own_lens_and_clears_another_s_clip():
+    # a guest sent the field of view and the look-at point only when they differed from
+    # meshcat's defaults, so it kept the owner's (fov 30, off-centre) and the owner's clip
+    t = np.linspace(0.0, 1.0, 11)
+    with viz.Viewer() as owner:
+        owner.animate(t, np.stack([t, -t], -1))
+        owner.set_camera(0.9, center=(0.2, 0.05), fov=30.0)
+        guest = viz.Viewer(zmq_url=owner.zmq_url)
+        try:
+            cmds = support.commands(guest.static_html())
+            center, distance, fov = support.camera_of(cmds)
+            assert (tuple(center), distance, fov) == (
+                guest.camera.center,
+                guest.camera.distance,
+                guest.camera.fov,
+            )
+            assert guest.camera.center == (0.0, 0.0) and fov == 75.0
+            assert _clips(guest)[-1]["animations"] == [] and _paths(guest) == 0
+        finally:
+            guest.close()

@@ -22,7 +22,7 @@ from .._validate import flag, params_or_book, positive, positive_time
 from ..errors import PelicanError
 from ..params import PelicanParams
 from . import screenshots
-from .framing import check_framing
+from .framing import check_aspect, check_framing
 from .inputs import Trajectory, decimate, pose, pose_at, trajectory
 from .server import LOOPBACK
 from .viewer import Viewer
@@ -78,7 +78,7 @@ def page_options(
         frames=flag("frames", frames),
         collision=flag("collision", collision),
         framing=check_framing(framing),
-        aspect=positive("aspect", aspect),
+        aspect=check_aspect(aspect),
         distance=None if distance is None else positive("distance", distance),
         controls=flag("controls", controls),
     )

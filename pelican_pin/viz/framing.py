@@ -16,6 +16,7 @@ from typing import TYPE_CHECKING, Any
 import numpy as np
 
 from .. import frames as _frames
+from .._validate import positive
 from ..errors import PelicanError
 
 if TYPE_CHECKING:
@@ -28,8 +29,10 @@ __all__ = [
     "FRAME_AXIS",
     "FRAMINGS",
     "MARGIN",
+    "MAX_ASPECT",
     "Camera",
     "attached_points",
+    "check_aspect",
     "check_framing",
     "drawn_points",
     "fit_camera",
@@ -76,6 +79,22 @@ def check_framing(value: Any) -> str:
             f"framing must be one of {', '.join(map(repr, FRAMINGS))}, got {value!r}"
         )
     return str(value)
+
+
+#: The widest (and, inverted, the tallest) picture framed: width / height within 1/100..100.
+MAX_ASPECT = 100.0
+
+
+def check_aspect(aspect: Any) -> float:
+    """``aspect`` (width / height) checked: a number from 1/:data:`MAX_ASPECT` to
+    :data:`MAX_ASPECT` (1e-200 put the camera 1e200 m away; 1e-320 overflowed)."""
+    value = positive("aspect", aspect)
+    if not 1.0 / MAX_ASPECT <= value <= MAX_ASPECT:
+        raise PelicanError(
+            f"aspect must be a picture's width / height, from 1/{MAX_ASPECT:g} to "
+            f"{MAX_ASPECT:g}, got {aspect!r}"
+        )
+    return value
 
 
 def _usable_tan(aspect: float, fov: float) -> tuple[float, float]:
@@ -128,23 +147,49 @@ def attached_points(
 
 
 def drawn_points(
-    model: pin.Model, attached: dict[int, np.ndarray], poses: np.ndarray
+    model: pin.Model,
+    attached: dict[int, np.ndarray],
+    poses: np.ndarray,
+    aspect: float | None = None,
 ) -> np.ndarray:
     """Book-frame points (M, 3) of everything drawn, at each of the poses (N, 2).
 
     Each pose places every joint (``forwardKinematics``), not only the tip, so the loop over
-    poses is here rather than in :mod:`pelican_pin.pin_face`.
+    poses is here rather than in :mod:`pelican_pin.pin_face`. With ``aspect``, only the points
+    :func:`fit_camera` can find extreme at that aspect, 8 per block of poses: its box is the
+    extremes of ``x`` and ``y``, and its distance the largest of ``z ± x / tan_h`` and ``z ± y /
+    tan_v`` less the centre's term, so the result is exact for any number of poses in bounded
+    memory.
     """
     import pinocchio as pin
 
     data = model.createData()
+    joints = list(attached)
+    tan_v, tan_h = _usable_tan(aspect, FIT_FIELD_OF_VIEW) if aspect is not None else (1.0, 1.0)
     out = []
-    for q in poses:
-        pin.forwardKinematics(model, data, q)
-        for j, pts in attached.items():
-            m = data.oMi[j]
-            out.append(pts @ m.rotation.T + m.translation)
-    return _frames.points_world_to_book(np.concatenate(out))
+    for start in range(0, len(poses), _BLOCK):
+        block = poses[start : start + _BLOCK]
+        rot = np.empty((len(block), len(joints), 3, 3))
+        shift = np.empty((len(block), len(joints), 3))
+        for i, q in enumerate(block):
+            pin.forwardKinematics(model, data, q)
+            for k, j in enumerate(joints):
+                rot[i, k], shift[i, k] = data.oMi[j].rotation, data.oMi[j].translation
+        world = np.concatenate(
+            [(rot[:, k] @ attached[j].T).transpose(0, 2, 1) + shift[:, k, None]
+             for k, j in enumerate(joints)], axis=1,
+        ).reshape(-1, 3)  # fmt: skip
+        book = _frames.points_world_to_book(world)
+        if aspect is not None:
+            x, y, z = book.T
+            keys = (x, -x, y, -y, z + x / tan_h, z - x / tan_h, z + y / tan_v, z - y / tan_v)
+            book = book[[int(np.argmax(v)) for v in keys]]
+        out.append(book)
+    return np.concatenate(out)
+
+
+#: Poses placed at once by :func:`drawn_points` (their points: about 6 MB).
+_BLOCK = 1024
 
 
 def fit_camera(points: np.ndarray, aspect: float) -> Camera:

@@ -2,7 +2,9 @@
 
 A pose is one configuration ``q = [q1, q2]`` (rad, book convention); a trajectory is sample times
 ``t`` (N,), strictly increasing, s, with one configuration per time, ``q`` (N, 2). Between
-samples the arm moves linearly, as meshcat interpolates keyframes.
+samples the arm moves linearly in joint space: meshcat interpolates each link's placement
+between keyframes (its position along a straight line, its rotation the short way round), so the
+viewer first puts keyframes at most :data:`KEYFRAME_STEP` apart in each joint (:func:`densify`).
 """
 
 from __future__ import annotations
@@ -19,6 +21,7 @@ __all__ = [
     "MAX_TRAIL",
     "Trajectory",
     "decimate",
+    "densify",
     "pose",
     "pose_at",
     "resample",
@@ -78,7 +81,8 @@ def trajectory(t: Any, q: Any, *, limit: bool = True) -> Trajectory:
 def pose_at(t: Any, q: Any, time: Any) -> np.ndarray:
     """The configuration of the trajectory ``q(t)`` (N, 2) at ``time`` (s), shape (2,).
 
-    Linear between samples, as an animation plays; ``time`` must lie in ``[t[0], t[-1]]``.
+    Linear between samples in joint space, as an animation plays (to :data:`KEYFRAME_STEP`'s
+    chord: :func:`densify`); ``time`` must lie in ``[t[0], t[-1]]``.
     """
     t, q = trajectory(t, q, limit=False)
     at = as_float_array("time", time)
@@ -90,6 +94,34 @@ def pose_at(t: Any, q: Any, time: Any) -> np.ndarray:
             f"{t[-1]:g} s"
         )
     return np.array([np.interp(float(at), t, q[:, k]) for k in range(2)])
+
+
+#: The largest change of a joint angle (rad) between two keyframes. meshcat moves a link's
+#: origin along the chord between its keyframe positions while the link before it turns: the
+#: elbow and the tip leave the arc by at most ``r Δ² / 8``, here 0.65 mm at the tip (r = 0.52 m,
+#: Δ = 0.1 rad for q1 + q2), where samples 3 rad apart had detached link 2 by 0.24 m.
+KEYFRAME_STEP = 0.05
+
+
+def densify(t: np.ndarray, q: np.ndarray, step: float = KEYFRAME_STEP) -> Trajectory:
+    """``q(t)`` with samples added, linearly in joint space, so that no joint moves more than
+    ``step`` rad between two (the given samples kept); at most :data:`MAX_FRAMES` samples in
+    all (then the steps are as even as that allows)."""
+    moves = np.abs(np.diff(q, axis=0)).max(axis=1)
+    parts = np.maximum(np.ceil(moves / step), 1.0)
+    extra = parts.sum() - len(moves)
+    room = MAX_FRAMES - len(t)
+    if extra > room:  # as many as fit, shared in proportion to each interval's move
+        parts = np.maximum(np.floor(1.0 + (parts - 1.0) * room / extra), 1.0)
+    if parts.max() <= 1.0:
+        return Trajectory(t, q)
+    n = parts.astype(int)
+    starts = np.repeat(np.arange(len(n)), n)
+    within = np.arange(starts.size) - np.repeat(np.cumsum(n) - n, n)
+    frac = (within / np.repeat(n, n))[:, None]
+    tt = np.append(t[starts] + frac[:, 0] * (t[starts + 1] - t[starts]), t[-1])
+    qq = np.vstack([q[starts] + frac * (q[starts + 1] - q[starts]), q[-1:]])
+    return Trajectory(tt, qq)
 
 
 def decimate(q: np.ndarray, n: int = MAX_TRAIL) -> np.ndarray:

@@ -18,7 +18,7 @@ from typing import Any
 
 import numpy as np
 
-from .._io import output_path, write_bytes
+from .._io import distinct, output_path, write_bytes
 from .._validate import count, flag, positive_time
 from ..errors import PelicanError
 from .page import hide_controls
@@ -143,7 +143,7 @@ def screenshot(
 
     Chromium runs with a fresh temporary profile, no network services, software WebGL, and
     ``budget_ms`` of virtual time for the page to draw; it is killed (its whole process group)
-    after ``timeout`` seconds. The PNG is written atomically; ``controls=False`` hides meshcat's
+    after ``timeout`` seconds. The PNG is written atomically, to a ``.png`` file; ``controls=False`` hides meshcat's
     control panel (in a copy of the page). The sandbox is off (``--no-sandbox``) so that it
     runs as root in containers: render only pages you wrote yourself.
     """
@@ -151,7 +151,8 @@ def screenshot(
     page = Path(html_path).resolve() if isinstance(html_path, (str, os.PathLike)) else None
     if page is None or not page.is_file():
         raise PelicanError(f"html_path must be an existing HTML file, got {html_path!r}")
-    target = output_path(png_path, "PNG file")
+    target = output_path(png_path, "PNG file", (".png",))
+    distinct(html_path=page, png_path=target)  # never the PNG over its own page
     size = window_size(size)
     budget_ms = count("budget_ms", budget_ms, 0)
     timeout = positive_time("timeout", timeout)

@@ -29,7 +29,7 @@ from ..params import PELICAN, PelicanParams
 from . import framing
 from . import screenshots as _shots
 from .framing import DEFAULT_DISTANCE, FIELD_OF_VIEW, FRAME_AXIS, Camera
-from .inputs import pose, trajectory
+from .inputs import densify, pose, trajectory
 from .page import hide_controls, in_order
 from .server import Server, ask_web_url
 
@@ -49,7 +49,6 @@ PATH_COLOR = 0x1B7F3B
 
 _REPLY_TIMEOUT_MS = 20_000  # a static page is ~1 MB; a live server answers in milliseconds
 _CLIP_FPS = 30.0  # meshcat keyframe times are in frames of the clip's rate
-_MAX_FIT_POSES = 1000  # poses sampled to frame an animation (the margin covers the rest)
 
 
 def _import_meshcat() -> Any:
@@ -120,6 +119,9 @@ class Viewer:
         self._camera: Camera | None = None
         self._shown = {"frames": False, "collision": False}
         self._trail_points: np.ndarray | None = None  # book frame, (N, 3)
+        self._clip = False  # an animation clip is set (a still replaces it)
+        self._q = np.zeros(2)  # the pose shown (the frame triads are placed at it)
+        self._trail_is_clip = False  # the tip's path was drawn by animate() (and goes with it)
         if zmq_url is None:
             self._server = Server()
             zmq_url = self._server.zmq_url
@@ -137,6 +139,9 @@ class Viewer:
             with self._talking():
                 viz.initViewer(viewer=vis)
                 viz.loadViewerModel(rootNodeName=ROOT_NODE)
+                if self._server is None:  # attached: the scene may hold another's clip and path
+                    self._clip = True
+                    self.meshcat[f"{ROOT_NODE}/path"].delete()
                 self._frame_ids = [robot.model.getFrameId(name) for name in FRAME_NAMES]
                 self.viz: MeshcatVisualizer = viz
                 self.set_options(frames=frames, collision=collision)
@@ -254,9 +259,10 @@ class Viewer:
             lens = vis["/Cameras/default/rotated/<object>"]
             if old is None or old.distance != new.distance:
                 lens.set_property("position", [0.0, 0.0, distance])
-            if (old is None and fov != FIELD_OF_VIEW) or (old and old.fov != fov):
+            # the first time, everything: an attached viewer's scene holds another's lens
+            if old is None or old.fov != fov:
                 lens.set_property("fov", fov)
-            if (old is None and new.center != (0.0, 0.0)) or (old and old.center != new.center):
+            if old is None or old.center != new.center:
                 shift = np.eye(4)
                 shift[:3, 3] = -_frames.points_book_to_world(c)
                 vis[ROOT_NODE].set_transform(shift)
@@ -271,7 +277,7 @@ class Viewer:
         centred, through the narrower :data:`~pelican_pin.viz.framing.FIT_FIELD_OF_VIEW`.
         Returns the camera.
         """
-        aspect = positive("aspect", aspect)
+        aspect = framing.check_aspect(aspect)
         robot = self._robot
         geometry = robot.collision_model if self._shown["collision"] else robot.visual_model
         frame_ids = self._frame_ids if self._shown["frames"] else None
@@ -280,10 +286,9 @@ class Viewer:
             camera = framing.workspace_camera(robot.model, attached, aspect)
         else:
             poses = as_vectors("q", q).reshape(-1, 2)
-            if len(poses) > _MAX_FIT_POSES:
-                keep = np.unique(np.linspace(0, len(poses) - 1, _MAX_FIT_POSES).round().astype(int))
-                poses = poses[keep]
-            points = framing.drawn_points(robot.model, attached, poses)
+            if not len(poses):
+                raise PelicanError("q must hold at least one configuration to frame, got none")
+            points = framing.drawn_points(robot.model, attached, poses, aspect)
             if self._trail_points is not None:
                 points = np.concatenate([points, self._trail_points])
             camera = framing.fit_camera(points, aspect)
@@ -297,6 +302,8 @@ class Viewer:
                 frames = flag("frames", frames)
                 self.viz.displayFrames(frames, frame_ids=self._frame_ids, axis_length=FRAME_AXIS)
                 self._shown["frames"] = frames
+                if frames:  # Pinocchio makes the triads at the origin: place them at the pose
+                    self.viz.display(self._q)
             if collision is not None:
                 collision = flag("collision", collision)
                 self.viz.displayCollisions(collision)
@@ -304,10 +311,26 @@ class Viewer:
                 self._shown["collision"] = collision
 
     def display(self, q: Any) -> None:
-        """Place the arm at configuration ``q = [q1, q2]`` (rad, book convention)."""
+        """Place the arm at configuration ``q = [q1, q2]`` (rad, book convention).
+
+        A still replaces an animation: its clip, and the tip's path it drew, are removed (a
+        path drawn by :meth:`draw_path` stays)."""
         q = pose(q)
         with self._talking():
+            self._stop_clip(trail=True)
             self.viz.display(q)
+            self._q = q
+
+    def _stop_clip(self, *, trail: bool) -> None:
+        """Remove the animation clip, if any, and (``trail``) the path :meth:`animate` drew."""
+        if self._clip:
+            from meshcat.animation import Animation
+
+            self.meshcat.set_animation(Animation(default_framerate=_CLIP_FPS), play=False)
+            self._clip = False
+        if trail and self._trail_is_clip:
+            self.meshcat[f"{ROOT_NODE}/path"].delete()
+            self._trail_points, self._trail_is_clip = None, False
 
     show = display
 
@@ -329,6 +352,7 @@ class Viewer:
         with self._talking():
             self.meshcat[f"{ROOT_NODE}/path"].set_object(line)
         self._trail_points = _frames.points_world_to_book(world)
+        self._trail_is_clip = False
 
     def animate(
         self,
@@ -342,18 +366,24 @@ class Viewer:
     ) -> None:
         """Animate the trajectory ``q(t)`` (N, 2) in real time; ``trail`` draws the tip's path.
 
-        The animation starts at ``t[0]``; meshcat interpolates linearly between samples.
-        ``progress`` shows a tqdm bar (on stderr) while the keyframes are built.
+        The animation starts at ``t[0]``; between samples the arm moves linearly in joint
+        space (keyframes at most :data:`~pelican_pin.viz.inputs.KEYFRAME_STEP` apart in each
+        joint are added, :func:`~pelican_pin.viz.inputs.densify`: meshcat interpolates each
+        link's placement on its own). ``progress`` shows a tqdm bar (on stderr) while the
+        keyframes are built.
         """
         from meshcat.animation import Animation
 
-        t, q = trajectory(t, q)
+        t, q = densify(*trajectory(t, q))
         trail, play = flag("trail", trail), flag("play", play)
         repetitions = count("repetitions", repetitions, 1)
         with self._talking():
+            self._stop_clip(trail=True)
             if trail:
                 self.draw_path(q)
-            self.display(q[0])
+                self._trail_is_clip = True
+            self.viz.display(q[0])
+            self._q = q[-1]  # where the clip ends
             animation = Animation(default_framerate=_CLIP_FPS)
             live = self.viz.viewer
             frames = (t - t[0]) * _CLIP_FPS
@@ -371,6 +401,7 @@ class Viewer:
             finally:
                 self.viz.viewer = live
             live.set_animation(animation, play=play, repetitions=repetitions)
+            self._clip = True
 
     def static_html(self, *, controls: bool = True) -> str:
         """The scene (and its animation, if any) as one self-contained HTML page.
@@ -401,7 +432,7 @@ class Viewer:
     ) -> Path:
         """Photograph the scene as it stands and write a PNG (see
         :func:`~pelican_pin.viz.screenshot`)."""
-        target = output_path(path, "PNG file")
+        target = output_path(path, "PNG file", (".png",))
         exe = _shots.chromium_path(chromium)
         _shots.window_size(size)
         with tempfile.TemporaryDirectory(prefix="pelican-page-") as tmp:
