@@ -302,8 +302,11 @@ def tight_bounds(*, params: PelicanParams | None = None) -> TightBounds:
     b = p.m2 * p.l1 * p.lc2
     ends = as_face(p).inertia(np.array([[0.0, 0.0], [0.0, math.pi]]))
     hi = _sym_eig2(ends).high
-    with np.errstate(over="ignore"):  # (an arm beyond float64 is refused by _computed)
-        det = (p.m1 * p.lc1**2 + p.I1) * (p.m2 * p.lc2**2 + p.I2) + p.m2 * p.l1**2 * p.I2
+    with np.errstate(over="ignore", invalid="ignore"):  # (beyond float64: refused by _computed)
+        # (products, not **, which raises OverflowError where a product gives inf)
+        det = (p.m1 * p.lc1 * p.lc1 + p.I1) * (p.m2 * p.lc2 * p.lc2 + p.I2)
+        det = det + p.m2 * p.l1 * p.l1 * p.I2
+        lam_min = det / hi  # (hi > 0: the masses and inertias are)
     sigma = _coriolis_shape_max().sigma
     corners = np.array([[0.0, 0.0], [0.0, math.pi], [math.pi, 0.0], [math.pi, math.pi]])
     glo, ghi = _sym_eig2(_gravity_jacobian(corners, p))
@@ -311,7 +314,7 @@ def tight_bounds(*, params: PelicanParams | None = None) -> TightBounds:
         TightBounds,
         "the closed-form tight constant",
         lambda_max=float(hi.max()),
-        lambda_min=float(np.where(hi > 0.0, det / np.where(hi > 0.0, hi, 1.0), 0.0).min()),
+        lambda_min=float(lam_min.min()),
         kM=(1.0 + math.sqrt(2.0)) * b,
         kC1=sigma * b,
         kC2=sigma * b,

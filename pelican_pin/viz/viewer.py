@@ -317,18 +317,18 @@ class Viewer:
         path drawn by :meth:`draw_path` stays)."""
         q = pose(q)
         with self._talking():
-            self._stop_clip(trail=True)
+            self._stop_clip()
             self.viz.display(q)
             self._q = q
 
-    def _stop_clip(self, *, trail: bool) -> None:
-        """Remove the animation clip, if any, and (``trail``) the path :meth:`animate` drew."""
+    def _stop_clip(self) -> None:
+        """Remove the animation clip, if any, and the tip's path :meth:`animate` drew."""
         if self._clip:
             from meshcat.animation import Animation
 
             self.meshcat.set_animation(Animation(default_framerate=_CLIP_FPS), play=False)
             self._clip = False
-        if trail and self._trail_is_clip:
+        if self._trail_is_clip:
             self.meshcat[f"{ROOT_NODE}/path"].delete()
             self._trail_points, self._trail_is_clip = None, False
 
@@ -374,11 +374,12 @@ class Viewer:
         """
         from meshcat.animation import Animation
 
-        t, q = densify(*trajectory(t, q))
+        t, q = trajectory(t, q)
         trail, play = flag("trail", trail), flag("play", play)
         repetitions = count("repetitions", repetitions, 1)
+        t, q = densify(t, q)
         with self._talking():
-            self._stop_clip(trail=True)
+            self._stop_clip()
             if trail:
                 self.draw_path(q)
                 self._trail_is_clip = True
