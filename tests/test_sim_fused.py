@@ -199,3 +199,59 @@ def test_no_compile_keeps_every_run_on_numpy(monkeypatch):
     monkeypatch.setattr(_engine, "NO_COMPILE", False)
     monkeypatch.setattr(sim, "FUSE_AT", 10**12)
     np.testing.assert_array_equal(run.q, sim.simulate(ctrl, [0.1, 0.0], [0.0, 0.0], 0.05).q)
+
+
+class _AntiWindupPID(PID):
+    """A PID whose integral stops at |z| = 0.01 rad s (its own state_derivative)."""
+
+    def state_derivative(self, t, q, dq, z):
+        return np.where(np.abs(z) >= 0.01, 0.0, super().state_derivative(t, q, dq, z))
+
+
+class _BiasedPDGravity(PDGravity):
+    """PD + g(q) plus 2 N m at the shoulder (its own evaluate)."""
+
+    def evaluate(self, t, q, dq, z=None):
+        return super().evaluate(t, q, dq, z) + np.array([2.0, 0.0])
+
+
+_PER_RUN = np.linspace(-1, 1, 8).reshape(4, 2)  # one desired (velocity) a run of 4
+
+
+class _Renamed(PDGravity):
+    name = "renamed"  # computes what PDGravity does: still compiled
+
+
+@pytest.mark.parametrize(
+    "ctrl",
+    [
+        pytest.param(_AntiWindupPID(30.0, 7.0, 70.0, (0.3, 0.1)), id="own-state-derivative"),
+        pytest.param(_BiasedPDGravity(30.0, 7.0, (0.3, 0.1)), id="own-evaluate"),
+        pytest.param(
+            PD(30.0, 7.0, lambda t: (np.zeros(2), _PER_RUN, np.zeros(2))), id="q̇d-per-run"
+        ),
+        pytest.param(
+            PD(30.0, 7.0, lambda t: (_PER_RUN, np.zeros(2), np.zeros(2))), id="qd-per-run"
+        ),
+        pytest.param(
+            PID(15.0, 3.0, 30.0, (0.3, 0.1)) + PID(15.0, 4.0, 40.0, (0.3, 0.1)), id="state-4"
+        ),
+    ],
+)
+def test_what_the_compiled_law_does_not_compute_runs_in_python(ctrl, monkeypatch):
+    """Found wrong: a subclass's own evaluate or state_derivative was replaced by the base
+    law on large runs (the anti-windup integral ended at 0.054, not 0.01; q 0.08 rad off); qd
+    of one shape and q̇d of another were read with qd's stride (every run got run 0's q̇d, or
+    the pass read past the end of q̇d); a state of 4 numbers a run was taken for divergence."""
+    from pelican_pin.sim.fused import compiled_law
+
+    q0, dq0 = np.zeros((4, 2)), np.zeros((4, 2))
+    monkeypatch.setattr(sim, "FUSE_AT", 10**12)
+    want = sim.simulate(ctrl, q0, dq0, 0.3)
+    monkeypatch.setattr(sim, "FUSE_AT", 0)
+    got = sim.simulate(ctrl, q0, dq0, 0.3)
+    for name in ("q", "dq", "z", "tau_cmd"):
+        if getattr(want, name) is not None:
+            np.testing.assert_array_equal(getattr(got, name), getattr(want, name), err_msg=name)
+    assert compiled_law(ctrl, (4,)) is None
+    assert compiled_law(_Renamed(30.0, 7.0, (0.3, 0.1)), (4,)) is not None

@@ -14,18 +14,36 @@ from pelican_pin.control import FunctionController, Passive, PDGravity, make_con
 from pelican_pin.sim.rhs import RightHandSide
 from pelican_pin.sim.stability import amplification, step_warning
 
-#: Where RK4's and Euler's stability regions cross the negative real axis: |R(-x)| = 1.
+#: Where RK4's stability region crosses the negative real axis: |R(-x)| = 1.
 RK4_REAL_LIMIT = 2.785293563405282
-EULER_REAL_LIMIT = 2.0
 
 
-def test_amplification_is_each_method_s_stability_function():
+def test_amplification_is_rk4_s_stability_function():
     z = np.array([0.0, -1.0, -RK4_REAL_LIMIT, -3.0, 0.5j])
     rk4 = 1 + z + z**2 / 2 + z**3 / 6 + z**4 / 24
-    np.testing.assert_allclose(amplification("rk4", z), np.abs(rk4), rtol=1e-15)
-    np.testing.assert_allclose(amplification("euler", z), np.abs(1 + z), rtol=1e-15)
-    assert amplification("rk4", np.array(-RK4_REAL_LIMIT)) == pytest.approx(1.0, abs=1e-12)
-    assert amplification("euler", np.array(-EULER_REAL_LIMIT)) == 1.0
+    np.testing.assert_allclose(amplification(z), np.abs(rk4), rtol=1e-15)
+    assert amplification(np.array(-RK4_REAL_LIMIT)) == pytest.approx(1.0, abs=1e-12)
+
+
+def _semi_implicit_euler_step(a, b, h):
+    """One step of ``q̇ += h q̈; q += h q̇`` on ``q̈ = -A q - B q̇``, as a matrix on ``[q, q̇]``."""
+    i = np.eye(2)
+    return np.block([[i - h * h * a, h * (i - h * b)], [-h * a, i - h * b]])
+
+
+def test_euler_growth_is_the_semi_implicit_step_s_spectral_radius():
+    # Its 'euler' is semi-implicit (q̇ first, then q with the new q̇): judged by explicit
+    # Euler's |1 + λ dt| the check missed a PD + g(q) run at 7.2 ms that ended 5e-3 rad off
+    # (no warning) and warned of lightly damped gains that converge to 1e-13
+    from pelican_pin.sim.stability import euler_growth
+
+    rng = np.random.default_rng(3)
+    for _ in range(20):
+        a, b = rng.uniform(0, 400, (2, 2)), rng.uniform(0, 40, (2, 2))
+        h = rng.uniform(1e-4, 2e-2)
+        jac = np.block([[np.zeros((2, 2)), np.eye(2)], [-a, -b]])
+        want = np.abs(np.linalg.eigvals(_semi_implicit_euler_step(a, b, h))).max()
+        assert euler_growth(jac[None], h)[0] == pytest.approx(want, rel=1e-12)
 
 
 def _fastest_pd_gravity_mode(kp, kv):
@@ -43,22 +61,40 @@ def _rhs(ctrl):
     return RightHandSide(ctrl, analytic.AnalyticFace(), None)
 
 
-@pytest.mark.parametrize(
-    ("method", "limit"), [("rk4", RK4_REAL_LIMIT), ("euler", EULER_REAL_LIMIT)]
-)
-def test_the_longest_stable_step_is_the_fastest_mode_s(method, limit):
+def test_the_longest_stable_step_is_the_fastest_mode_s():
     kp, kv = np.diag([30.0, 30.0]), np.diag([7.0, 3.0])
     ctrl = PDGravity(kp, kv, [math.pi / 10, math.pi / 30])
     lam = _fastest_pd_gravity_mode(kp, kv)
     assert abs(lam.imag) < 1e-9 * abs(lam)  # an overdamped elbow: a real mode, -266.8 1/s
-    bound = limit / abs(lam.real)
+    bound = RK4_REAL_LIMIT / abs(lam.real)
     zero = np.zeros(2)
-    assert step_warning(_rhs(ctrl), zero, zero, None, 0.99 * bound, method) is None
-    text = step_warning(_rhs(ctrl), zero, zero, None, 1.05 * bound, method)
-    assert text is not None and f"method {method!r}" in text
+    assert step_warning(_rhs(ctrl), zero, zero, None, 0.99 * bound, "rk4") is None
+    text = step_warning(_rhs(ctrl), zero, zero, None, 1.05 * bound, "rk4")
+    assert text is not None and "method 'rk4'" in text
     said = float(re.search(r"Steps below (\S+) s keep", text).group(1))
     assert said == pytest.approx(bound, rel=1e-3)  # (4 digits printed)
     assert f"λ = {lam.real:.4g} 1/s that decays" in text
+
+
+def test_the_longest_stable_euler_step_is_the_semi_implicit_step_s():
+    kp, kv = np.diag([30.0, 30.0]), np.diag([7.0, 3.0])
+    m = analytic.inertia(np.zeros(2))
+    a, b = np.linalg.solve(m, kp), np.linalg.solve(m, kv)  # the loop at rest at q = 0, by hand
+    steps = np.linspace(1e-3, 1e-2, 9001)
+    radius = [np.abs(np.linalg.eigvals(_semi_implicit_euler_step(a, b, h))).max() for h in steps]
+    bound = steps[np.argmax(np.array(radius) > 1.0 + 1e-6)]  # 7.0 ms (explicit Euler: 7.5)
+    assert 6.9e-3 < bound < 7.1e-3
+    ctrl = PDGravity(kp, kv, [math.pi / 10, math.pi / 30])
+    zero = np.zeros(2)
+    assert step_warning(_rhs(ctrl), zero, zero, None, 0.99 * bound, "euler") is None
+    text = step_warning(_rhs(ctrl), zero, zero, None, 1.03 * bound, "euler")
+    assert text is not None and "too long for method 'euler'" in text
+    said = float(re.search(r"Steps below (\S+) s keep", text).group(1))
+    assert said == pytest.approx(bound, rel=2e-3)
+    # lightly damped gains: semi-implicit Euler keeps them (explicit Euler's |1 + λ dt| > 1)
+    light = PDGravity(np.diag([300.0, 30.0]), np.diag([1.0, 0.1]), [0.3, 0.1])
+    for dt in (4e-3, 8e-3):
+        assert step_warning(_rhs(light), zero, zero, None, dt, "euler") is None
 
 
 def test_undamped_and_unstable_modes_are_left_alone():
@@ -143,10 +179,9 @@ def test_every_state_of_a_small_batch_is_linearised_and_a_batch_of_any_rank():
 
 
 def test_a_free_swing_away_from_rest_is_left_alone():
-    # Linearised away from rest, a free swing has modes of real part about -1e-4 1/s: Euler
-    # keeps them at |R| = 1 to 1e-7; that is the method's drift, not a step too long.
-    # At (0.7, -0.7) moving at (3, 2.9) rad/s a mode decays at 0.013 1/s, 0.013 % a 10 ms
-    # step, less than the 0.1 % a step that counts as decaying (Euler grows it 0.2 % a step).
+    # Linearised away from rest, a free swing has modes of real part about ±1e-4 1/s, which
+    # semi-implicit Euler scales by 1 to about 1e-7 past the loop's own growth: the method's
+    # drift, not a step too long (the check allows 1e-6 a step).
     swing = (np.array([0.7, -0.7]), np.array([3.0, 2.9]))
     assert step_warning(_rhs(Passive()), *swing, None, 1e-2, "euler") is None
     for dt in (1e-3, 1e-2):
@@ -167,7 +202,7 @@ def test_the_mode_named_is_the_one_the_step_spoils_most():
     )
     assert f"λ = {lam.real:.4g} 1/s that decays" in text
     factor = float(re.search(r"multiplies by (\S+);", text).group(1))
-    assert factor == pytest.approx(float(amplification("rk4", np.array(lam * 0.05))), rel=1e-2)
+    assert factor == pytest.approx(float(amplification(np.array(lam * 0.05))), rel=1e-2)
 
 
 def test_an_oscillating_mode_is_named_as_a_complex_number():

@@ -34,17 +34,36 @@ def compiled_law(ctrl: Controller, batch: tuple[int, ...]) -> CompiledLaw | None
     from .._engine import constants
     from ..analytic import AnalyticFace
 
-    law = getattr(type(ctrl), "law", None)
+    cls = type(ctrl)
+    law = getattr(cls, "law", None)
     face = getattr(ctrl, "face", None)
-    if law is None or not isinstance(face, AnalyticFace):
+    if law is None or not isinstance(face, AnalyticFace) or not _as_written(cls):
         return None
     ref = ctrl.desired(0.0)
-    if ref is None or any(np.shape(x) not in ((2,), (*batch, 2)) for x in ref):
+    # one desired state for the batch, or one per run, the same for qd, q̇d and q̈d (the
+    # passes read the three with one stride)
+    if ref is None or len({np.shape(x) for x in ref}) != 1:
+        return None
+    if np.shape(ref[0]) not in ((2,), (*batch, 2)):
         return None
     gains = getattr(ctrl, "gains", None)  # the 12 gains its law reads, read-only
     if gains is None:
         return None
     return law, constants(face.params)[1], gains
+
+
+#: What a controller of :mod:`pelican_pin.control` computes with, besides its ``law``: a
+#: subclass that redefines one of them (an anti-windup ``state_derivative``, a torque added in
+#: ``evaluate``) computes something the compiled law does not.
+_METHODS = ("law", "evaluate", "state_derivative", "desired", "_model_terms", "initial_state")
+
+
+def _as_written(cls: type) -> bool:
+    """Whether ``cls`` computes what the package's controller it derives from does."""
+    from ..control import controllers
+
+    owner = next((c for c in cls.__mro__ if vars(controllers).get(c.__name__) is c), None)
+    return owner is not None and all(getattr(cls, m) is getattr(owner, m) for m in _METHODS)
 
 
 def arm_vector(face: Face) -> np.ndarray:
@@ -140,7 +159,9 @@ class FusedRK4:
         kc, gains = (law[1], law[2]) if law else (kp, self.nogains)
         (qa, dqa, za), (qb, dqb, zb) = self.a, self.b
         q0, dq0, w0 = q.reshape(-1), dq.reshape(-1), w.reshape(-1)
-        z0 = z.reshape(-1) if nz and z is not None else self.zero
+        # the passes integrate z only for a compiled law (PID's 2 a state); any other
+        # controller's state, of any size, is integrated here, in Python
+        z0 = z.reshape(-1) if law and nz and z is not None else self.zero
         qn, dqn, wn, zn = self.next
         hh, h6 = 0.5 * h, h / 6.0
         ref = self._ref(t) if law else (self.zero, self.zero, self.zero)
