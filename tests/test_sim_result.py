@@ -209,6 +209,12 @@ def tampered(tmp_path, arrays, meta=None, **changes):
         ("saturation.count", [0, -1], r"'saturation\.count' must be a pair of integers >= 0"),
         ("saturation.first_time", ["x", 1], r"'saturation\.first_time' must be a pair of times"),
         ("saturation.first_time", 0.0, r"'saturation\.first_time' must be a pair of times"),
+        # loaded unchecked, then a raw "Unknown format code 'g'" from plot_run
+        ("record_every", -3, r"'record_every' must be an integer >= 1, got -3"),
+        ("record_every", 2.0, r"'record_every' must be an integer >= 1"),
+        ("control_period", "soon", r"'control_period' must be null or a number > 0 \(s\)"),
+        ("rtol", 0.0, r"'rtol' must be a number > 0"),
+        ("atol", "1e-9", r"'atol' must be a number > 0"),
     ],
 )
 def test_load_npz_names_a_tampered_meta_entry(tmp_path, saved_run, key, value, match):
@@ -291,3 +297,11 @@ def test_a_pickled_run_stays_read_only(saved_run):
         assert not a.flags.writeable, name
     assert not back.saturation.runs.flags.writeable
     np.testing.assert_array_equal(sim.power_residual(back), sim.power_residual(res))
+
+
+def test_load_npz_refuses_meta_nested_past_python_s_recursion(tmp_path, saved_run):
+    # json.loads raised RecursionError, past the ValueError caught
+    path = tmp_path / "deep.npz"
+    np.savez(path, **{**saved_run[1], "meta": np.array("[" * 100_000 + "]" * 100_000)})
+    with pytest.raises(PelicanError, match=r"deep\.npz: its meta entry is not JSON: maximum"):
+        sim.SimResult.load_npz(path)

@@ -85,3 +85,60 @@ def test_torque_error_accepts_what_broadcasts_to_the_batch_only():
     assert ragged is not None and "a list that is not an array" in str(ragged)
     assert "complex128 torques" in str(torque_error(0.1, np.zeros(2, complex), (2,)))
     assert "NaN or inf" in str(torque_error(0.1, [0.0, np.inf], (2,)))
+
+
+_PATHS = {  # every way a run evaluates the controller
+    "rk4": {}, "euler": {"method": "euler"}, "dop853": {"method": "dop853"},
+    "rk4-hold": {"control_period": 0.01}, "dop853-hold": {"method": "dop853", "control_period": 0.01},
+    "fused": {"fuse": True}, "fused-hold": {"fuse": True, "control_period": 0.01},
+}  # fmt: skip
+
+
+def _run(ctrl, options, monkeypatch, batch=(3,)):
+    from pelican_pin import sim
+
+    options = dict(options)
+    monkeypatch.setattr(sim, "FUSE_AT", 0 if options.pop("fuse", False) else 10**12)
+    q0 = np.full((*batch, 2), 0.1)
+    return sim.simulate(ctrl, q0, np.zeros_like(q0), 0.2, dt=1e-3, **options)
+
+
+class _Wrong(PID):
+    """A PID that goes wrong from t = 0.05 s on, in the way ``how`` says."""
+
+    def __init__(self, how):
+        super().__init__(15.0, 3.0, 30.0, (0.3, 0.1))
+        self.how = how
+
+    def evaluate(self, t, q, dq, z=None):
+        u = super().evaluate(t, q, dq, z)
+        if t < 0.05:
+            return u
+        if self.how == "raise":
+            raise RuntimeError("sensor timeout")
+        return {"scalar": np.float64(1.0), "complex": u.astype(complex)}.get(self.how, u)
+
+    def state_derivative(self, t, q, dq, z):
+        dz = super().state_derivative(t, q, dq, z)
+        return np.zeros((4, 2)) if self.how == "dz" and t >= 0.05 else dz
+
+
+@pytest.mark.parametrize("path", list(_PATHS))
+@pytest.mark.parametrize(
+    "how, message",
+    [
+        ("raise", r"^the controller failed at t = 0\.05\d* s: RuntimeError: sensor timeout$"),
+        ("scalar", r"^the controller returned float64 torques of shape \(\) at t = 0\.05"),
+        ("complex", r"(returned complex128 torques|must return real torques).* at t = 0\.05"),
+        ("dz", r"^the controller's state_derivative returned shape \(4, 2\) at t = 0\.05"),
+    ],
+)
+def test_a_controller_going_wrong_mid_run_is_named_at_its_time_on_every_path(
+    path, how, message, monkeypatch
+):
+    """Found wrong: a scalar torque after t = 0 was spread over both joints (DOP853 returned
+    τ = [1, 1]; RK4 named t_final); a controller raising under sample and hold or on the
+    compiled passes escaped as its own RuntimeError; a ż of the wrong shape gave numpy's
+    broadcast errors, or blamed the torques."""
+    with pytest.raises(PelicanError, match=message):
+        _run(_Wrong(how), _PATHS[path], monkeypatch)

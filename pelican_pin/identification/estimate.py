@@ -168,21 +168,18 @@ def check_options(
     interval: Any = 0.1,
     max_condition: Any = 1e4,
     l2: Any = None,
-) -> None:
-    """Raise unless ``form``, ``harmonics``, ``smoothing``, ``interval``, ``max_condition`` and
-    ``l2`` are as :func:`identify` takes them (and ``harmonics`` fits ``per_period`` samples a
-    period, when given): before any work."""
+) -> tuple[int, float, float, float, float | None]:
+    """The options of :func:`identify` checked (``harmonics`` to fit ``per_period`` samples a
+    period, if given) and converted, from ``harmonics`` to ``l2``: before any work."""
     if not isinstance(form, str) or form not in FORMS:
         raise PelicanError(f"form must be one of {FORMS}, got {form!r}")
     harmonics = count("harmonics", harmonics, 1)
-    positive_time("smoothing", smoothing)
-    positive_time("interval", interval)
-    _max_condition(max_condition)
-    as_length(l2)
     if per_period is not None and 2 * harmonics + 1 > per_period:
         raise PelicanError(
             f"harmonics must be < {per_period // 2} for {per_period} samples per period"
         )
+    return (harmonics, positive_time("smoothing", smoothing), positive_time("interval", interval),
+            _max_condition(max_condition), as_length(l2))  # fmt: skip
 
 
 def _fourier(x: np.ndarray, period: float, harmonics: int, order: int) -> list[np.ndarray]:
@@ -242,16 +239,13 @@ def identify(
             ``max_condition`` that is not a number >= 1, or an ill-conditioned regressor (the
             data do not excite every parameter, e.g. a constant pose).
     """
-    check_options(form, harmonics, smoothing)
-    arm = gravity_arm(as_gravity(g))
-    l2 = as_length(l2)
-    max_condition = _max_condition(max_condition)
     # every option, used by the chosen path or not, is checked before the samples
+    harmonics, smoothing, interval, max_condition, l2 = check_options(
+        form, harmonics, smoothing, interval=interval, max_condition=max_condition, l2=l2
+    )
+    arm = gravity_arm(as_gravity(g))
     if period is not None:
         period = positive_time("period", period)
-    harmonics = count("harmonics", harmonics, 1)
-    smoothing = positive_time("smoothing", smoothing)
-    interval = positive_time("interval", interval)
     t, h = _uniform_times(t)
     n = t.size
     q, tau = _samples("q", q, n), _samples("tau", tau, n)

@@ -23,8 +23,16 @@ period). ``T`` must be a whole number of steps ``dt``.
 
 Speed: RK4 runs of at least :data:`FUSE_AT` state-steps (batch size × steps) on the analytic
 face take the compiled passes of :mod:`pelican_pin.sim.fused` (compiled once, cached on disk:
-a few seconds the first time), with the same numbers; smaller runs stay on numpy, and so does
-every run with ``PELICAN_PIN_NO_COMPILE=1`` (as the analytic face's ``backend="auto"``).
+a few seconds the first time), with the numbers of the numpy step on numpy's arithmetic; smaller
+runs stay on numpy, and so does every run with ``PELICAN_PIN_NO_COMPILE=1`` (as the analytic
+face's ``backend="auto"``).
+
+Reproducibility: the numpy step calls the analytic face with ``backend="auto"``, which takes
+its compiled loops once the calls of a process have cost their compile work (about a thousand
+calls of a quantity, :mod:`pelican_pin.analytic`); they fuse multiply-adds, so from then on an
+identical run may differ from an earlier one, and from the compiled passes, by an ulp or so
+(1.8e-15 rad measured; a chaotic or sampled loop grows that over time). Runs are bit for bit
+reproducible with ``PELICAN_PIN_NO_COMPILE=1``.
 
 Divergence: a state that becomes NaN or inf stops the run with a :class:`PelicanError` saying
 when, and suggesting a smaller ``dt``. A controller whose torques go wrong at some instant (the

@@ -227,15 +227,13 @@ def _on_record(
     """The DOP853 run at the recorded steps, the commanded torque seen at every grid instant."""
     batch = full.q.shape[1:-1]
     tau_cmd = np.empty((len(rec), *batch, 2))
-    evaluate = rhs.controller.evaluate
     i = 0
     for k in range(len(grid)):  # the monitor sees every grid instant, as for rk4/euler
         if full.tau_cmd is not None:
             u = full.tau_cmd[k]
-        else:
-            u = evaluate(
-                float(grid[k]), full.q[k], full.dq[k], None if full.z is None else full.z[k]
-            )
+        else:  # (checked as at every stage)
+            z = None if full.z is None else full.z[k]
+            u = rhs.sample(float(grid[k]), full.q[k], full.dq[k], z)[0]
         try:
             monitor.see(float(grid[k]), u)
             if rec[i] == k:

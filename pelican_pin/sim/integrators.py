@@ -64,7 +64,8 @@ def run_fixed(
     integrator's energy error alone. Records the steps ``rec`` (and the commanded torque there:
     the first stage of each step is the controller at the grid instant, so nothing is evaluated
     twice); ``monitor`` sees the commanded torque at every grid instant. ``fused``: RK4 steps
-    whose stages are compiled passes (:mod:`pelican_pin.sim.fused`), with the same numbers.
+    whose stages are compiled passes (:mod:`pelican_pin.sim.fused`), with the numbers of this
+    step on numpy's arithmetic (see :mod:`pelican_pin.sim` on reproducibility).
     """
     batch = q.shape[:-1]
     shape = q.shape

@@ -220,7 +220,7 @@ class SimResult:
             raise PelicanError(f"{path} is not a pelican-pin simulation file (no meta entry)")
         try:
             meta = json.loads(str(arrays["meta"]))
-        except ValueError as exc:
+        except (ValueError, RecursionError) as exc:  # (JSON nested past Python's recursion)
             raise PelicanError(f"{path}: its meta entry is not JSON: {exc}") from exc
         _check_entries(path, arrays, meta)
         _check_arrays(path, arrays)
@@ -246,6 +246,9 @@ class SimResult:
         params = entry.params(meta["params"])
         limits = entry.limits(meta["limits"])
         controller = entry.value("controller", meta["controller"], _text, "a string")
+        for key, ok, what in _OPTIONAL:  # the settings save_npz writes when they apply
+            if key in meta:
+                entry.value(key, meta[key], ok, what)
         return cls(
             t=frozen(arrays["t"]),
             q=frozen(arrays["q"]),
@@ -392,6 +395,16 @@ def _positive_number(value: Any) -> bool:
 
 def _count(value: Any) -> bool:
     return isinstance(value, int) and not isinstance(value, bool) and value >= 0
+
+
+#: The meta settings of some runs (``simulate``'s ``record_every``, ``control_period``, and
+#: DOP853's ``rtol``, ``atol``), each checked when a file has it.
+_OPTIONAL: tuple[tuple[str, Callable[[Any], bool], str], ...] = (
+    ("record_every", lambda v: _count(v) and v >= 1, "an integer >= 1"),
+    ("control_period", lambda v: v is None or _positive_number(v), "null or a number > 0 (s)"),
+    ("rtol", lambda v: _positive_number(v), "a number > 0"),
+    ("atol", lambda v: _positive_number(v), "a number > 0"),
+)
 
 
 def _switch(value: Any) -> bool:

@@ -72,9 +72,9 @@ def fits(u: np.ndarray, want: tuple[int, ...]) -> bool:
         return False
 
 
-def torque_error(t: float, u: Any, want: tuple[int, ...]) -> PelicanError | None:
-    """The error for torques ``u`` that the controller returned at ``t`` (at a finite state)
-    and that are not real, finite and broadcastable to ``want``; None when they are."""
+def shape_error(t: float, u: Any, want: tuple[int, ...]) -> PelicanError | None:
+    """The error for torques ``u`` that the controller returned at ``t`` and that are not real
+    and broadcastable to ``want``; None when they are."""
     try:
         arr = np.asarray(u)
         what = f"{arr.dtype} torques of shape {arr.shape}"
@@ -85,7 +85,16 @@ def torque_error(t: float, u: Any, want: tuple[int, ...]) -> PelicanError | None
             f"the controller returned {what} at t = {t:.6g} s; it must return real torques of "
             f"shape {want} (or broadcastable to it) at every instant, as it did at t = 0"
         )
-    if not np.isfinite(arr).all():
+    return None
+
+
+def torque_error(t: float, u: Any, want: tuple[int, ...]) -> PelicanError | None:
+    """The error for torques ``u`` that the controller returned at ``t`` (at a finite state)
+    and that are not real, finite and broadcastable to ``want``; None when they are."""
+    bad = shape_error(t, u, want)
+    if bad is not None:
+        return bad
+    if not np.isfinite(np.asarray(u)).all():
         return PelicanError(
             f"the controller returned NaN or inf torques at t = {t:.6g} s, from a finite state; "
             "it must return finite torques, N m (if it overflowed on a state grown huge, the run "
@@ -109,9 +118,30 @@ class RightHandSide:
         self._forward_dynamics = face.forward_dynamics
 
     def sample(self, t: float, q: np.ndarray, dq: np.ndarray, z: np.ndarray | None) -> Held:
-        """The controller's torque and ``ż`` at ``(t, q, q̇, z)``: what sample and hold holds."""
-        u = self._evaluate(t, q, dq, z)
-        return u, (self._state_derivative(t, q, dq, z) if self.nz else None)
+        """The controller's torque and ``ż`` at ``(t, q, q̇, z)``: what sample and hold holds,
+        and what every stage evaluates. Checked alike on every path: a controller raising at a
+        finite state gives :func:`controller_failed`'s error (at a state not finite,
+        :class:`NonFiniteError`: divergence); torques that are not pairs broadcastable to the
+        batch, or a ``ż`` not of ``z``'s shape, a :class:`PelicanError` naming ``t``. NaN
+        torques are left to the caller (divergence or the controller's fault)."""
+        try:
+            u = self._evaluate(t, q, dq, z)
+            dz = self._state_derivative(t, q, dq, z) if self.nz else None
+        except Exception as exc:
+            if not finite(q, dq, z):
+                raise NonFiniteError(t) from None
+            if isinstance(exc, PelicanError):
+                raise
+            raise controller_failed(t, exc) from exc
+        if not (type(u) is np.ndarray and u.dtype.kind == "f" and u.shape[-1:] == (2,)):
+            bad = shape_error(t, u, q.shape)  # (a scalar was broadcast over both joints)
+            if bad is not None:
+                raise bad
+        if dz is not None and not (
+            type(dz) is np.ndarray and z is not None and dz.shape == z.shape
+        ):
+            _check_state_derivative(t, dz, z)
+        return u, dz
 
     def clip(self, tau_cmd: np.ndarray) -> np.ndarray:
         """The applied torque: ``tau_cmd`` clipped to the effort limits (if they apply)."""
@@ -132,14 +162,7 @@ class RightHandSide:
         on a state that is not finite: that is divergence, whoever noticed it. At a finite
         state, torques of the wrong shape or NaN raise :func:`torque_error`'s error.
         """
-        try:
-            tau_cmd, dz = self.sample(t, q, dq, z) if held is None else held
-        except Exception as exc:
-            if not finite(q, dq, z):
-                raise NonFiniteError(t) from None
-            if isinstance(exc, PelicanError):
-                raise
-            raise controller_failed(t, exc) from exc
+        tau_cmd, dz = self.sample(t, q, dq, z) if held is None else held
         try:
             tau = self.clip(tau_cmd)
             ddq = self._forward_dynamics(q, dq, tau)
@@ -152,6 +175,20 @@ class RightHandSide:
             raise bad from None
         pw = dq[..., 0] * tau[..., 0] + dq[..., 1] * tau[..., 1]  # q̇ᵀτ, cheaper than a reduce
         return Stage(ddq, dz, tau_cmd, pw)
+
+
+def _check_state_derivative(t: float, dz: Any, z: np.ndarray | None) -> None:
+    """Raise unless the controller's ``ż`` at ``t`` broadcasts to the shape of its state."""
+    want = None if z is None else z.shape
+    try:
+        np.broadcast_to(np.asarray(dz, dtype=float), want)  # type: ignore[arg-type]
+        return
+    except (ValueError, TypeError):
+        pass
+    raise PelicanError(
+        f"the controller's state_derivative returned shape {np.shape(dz)} at t = {t:.6g} s; it "
+        f"must return shape {want} (the batch and state_dim) at every instant, as at t = 0"
+    )
 
 
 def controller_failed(t: float, exc: Exception) -> PelicanError:
