@@ -1,5 +1,6 @@
 """The ``pelican-pin`` command line: entry points, the urdf command, errors."""
 
+import json
 import os
 import re
 import subprocess
@@ -374,6 +375,22 @@ def test_a_reader_that_leaves_ends_the_command_quietly():
         os.close(write)
     assert done.returncode == 141, done.stderr
     assert "Traceback" not in done.stderr and "BrokenPipe" not in done.stderr
+
+
+def test_verify_writes_its_json_report_though_the_table_s_reader_left(tmp_path):
+    # `pelican-pin verify --json r.json | head -1` exited 141 before writing r.json
+    read, write = os.pipe()
+    os.close(read)
+    report = tmp_path / "r.json"
+    try:
+        done = subprocess.run(
+            [sys.executable, "-m", "pelican_pin", "verify", "--samples", "20", "--json",
+             str(report)], stdout=write, stderr=subprocess.PIPE, text=True, timeout=300,
+        )  # fmt: skip
+    finally:
+        os.close(write)
+    assert done.returncode == 141, done.stderr
+    assert json.loads(report.read_text())["ok"] is True
 
 
 def test_a_library_message_naming_its_command_is_said_once(capsys):

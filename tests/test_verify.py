@@ -11,7 +11,15 @@ import book
 import pelican_pin._io
 import pelican_pin.cli.verify as verify_cli
 import states
-from pelican_pin import PELICAN, PelicanError, PelicanParams, urdf_path, urdf_string, verify
+from pelican_pin import (
+    PELICAN,
+    JointLimits,
+    PelicanError,
+    PelicanParams,
+    urdf_path,
+    urdf_string,
+    verify,
+)
 from pelican_pin.cli import main
 from pelican_pin.quantities import FACE_QUANTITIES
 from pelican_pin.report import Check
@@ -266,6 +274,10 @@ def test_a_variant_urdf_verifies_against_its_params(tmp_path, capsys):
     assert code == 0 and data["ok"] is True and not bad, bad
     out = capsys.readouterr().out
     assert "against the given params (m2 = 3 (Table 5.1: 2.0458))" in out
+    # a change in the 8th digit was printed as the book's own number
+    from pelican_pin.verify.book import changes
+
+    assert changes(PELICAN.replace(m2=2.0458001)) == "m2 = 2.0458001 (Table 5.1: 2.0458)"
     assert "the model agrees" in out
     assert data["params"]["m2"] == 3.0 and data["params_are_table_5_1"] is False
     sections = {c["section"] for c in data["checks"]}
@@ -278,7 +290,15 @@ def test_a_variant_urdf_verifies_against_its_params(tmp_path, capsys):
         "derived",
     }  # "params" replaces "book"
     # the book's printed numbers are not compared with this arm, and the report says why
-    assert set(data["skipped"]) == {"book", "Table 5.2 printed values"}
+    # (the file is the URDF generated from m2 = 3: its limits are the Pelican's, as in memory;
+    # the derived section's proofs of the printed table are said, not silently dropped)
+    assert set(data["skipped"]) == {
+        "book", "Table 5.2 printed values", "(5.7)'s peaks against the joint limits",
+        "derived: the printed Table 5.2",
+    }  # fmt: skip
+    shown = sum(c["section"] == "derived" for c in data["checks"])
+    assert data["derived"]["proofs"] == shown + 5  # ("45 of 45" beside 40 rows, unexplained)
+    assert data["derived"]["statement"].endswith("; 5 of them, of the printed Table 5.2, not shown")
     assert "not Table 5.1 (m2 = 3" in data["skipped"]["book"]
     assert not [c for c in data["checks"] if c["name"].startswith("Table 5.2")]
     assert all(e["book"] is None for e in data["bounds"].values())
@@ -330,13 +350,20 @@ def test_a_heavier_arm_verifies_its_generated_urdf_whose_limits_are_the_pelican_
         in report.extra["skipped"]["(5.7)'s peaks against the joint limits"]
     )
     assert report.extra["trajectory"]["peak_torque"][0] > 150.0
-    # a URDF file carries its own limits: there they are checked (and fail)
+    # the same URDF from a file (as `pelican-pin urdf --params m2=100 --out` writes it): the
+    # same verdict (it failed the peaks from the file and passed them in memory)
     path = tmp_path / "heavy.urdf"
     write_urdf(path, PELICAN.replace(m2=100.0))
     from_file = verify.run(urdf=path, samples=30, params={"m2": 100.0})
-    failed = {c.name for c in from_file.checks if not c.ok}
-    assert failed == {"peak |τ1| along (5.7) <= effort limit (shoulder)",
-                      "peak |τ2| along (5.7) <= effort limit (elbow)"}  # fmt: skip
+    assert from_file.ok and "(5.7)'s peaks against the joint limits" in from_file.extra["skipped"]
+    # a URDF with limits of its own is checked against them: too low fails, enough passes
+    for effort, ok in (((150.0, 15.0 + 1e-9), False), ((300.0, 60.0), True)):
+        write_urdf(path, PELICAN.replace(m2=100.0), limits=JointLimits(effort=effort))
+        own = verify.run(urdf=path, samples=30, params={"m2": 100.0})
+        failed = {c.name for c in own.checks if not c.ok}
+        assert own.ok is ok and "(5.7)'s peaks against the joint limits" not in own.extra["skipped"]
+        assert failed == (set() if ok else {"peak |τ1| along (5.7) <= effort limit (shoulder)",
+                                            "peak |τ2| along (5.7) <= effort limit (elbow)"})  # fmt: skip
 
 
 def test_samples_beyond_what_a_run_can_hold_are_refused_before_any_work():
@@ -462,3 +489,28 @@ def test_a_negative_mass_fails_and_its_centre_of_mass_is_undefined_not_a_number(
     assert lc2["max_error"] is None  # inf in the report, null in JSON: no number
     (lc1,) = [c for c in data["checks"] if c["name"] == "lc1 (centre of mass 1)"]
     assert lc1["ok"] and lc1["max_error"] == 0.0
+
+
+@pytest.mark.parametrize(
+    ("old", "new"),
+    [
+        ('<origin xyz="0 -0.26 0" rpy="0 0 0"/>\n    <axis', '<origin xyz="0 -0.26 0.05" rpy="0 0 0"/>\n    <axis'),
+        ('xyz="0 -0.0983 0"', 'xyz="0 -0.0983 0.03"'),
+    ],
+    ids=["elbow-layered", "com1-layered"],
+)  # fmt: skip
+def test_links_in_layers_along_the_axes_pass_the_book_check(old, new, tmp_path):
+    # The book check measured lengths and centres of mass in 3-D: the elbow 5 cm along the
+    # axis failed "l1 (elbow placement)" by 0.19, though the planar dynamics are the book's
+    # and the Pinocchio face takes the model (README: links may sit in layers).
+    text = urdf_path().read_text(encoding="utf-8")
+    assert text.count(old) == 1
+    path = tmp_path / "layered.urdf"
+    path.write_text(text.replace(old, new), encoding="utf-8")
+    code, _, bad = verify_file(path, tmp_path)
+    assert (code, bad) == (0, set())
+    moved = tmp_path / "moved.urdf"  # in the plane, the same 5 cm is a longer link 1
+    moved.write_text(text.replace(old, new.replace("0 -0.26 0.05", "0 -0.31 0")), encoding="utf-8")
+    if "-0.31" in moved.read_text(encoding="utf-8"):
+        code, _, bad = verify_file(moved, tmp_path)
+        assert code == 1 and ("book", "l1 (elbow placement)") in bad

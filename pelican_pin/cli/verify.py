@@ -31,6 +31,11 @@ def _command(args: argparse.Namespace) -> int:
     if args.json == "-":
         sys.stdout.write(report.to_json() + "\n")
         return 0 if report.ok else 1
+    if json_path is not None:  # before the table: a reader leaving early (| head) keeps it
+        try:
+            write_text(json_path, report.to_json() + "\n", "the JSON report")
+        except OSError as exc:
+            raise PelicanError(f"cannot write the JSON report to {args.json}: {exc}") from exc
     is_book = params == PELICAN
     where = args.urdf or (
         "the shipped urdf/pelican.urdf" if is_book else "the URDF generated from the given params"
@@ -64,10 +69,6 @@ def _command(args: argparse.Namespace) -> int:
             f"  FAIL {c.section}: {c.name}: error {c.max_error:.3e} > {c.tolerance:.1e} {c.detail}"
         )
     if json_path is not None:
-        try:
-            write_text(json_path, report.to_json() + "\n", "the JSON report")
-        except OSError as exc:
-            raise PelicanError(f"cannot write the JSON report to {args.json}: {exc}") from exc
         print(f"wrote {args.json}")
     return 0 if report.ok else 1
 

@@ -125,8 +125,17 @@ def _derived_section(
     why = extras.get("derived", {}).pop("skipped", None)
     if why:
         extras["skipped"] = {"derived": why}
-    if params != PELICAN:  # the printed Table 5.2 is the book's arm's, as in "properties"
-        checks = [c for c in checks if not c.name.startswith("Table 5.2 ")]
+    table = [c for c in checks if c.name.startswith("Table 5.2 ")]
+    if params != PELICAN and table:  # the printed Table 5.2 is the book's arm's, as in
+        checks = [c for c in checks if c not in table]  # "properties": shown for it only
+        why = (
+            f"{len(table)} of the exact proofs are of the printed Table 5.2, which is Table 5.1's "
+            "arm's, not the given params': they are not shown"
+        )
+        extras.setdefault("skipped", {})["derived: the printed Table 5.2"] = why
+        info = extras.get("derived", {})
+        if "statement" in info:
+            info["statement"] += f"; {len(table)} of them, of the printed Table 5.2, not shown"
     return checks, extras
 
 
@@ -156,8 +165,22 @@ _NEED_THE_FACE: dict[Section, str] = {
 }
 
 
+def _generated(urdf: str | Path | None, params: PelicanParams) -> bool:
+    """Whether the URDF is the one generated from ``params`` (in memory, or a file holding
+    exactly :func:`~pelican_pin.urdf_string` of them, as ``pelican-pin urdf --params`` writes)."""
+    from ..urdf import urdf_string
+
+    if urdf is None:
+        return True
+    try:
+        return Path(urdf).expanduser().read_text(encoding="utf-8") == urdf_string(params)
+    except (OSError, UnicodeDecodeError):  # (it loaded: it is readable)
+        return False
+
+
 _LIMITS_NOT_THIS_ARMS = (
-    "the URDF generated from params carries the Pelican's motor limits (150 / 15 N m, "
+    "the URDF generated from params (in memory, or a file pelican-pin urdf --params wrote) "
+    "carries the Pelican's motor limits (150 / 15 N m, "
     "2π rad/s), not this arm's; the peaks are in the report's trajectory entry, and a URDF "
     "with the arm's own limits (--urdf) is checked against them"
 )
@@ -265,7 +288,7 @@ def run(
             if section is _derived_section:
                 extra_args.update(slow=all_proofs, _done=_result(derived) if derived else None)
             checks, extras = section(model, samples, seed, **extra_args)
-            if section is _trajectory_section and urdf is None and not is_book:
+            if section is _trajectory_section and not is_book and _generated(urdf, params):
                 checks = [c for c in checks if not c.name.startswith("peak |")]
                 skipped["(5.7)'s peaks against the joint limits"] = _LIMITS_NOT_THIS_ARMS
             skipped.update(extras.pop("skipped", {}))

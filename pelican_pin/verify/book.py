@@ -85,6 +85,10 @@ def book_section(
         column = model.joints[j].idx_v
         local = pin.computeJointJacobian(model, data, q0, j)[3:, column]  # axis in joint frame
         axes.append(m.rotation @ local)
+    # Lengths and centres of mass in the arm's plane (x, y of base_link): links may sit in
+    # layers along the joint axes, which the planar dynamics do not see (README, the form check)
+    shoulder, elbow, tip = shoulder[:2], elbow[:2], tip[:2]
+    coms = [c[:2] for c in coms]
     gravity_book = base.rotation.T @ model.gravity.linear
     down = np.array([0.0, -1.0, 0.0])
     rel = "relative error vs Table 5.1" if is_book else "relative error vs the given params"
@@ -101,12 +105,12 @@ def book_section(
         ),
         (
             "lc1 (centre of mass 1)",
-            _rel(coms[0], t["lc1"] * down, t["lc1"]),
+            _rel(coms[0], t["lc1"] * down[:2], t["lc1"]),
             f"{rel}: {t['lc1']} m below the shoulder at q = 0",
         ),
         (
             "lc2 (centre of mass 2)",
-            _rel(coms[1] - elbow, t["lc2"] * down, t["lc2"]),
+            _rel(coms[1] - elbow, t["lc2"] * down[:2], t["lc2"]),
             f"{rel}: {t['lc2']} m below the elbow at q = 0",
         ),
         (
@@ -119,15 +123,15 @@ def book_section(
             _rel(izz[1], t["I2"], t["I2"]),
             f"{rel}: {t['I2']} kg m² at the COM",
         ),
-        ("shoulder at the origin", _rel(shoulder, np.zeros(3), t["l1"]), "distance / l1"),
+        ("shoulder at the origin", _rel(shoulder, np.zeros(2), t["l1"]), "distance in the plane / l1"),
         (
             "l1 (elbow placement)",
-            _rel(elbow - shoulder, t["l1"] * down, t["l1"]),
+            _rel(elbow - shoulder, t["l1"] * down[:2], t["l1"]),
             f"{rel}: {t['l1']} m below the shoulder at q = 0",
         ),
         (
             "l2 (tip offset)",
-            _rel(tip - elbow, t["l2"] * down, t["l2"]),
+            _rel(tip - elbow, t["l2"] * down[:2], t["l2"]),
             f"{rel}: {t['l2']} m below the elbow at q = 0",
         ),
         (
@@ -163,6 +167,15 @@ def changes(params: PelicanParams) -> str:
     """``"m2 = 3 (Table 5.1: 2.0458)"``, for the parameters that differ from the book's."""
     book = PELICAN.as_dict()
     diff = [
-        f"{k} = {v:g} (Table 5.1: {book[k]:g})" for k, v in params.as_dict().items() if v != book[k]
+        f"{k} = {_num(v)} (Table 5.1: {_num(book[k])})"
+        for k, v in params.as_dict().items()
+        if v != book[k]
     ]
     return ", ".join(diff) or "Table 5.1"
+
+
+def _num(value: float) -> str:
+    """``value`` short (``3``, ``2.0458``), all its digits when 6 do not hold it (``2.0458001``
+    was printed as 2.0458, the book's value, though it differs)."""
+    short = f"{value:g}"
+    return short if float(short) == value else repr(value)
