@@ -123,7 +123,11 @@ def book_section(
             _rel(izz[1], t["I2"], t["I2"]),
             f"{rel}: {t['I2']} kg m² at the COM",
         ),
-        ("shoulder at the origin", _rel(shoulder, np.zeros(2), t["l1"]), "distance in the plane / l1"),
+        (
+            "shoulder at the origin",
+            _rel(shoulder, np.zeros(2), t["l1"]),
+            "distance in the plane / l1",
+        ),
         (
             "l1 (elbow placement)",
             _rel(elbow - shoulder, t["l1"] * down[:2], t["l1"]),
