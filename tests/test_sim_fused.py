@@ -255,3 +255,10 @@ def test_what_the_compiled_law_does_not_compute_runs_in_python(ctrl, monkeypatch
             np.testing.assert_array_equal(getattr(got, name), getattr(want, name), err_msg=name)
     assert compiled_law(ctrl, (4,)) is None
     assert compiled_law(_Renamed(30.0, 7.0, (0.3, 0.1)), (4,)) is not None
+    from pelican_pin import _laws
+    from pelican_pin.control.controllers import _PDBase
+
+    class OwnLaw(_PDBase):  # a law of its own on the package's base: not the package's
+        law = staticmethod(_laws.pd)
+
+    assert compiled_law(OwnLaw(30.0, 7.0, (0.3, 0.1)), (4,)) is None

@@ -63,7 +63,9 @@ def _as_written(cls: type) -> bool:
     from ..control import controllers
 
     owner = next((c for c in cls.__mro__ if vars(controllers).get(c.__name__) is c), None)
-    return owner is not None and all(getattr(cls, m) is getattr(owner, m) for m in _METHODS)
+    return owner is not None and all(
+        getattr(cls, m, None) is getattr(owner, m, None) for m in _METHODS
+    )
 
 
 def arm_vector(face: Face) -> np.ndarray:
