@@ -44,6 +44,16 @@ def test_euler_growth_is_the_semi_implicit_step_s_spectral_radius():
         jac = np.block([[np.zeros((2, 2)), np.eye(2)], [-a, -b]])
         want = np.abs(np.linalg.eigvals(_semi_implicit_euler_step(a, b, h))).max()
         assert euler_growth(jac[None], h)[0] == pytest.approx(want, rel=1e-12)
+    # with a controller state z (PID's integral, k = 6): q += h q̇_new, q̇ and z explicit
+    for _ in range(20):
+        jac = np.zeros((6, 6))
+        jac[:2, 2:4] = np.eye(2)
+        jac[2:] = rng.uniform(-50, 50, (4, 6))
+        h = rng.uniform(1e-4, 2e-2)
+        step = np.eye(6) + h * jac
+        step[:2] = np.eye(6)[:2] + h * (jac[2:4] * h + np.eye(6)[2:4])  # q + h (q̇ + h q̈)
+        want = np.abs(np.linalg.eigvals(step)).max()
+        assert euler_growth(jac[None], h)[0] == pytest.approx(want, rel=1e-12)
 
 
 def _fastest_pd_gravity_mode(kp, kv):
@@ -97,11 +107,15 @@ def test_the_longest_stable_euler_step_is_the_semi_implicit_step_s():
         assert step_warning(_rhs(light), zero, zero, None, dt, "euler") is None
 
 
-def test_undamped_and_unstable_modes_are_left_alone():
+@pytest.mark.parametrize("method", ["rk4", "euler"])
+def test_undamped_and_unstable_modes_are_left_alone(method):
     # A free swing has undamped modes (Euler's known drift, not a step too long); an
-    # upright start has a growing mode, which no step makes decay.
+    # upright start has a growing mode, which no step makes decay, also where a step grows it
+    # by less than 0.1 % (5e-5 s: λ dt = 3e-4).
     for q0 in ([0.0, 0.0], [math.pi, 0.0]):
-        assert step_warning(_rhs(Passive()), np.array(q0), np.zeros(2), None, 0.05, "euler") is None
+        for dt in (0.05, 5e-5):
+            start = np.array(q0)
+            assert step_warning(_rhs(Passive()), start, np.zeros(2), None, dt, method) is None
 
 
 def test_a_controller_state_is_part_of_the_loop():

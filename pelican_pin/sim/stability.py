@@ -37,11 +37,11 @@ def euler_growth(jac: np.ndarray, dt: float) -> np.ndarray:
     """Per state, the largest factor by which one semi-implicit Euler step scales a mode of
     ``ẋ = J x`` (``jac``: (n, k, k), ``x = [q, q̇, z]``): the spectral radius of ``S = I +
     dt J + dt² E J``, ``E`` moving the ``q̈`` rows onto the ``q`` rows (``q ← q + dt q̇_new``)."""
-    return np.abs(np.linalg.eigvals(_euler_step(jac, dt))).max(axis=-1)
+    return np.abs(np.linalg.eigvals(_euler_step(jac, dt))).max(axis=1)
 
 
 def _euler_step(jac: np.ndarray, dt: float) -> np.ndarray:
-    step = np.eye(jac.shape[-1]) + dt * jac
+    step = np.eye(jac.shape[2]) + dt * jac  # (n, k, k)
     step[..., :2, :] += dt * dt * jac[..., 2:4, :]
     return step
 
@@ -124,7 +124,7 @@ def _euler_warning(jac: np.ndarray, lam: np.ndarray, dt: float) -> str | None:
     def excess(h: float) -> np.ndarray:
         with np.errstate(all="ignore"):
             step = np.abs(np.linalg.eigvals(_euler_step(jac, h)))
-        return (step > 1.0 + 1e-6).sum(axis=-1) - (lam.real * h >= -1e-3).sum(axis=-1)
+        return (step > 1.0 + 1e-6).sum(axis=1) - (lam.real * h >= -1e-3).sum(axis=1)  # (n,)
 
     worst = excess(dt)
     if worst.max() <= 0:
@@ -137,10 +137,10 @@ def _euler_warning(jac: np.ndarray, lam: np.ndarray, dt: float) -> str | None:
         else:
             hi = mid
     i = int(np.argmax(worst))
-    n = int(worst[i])
+    n, factor = int(worst[i]), float(euler_growth(jac, dt)[i])
     return (
         f"dt = {dt:g} s is too long for method 'euler': one semi-implicit Euler step makes "
         f"{n} decaying mode{'s' if n > 1 else ''} of the closed loop linearised at t = 0 grow, "
-        f"by up to {float(euler_growth(jac[i], dt)):.5g} a step; the run will not follow the "
-        f"arm. Steps below {lo:.4g} s keep every such mode decaying (use about half that)"
+        f"by up to {factor:.5g} a step; the run will not follow the arm. Steps below "
+        f"{lo:.4g} s keep every such mode decaying (use about half that)"
     )
