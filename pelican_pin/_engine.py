@@ -109,13 +109,17 @@ def evaluate(
         v0 = values[0]
         if params is last and vec is not None and type(v0) is _ND:
             try:
-                if v0.ndim == 1 and out is None and _arrays(values):  # one state: the loop
-                    # checks the sizes; every argument an ndarray (not a masked array, whose
-                    # data numba's dispatch may read as an ndarray's, nor a list)
-                    res = np.empty(qty.ncomp)
-                    if kern[0](vec, *values, res) == 0:
-                        shape = qty.shape
-                        return res if len(shape) == 1 else res.reshape(shape) if shape else res[0]
+                if v0.ndim == 1 and out is None:  # one state: the loop checks the sizes;
+                    for v in values:  # every argument an ndarray (not a masked array, whose
+                        if type(v) is not _ND:  # data numba's dispatch may read as an
+                            break  # ndarray's, nor a list): inline, as a call costs 50 ns
+                    else:
+                        res = np.empty(qty.ncomp)
+                        if kern[0](vec, *values, res) == 0:
+                            shape = qty.shape
+                            if len(shape) == 1:
+                                return res
+                            return res.reshape(shape) if shape else res[0]
                 elif v0.ndim == 2 and _rows(values) and (out is None or type(out) is np.ndarray):
                     res = np.empty((len(v0), *qty.shape)) if out is None else out
                     if kern[1](vec, *values, res) == 0:  # rows (n, size): it checks the shapes
@@ -126,14 +130,6 @@ def evaluate(
 
 
 _ND = np.ndarray
-
-
-def _arrays(values: Sequence[Any]) -> bool:
-    """All are numpy arrays of no subclass."""
-    for v in values:  # noqa: SIM110 (a loop: all() on a generator costs twice as much)
-        if type(v) is not _ND:
-            return False
-    return True
 
 
 def _rows(values: Sequence[Any]) -> bool:
