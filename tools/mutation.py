@@ -371,6 +371,16 @@ EQUIVALENT: list[tuple[str, str, str]] = [
         r"^joint world_to_base <origin xyz\[2\]> \| joint world_to_base <origin xyz\[2\]>: 0 -> 0\.01 \(\+0\.01\)$",
         "moving the whole arm in the world changes no quantity of the book frame",
     ),
+    # urdf: a layer along the joint axes (z of base_link). The planar model does not see it,
+    # and verify measures lengths and centres of mass in the arm's plane, as the README says
+    # links may sit in layers (tests/test_verify.py::test_links_in_layers_along_the_axes_...);
+    # tests/test_urdf.py's equality with the generator notices the edit itself.
+    (
+        "urdf/pelican.urdf",
+        r"^(link link2|joint shoulder|joint tip_joint) <origin xyz\[2\]> \| .*: 0 -> 0\.01 \(\+0\.01\)$",
+        "a layer along the joint axes: the planar dynamics and verify's in-plane checks do not "
+        "see it (links may sit in layers)",
+    ),
     # pin_face/context.py: sizes that change no number.
     (
         "pelican_pin/pin_face/context.py",
