@@ -141,6 +141,24 @@ def test_from_and_out_name_the_record_as_the_other_commands_do(record, tmp_path,
     assert sorted(p.name for p in tmp_path.iterdir()) == ["run.npz"]
 
 
+def test_excite_never_replaces_a_record_named_as_the_one_to_read(record, tmp_path, capsys):
+    """``identify RUN.npz --excite``, RUN.npz existing: refused, the file untouched (it reads
+    as "identify this record"); ``--out`` replaces it on purpose, and a new name is written."""
+    from pelican_pin.cli import main
+
+    kept = tmp_path / "measured.npz"
+    kept.write_bytes(record.read_bytes())
+    assert main(["identify", str(kept), "--excite", "--periods", "1"]) == 2
+    err = capsys.readouterr().err
+    assert f"{kept} exists, and with --excite RUN.npz names the record to write" in err
+    assert "leave out --excite" in err and "name it with --out" in err
+    assert kept.read_bytes() == record.read_bytes()
+    new = tmp_path / "new.npz"
+    assert main(["identify", str(new), "--excite", "--periods", "1"]) == 0 and new.is_file()
+    assert main(["identify", "--out", str(kept), "--excite", "--periods", "1"]) == 0
+    assert kept.read_bytes() != record.read_bytes()
+
+
 @pytest.mark.parametrize(
     "argv, message",
     [

@@ -357,12 +357,26 @@ def test_bad_input(kwargs, match):
         ("fast", "control_period must hold real numbers"),
         (1.5e-3, r"whole number of steps dt = 0.001 s.*use e.g. 0.001, 0.002 s"),
         (5e-4, "whole number of steps dt = 0.001 s"),
+        (0.1, r"the control period \(0.1 s\) is not shorter than the run \(0.1 s\)"),
+        (0.5, r"\(0.5 s\) is not shorter .* sampled once, at t = 0, .*\(an open loop\)"),
     ],
     ids=repr,
 )
 def test_bad_control_periods(period, match):
     with pytest.raises(PelicanError, match=match):
         sim.simulate(PDGravity(KP, KV, QD), [0.0, 0.0], [0.0, 0.0], 0.1, control_period=period)
+
+
+def test_a_control_period_one_step_shorter_than_the_run_samples_twice():
+    """99 steps of a 100-step run: samples at t = 0 and t = 0.099 s, the second held a step."""
+    seen = []
+
+    def law(t, q, dq):
+        seen.append(t)
+        return np.zeros(2)
+
+    sim.simulate(law, [0.0, 0.0], [0.0, 0.0], 0.1, control_period=0.099)
+    assert sorted({round(t, 9) for t in seen}) == [0.0, 0.099]
 
 
 def test_switches_take_numpy_bools_and_store_python_bools():

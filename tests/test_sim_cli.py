@@ -180,6 +180,7 @@ def test_cli_says_the_steps_it_took(capsys):
         (["--dt", "nan"], "--dt must be a finite number, got nan"),
         (["--control-period", "-0.01"], "--control-period must be a number > 0 (seconds)"),
         (["--control-period", "0.0015"], "use e.g. 0.001, 0.002 s, or no control period"),
+        (["--control-period", "20"], "the control period (20 s) is not shorter than the run"),
     ],
 )
 def test_cli_says_its_options_by_their_names(argv, message, capsys):

@@ -351,6 +351,32 @@ def test_cli_picture_is_a_png(tmp_path, monkeypatch, capsys):
     assert list(tmp_path.iterdir()) == [] and not our_servers()
 
 
+@pytest.mark.parametrize(
+    ("command", "option", "shown"),
+    [
+        ("animate", None, True),
+        ("animate", "--no-controls", False),
+        ("animate", "--controls", True),
+        ("picture", None, False),
+        ("picture", "--controls", True),
+        ("picture", "--no-controls", False),
+    ],
+)
+def test_cli_controls_are_one_switch_in_both_commands(
+    command, option, shown, tmp_path, monkeypatch
+):
+    """``--controls`` / ``--no-controls`` in both: a page shows meshcat's panel by default, a
+    picture hides it (the panel would cover the arm)."""
+    seen = _fake_chromium(monkeypatch)
+    out = tmp_path / ("a.html" if command == "animate" else "a.png")
+    argv = [command, "--out", str(out), *([option] if option else [])]
+    if command == "animate":
+        argv += ["--t-final", "0.5", "--fps", "4"]
+    assert main(argv) == 0
+    page = out.read_text("utf-8") if command == "animate" else seen["page"]
+    assert (".dg { display: none" not in page) is shown
+
+
 def test_cli_no_trail_draws_no_path(tmp_path):
     pytest.importorskip("pelican_pin.trajectory")
     out = tmp_path / "bare.html"

@@ -1,7 +1,9 @@
 """``pelican-pin identify --from RUN.npz``: estimate the base parameters θ from a recorded run.
 
 The library (:mod:`pelican_pin.identification`) is imported when the command runs, not when
-the parser is built.
+the parser is built. The options are the library's keywords: ``--g`` and ``--l2`` are
+``identify(g=..., l2=...)``, the two numbers of the arm that identification is told rather
+than finds (other commands' ``--params`` describes a whole arm, which this one estimates).
 """
 
 from __future__ import annotations
@@ -194,6 +196,12 @@ def _record_path(args: argparse.Namespace) -> str | None:
         raise PelicanError("--excite simulates the record and --from reads one: give one of them")
     if not args.excite and name == "--out":
         raise PelicanError("--out writes the simulated record: give it with --excite")
+    if args.excite and name == "RUN.npz" and Path(path).exists():  # (a record read is never
+        raise PelicanError(  # replaced by a slip of --excite; --out says "write here")
+            f"{path} exists, and with --excite RUN.npz names the record to write: the "
+            "simulation would replace it. To identify it, leave out --excite; to replace it "
+            "with a simulated record, name it with --out"
+        )
     return path
 
 
@@ -244,7 +252,8 @@ def register_cli(subparsers: Any) -> None:
     )
     p.add_argument(
         "run", nargs="?", metavar="RUN.npz",
-        help="the same as --from RUN.npz (or, with --excite, --out RUN.npz)",
+        help="the same as --from RUN.npz (or, with --excite, --out RUN.npz for a new file; "
+        "--out replaces an existing one)",
     )  # fmt: skip
     p.add_argument(
         "--from", dest="source", metavar="RUN.npz",

@@ -130,7 +130,7 @@ def _animate_command(args: argparse.Namespace) -> int:
         frames=args.frames,
         collision=args.collision,
         framing=args.framing,
-        controls=not args.no_controls,
+        controls=args.controls,
     )
     if args.source is not None:
         run = _cut(_recording(args.source, args.run), args.t_final)
@@ -241,6 +241,16 @@ def _add_look_options(p: argparse.ArgumentParser, framing: str) -> None:
     )
 
 
+def _add_controls_option(p: argparse.ArgumentParser, shown: bool) -> None:
+    """``--controls`` / ``--no-controls``: meshcat's control panel, shown by default or not."""
+    p.add_argument(
+        "--controls",
+        action=argparse.BooleanOptionalAction,
+        default=shown,
+        help=f"show meshcat's control panel (default: {'shown' if shown else 'hidden'})",
+    )
+
+
 def _add_source_options(p: argparse.ArgumentParser) -> None:
     p.add_argument(
         "--from",
@@ -305,9 +315,7 @@ def register_cli(subparsers: Any) -> None:
     _add_source_options(a)
     a.add_argument("--fps", type=float, default=30.0, help="samples per second (default 30)")
     _add_look_options(a, "workspace")
-    a.add_argument(
-        "--no-controls", action="store_true", help="hide meshcat's control panel in the page"
-    )
+    _add_controls_option(a, True)
     a.set_defaults(func=_animate_command)
 
     c = subparsers.add_parser(
@@ -342,5 +350,5 @@ def register_cli(subparsers: Any) -> None:
         help="picture size in pixels (default 800 600)",
     )
     _add_look_options(c, "fit")
-    c.add_argument("--controls", action="store_true", help="show meshcat's control panel")
+    _add_controls_option(c, False)
     c.set_defaults(func=_picture_command)

@@ -91,7 +91,8 @@ def simulate(
 
     Raises:
         PelicanError: unknown method or face, ``dt`` or ``t_final`` not > 0, a
-            ``control_period`` that is not a positive multiple of ``dt``, a switch that is not
+            ``control_period`` that is not a positive multiple of ``dt`` or not shorter
+            than the run (it would sample the controller once), a switch that is not
             True or False, bad shapes, a controller returning the wrong shape or NaN (at
             ``t = 0`` or later: the message gives the time), a run that diverged (its state
             became NaN or inf: the message gives the time and suggests a smaller ``dt``), or
@@ -124,6 +125,13 @@ def simulate(
     grid = time_grid(t_final=t_final, dt=dt)  # ends on t_final; at most 1e8 steps
     steps = len(grid) - 1
     rec = np.unique(np.append(np.arange(0, steps + 1, record_every), steps))
+    if hold is not None and hold >= steps:
+        raise PelicanError(
+            f"the control period ({hold * dt:g} s) is not shorter than the run ({t_final:g} "
+            "s): the controller would be sampled once, at t = 0, and its torque held to the "
+            "end (an open loop); use a shorter control period, a longer run, or a controller "
+            "returning that constant torque"
+        )
 
     arm = _face(face, params, model)
     nz = int(getattr(ctrl, "state_dim", 0))
