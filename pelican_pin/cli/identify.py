@@ -196,8 +196,9 @@ def _record_path(args: argparse.Namespace) -> str | None:
         raise PelicanError("--excite simulates the record and --from reads one: give one of them")
     if not args.excite and name == "--out":
         raise PelicanError("--out writes the simulated record: give it with --excite")
-    if args.excite and name == "RUN.npz" and Path(path).exists():  # (a record read is never
-        raise PelicanError(  # replaced by a slip of --excite; --out says "write here")
+    # a record to read is never replaced by a slip of --excite; --out says "write here"
+    if args.excite and name == "RUN.npz" and path is not None and Path(path).exists():
+        raise PelicanError(
             f"{path} exists, and with --excite RUN.npz names the record to write: the "
             "simulation would replace it. To identify it, leave out --excite; to replace it "
             "with a simulated record, name it with --out"
