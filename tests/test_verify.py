@@ -515,3 +515,26 @@ def test_links_in_layers_along_the_axes_pass_the_book_check(old, new, tmp_path):
     if "-0.31" in moved.read_text(encoding="utf-8"):
         code, _, bad = verify_file(moved, tmp_path)
         assert code == 1 and ("book", "l1 (elbow placement)") in bad
+
+
+def test_the_book_section_fails_a_model_of_three_joints():
+    """The loaders refuse a third joint (``verify`` exits 2 on such a file, above); the book
+    section says so of a model built without them, the rest of its checks unchanged."""
+    import pinocchio as pin
+
+    third = (
+        '  <link name="wrist"><inertial><mass value="0.1"/><inertia ixx="1e-4" ixy="0" '
+        'ixz="0" iyy="1e-4" iyz="0" izz="1e-4"/></inertial></link>\n'
+        '  <joint name="wrist" type="revolute"><parent link="link2"/><child link="wrist"/>'
+        '<axis xyz="0 0 1"/><limit effort="1" velocity="1" lower="-1" upper="1"/></joint>\n'
+        "</robot>"
+    )
+    model = pin.buildModelFromXML(urdf_string().replace("</robot>", third))
+    assert (model.nq, model.nv) == (3, 3)
+    checks, skipped = book_section(model, 0, 0)
+    failed = [c.name for c in checks if not c.ok]
+    assert failed == ["nq = nv = 2"] and skipped == {}
+    (nq,) = [c for c in checks if c.name == "nq = nv = 2"]
+    assert nq.max_error == 2.0
+    good = book_section(pin.buildModelFromXML(urdf_string()), 0, 0)[0]
+    assert all(c.ok for c in good) and good[0].name == "nq = nv = 2"
