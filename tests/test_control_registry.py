@@ -104,3 +104,13 @@ def test_the_reference_function_is_the_reference_desired_motion():
 def test_a_misspelt_face_is_refused_for_passive_too():
     with pytest.raises(PelicanError, match=r"got 'pinochio' \(did you mean 'pinocchio'\?\)"):
         control.make_controller("passive", face="pinochio")
+
+
+@pytest.mark.parametrize("name", ["pd", "pd-desired-gravity", "pid"])
+def test_the_default_gains_meet_the_kp_condition_they_are_chosen_for(name):
+    """Kp = diag(30, 30) > kg = 23.94 (Table 5.2), for each regulator with a tuning check."""
+    check = control.make_controller(name).tuning()
+    first = check.kp if name == "pid" else check
+    assert first.holds and first.lhs == 30.0 and first.rhs == pytest.approx(23.93, abs=0.01)
+    if name == "pid":  # the book's example gains: chapter 9's Kv condition, sufficient only,
+        assert not check.kv.holds and check.kv.rhs > 700.0  # asks for Kv > 782 (noted)

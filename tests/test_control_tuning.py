@@ -43,6 +43,20 @@ def test_pid_tuning():
     assert not weak[0].holds and not weak[1].holds
 
 
+def test_pid_tuning_with_the_tight_constants():
+    """``tight=True``: kg = max_q ‖∂g/∂q‖ (about 11.99, PELICAN.md: half Table 5.2's) and the
+    tight λMax(M) (0.3614 against 0.7193) in both conditions."""
+    kg_tight, lam_max_tight, lam_min = 11.9857, 0.3614, 0.0109
+    book_check = tuning.pid_tuning(20.0, 900.0, 1.0)
+    assert not book_check.kp.holds  # 20 < 23.94
+    check = tuning.pid_tuning(20.0, [7.0, 3.0], [10.0, 4.0], tight=True)
+    assert check.kp.holds and check.kp.rhs == pytest.approx(kg_tight, abs=1e-4)
+    want = 10.0 / (20.0 - kg_tight) * lam_max_tight**2 / lam_min
+    assert check.kv.rhs == pytest.approx(want, rel=2e-3) and not check.kv.holds
+    assert "tight bounds" in check.kp.source and "tight bounds" in check.kv.source
+    assert control.PID(20.0, 900.0, 1.0, QD).tuning(tight=True).holds
+
+
 def test_pid_tuning_is_a_named_result():
     check = control.PID(30.0, 900.0, 1.0, QD).tuning()
     assert isinstance(check, control.PIDTuning)

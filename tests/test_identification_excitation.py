@@ -39,6 +39,24 @@ def test_calling_an_excitation_gives_a_motion_and_peaks_are_named():
     assert EXC.samples(per_period=4).tolist() == [0.0, 1.0, 2.0, 3.0]
 
 
+def test_the_peaks_are_the_largest_magnitudes_over_a_period():
+    """Against the motion at the same samples, its torques by Pinocchio (rnea), and the
+    figures the shipped excitation's comment gives (to their printed digits)."""
+    from pelican_pin import pin_face
+
+    peaks = EXC.peaks(per_period=800)
+    q, dq, ddq = EXC(np.arange(800) * EXC.period / 800)
+    tau = pin_face.torque(q, dq, ddq)
+    for got, want in zip(peaks, (q, dq, tau)):
+        np.testing.assert_allclose(got, np.abs(want).max(axis=0), rtol=1e-12)
+    # the shoulder's angle and torque peak at negative values: a signed maximum is wrong
+    assert q[:, 0].min() < -2.4 and q[:, 0].max() < 0.0 and tau[:, 0].min() < -15.0
+    fine = EXC.peaks(per_period=8000)
+    np.testing.assert_allclose(fine.q, [2.47, 1.81], atol=0.005)
+    np.testing.assert_allclose(fine.dq, [3.45, 2.90], atol=0.005)
+    np.testing.assert_allclose(fine.tau, [15.29, 0.625], atol=0.005)
+
+
 def test_an_excitation_checks_its_coefficients():
     with pytest.raises(PelicanError, match="Excitation needs an offset of 2 angles"):
         I.Excitation(4.0, (0.0, 0.0), ((0.1,), (0.2,)), ((0.1, 0.2), (0.3, 0.4)))

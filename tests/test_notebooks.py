@@ -2,11 +2,14 @@
 
 Each notebook asserts what it shows (agreements below tolerance, limits respected, ...), so a
 notebook that runs without error has also checked its claims. Notebooks execute with nbclient
-in a fresh ``python3`` kernel of this interpreter, with notebooks/ as working directory.
+in a fresh kernel of this interpreter (a kernel spec of its own: a user's ``python3`` spec may
+name another Python), with notebooks/ as working directory.
 """
 
 from __future__ import annotations
 
+import json
+import sys
 from pathlib import Path
 
 import nbformat
@@ -50,25 +53,45 @@ def _kernel_children() -> set[int]:
     return {p.pid for p in psutil.Process().children(recursive=True)}
 
 
+def _kernel(folder: Path):
+    """A kernel manager whose only spec runs ``sys.executable``: this test's interpreter."""
+    from jupyter_client import KernelManager
+    from jupyter_client.kernelspec import KernelSpecManager
+
+    spec = folder / "pelican-pin"
+    spec.mkdir()
+    argv = [sys.executable, "-m", "ipykernel_launcher", "-f", "{connection_file}"]
+    spec.joinpath("kernel.json").write_text(
+        json.dumps({"argv": argv, "display_name": "pelican-pin tests", "language": "python"})
+    )
+    specs = KernelSpecManager(kernel_dirs=[str(folder)], ensure_native_kernel=False)
+    return KernelManager(kernel_name="pelican-pin", kernel_spec_manager=specs)
+
+
 @pytest.mark.slow
 @pytest.mark.parametrize("path", NOTEBOOKS, ids=[p.stem for p in NOTEBOOKS])
-def test_executes_top_to_bottom(path):
+def test_executes_top_to_bottom(path, tmp_path):
     from nbclient import NotebookClient
     from nbclient.exceptions import CellExecutionError
 
     before = _kernel_children()
     nb = nbformat.read(path, as_version=4)
+    # first, a cell that proves which Python runs the notebook
+    nb.cells.insert(
+        0, nbformat.v4.new_code_cell(f"import sys\nassert sys.executable == {sys.executable!r}")
+    )
+    km = _kernel(tmp_path)
     client = NotebookClient(
-        nb,
-        timeout=CELL_TIMEOUT,
-        kernel_name="python3",
-        resources={"metadata": {"path": str(NOTEBOOK_DIR)}},
+        nb, timeout=CELL_TIMEOUT, km=km, resources={"metadata": {"path": str(NOTEBOOK_DIR)}}
     )
     try:
         client.execute()
     except CellExecutionError as exc:
         pytest.fail(f"{path.name} failed:\n{exc}", pytrace=False)
-    # The kernel is shut down by execute(); nothing it started (a meshcat server, ...) remains.
+    finally:
+        if km.has_kernel:  # (a kernel manager given to nbclient is not shut down by it)
+            km.shutdown_kernel()
+    # The kernel is shut down; nothing it started (a meshcat server, ...) remains.
     left = [
         p
         for p in psutil.Process().children(recursive=True)

@@ -183,9 +183,17 @@ def test_parse_params_rejects_a_name_given_twice(tmp_path):
         parse_params(tmp_path / "dup.toml")
 
 
-@pytest.mark.parametrize("spec", ["", 3.0, [3.0]], ids=repr)
-def test_parse_params_rejects_other_types(spec):
-    with pytest.raises(PelicanError):
+@pytest.mark.parametrize(
+    ("spec", "match"),
+    [
+        ("", r"no parameters given"),
+        (3.0, r"a mapping or a PelicanParams, got float"),
+        ([3.0], r"params entries must be strings"),
+    ],
+    ids=repr,
+)
+def test_parse_params_rejects_other_types(spec, match):
+    with pytest.raises(PelicanError, match=match):
         parse_params(spec)
 
 

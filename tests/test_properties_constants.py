@@ -285,30 +285,33 @@ def test_lowering_any_tight_constant_breaks_its_inequality():
 
 
 @pytest.mark.parametrize(
-    "call",
+    ("call", "match"),
     [
-        lambda: P.bounds(n=0),
-        lambda: P.bounds(n=1),
-        lambda: P.bounds(n=2.0),
-        lambda: P.bounds(n=2.5),
-        lambda: P.bounds(n=True),
-        lambda: P.bounds(params={"l1": 1}),
-        lambda: P.tight_bounds(params="PELICAN"),
-        lambda: P.attaining_pairs(delta=0),
-        lambda: P.attaining_pairs(delta=0.2),
-        lambda: P.attaining_pairs(delta=np.float64(0.2)),
-        lambda: P.attaining_pairs(delta=np.bool_(True)),
-        lambda: P.attaining_pairs(delta=True),
-        lambda: P.attaining_pairs(delta="0.01"),
-        lambda: P.attaining_pairs(delta=math.nan),
-        lambda: P.attaining_pairs(delta=None),
-        lambda: P.attaining_pairs(params=1.0),
-        lambda: P.search_bounds(grid=4),
-        lambda: P.search_bounds(face="urdf"),
+        (lambda: P.bounds(n=0), r"must be an integer >= 2, got 0:"),
+        (lambda: P.bounds(n=1), r"must be an integer >= 2, got 1:"),
+        (lambda: P.bounds(n=2.0), r"must be an integer >= 2, got 2\.0:"),
+        (lambda: P.bounds(n=2.5), r"must be an integer >= 2, got 2\.5:"),
+        (lambda: P.bounds(n=True), r"must be an integer >= 2, got True:"),
+        (lambda: P.bounds(params={"l1": 1}), r"params must be a PelicanParams, got dict"),
+        (lambda: P.tight_bounds(params="PELICAN"), r"params must be a PelicanParams, got str"),
+        (lambda: P.attaining_pairs(delta=0), r"scalar\), got 0$"),
+        (lambda: P.attaining_pairs(delta=0.2), r"scalar\), got 0\.2$"),
+        (lambda: P.attaining_pairs(delta=np.float64(0.2)), r"scalar\), got np\.float64\(0\.2\)$"),
+        (lambda: P.attaining_pairs(delta=np.bool_(True)), r"scalar\), got np\.True_$"),
+        (lambda: P.attaining_pairs(delta=True), r"scalar\), got True$"),
+        (lambda: P.attaining_pairs(delta="0.01"), r"scalar\), got '0\.01'$"),
+        (lambda: P.attaining_pairs(delta=math.nan), r"scalar\), got nan$"),
+        (lambda: P.attaining_pairs(delta=None), r"scalar\), got None$"),
+        (lambda: P.attaining_pairs(params=1.0), r"params must be a PelicanParams, got float"),
+        (
+            lambda: P.search_bounds(grid=4),
+            r"grid \(points per searched axis\) must be an integer >= 16, got 4",
+        ),
+        (lambda: P.search_bounds(face="urdf"), r"a face, got 'urdf'"),
     ],
 )
-def test_bad_input_raises_pelican_error(call):
-    with pytest.raises(PelicanError):
+def test_bad_input_raises_pelican_error(call, match):
+    with pytest.raises(PelicanError, match=match):
         call()
 
 

@@ -141,21 +141,30 @@ def test_exercise_quadratic_form_needs_coriolis_exercise(rng):
 
 
 @pytest.mark.parametrize(
-    "call",
+    ("call", "match"),
     [
-        lambda: P.skew_residual(np.zeros(3), np.zeros(2)),
-        lambda: P.skew_residual(np.zeros((4, 2)), np.zeros((3, 2))),
-        lambda: P.skew_residual([np.nan, 0], [0, 0]),
-        lambda: P.skew_residual(np.zeros(2), np.zeros(2), face="urdf"),
-        lambda: P.skew_residual(np.zeros(2), np.zeros(2), face=object()),
-        lambda: P.christoffel_identity_residual("q", np.zeros(2)),
-        lambda: P.exercise_product_residual(np.zeros(2), np.zeros(5)),
-        lambda: P.exercise_witness(face=object()),
-        lambda: P.exercise_witness(params="PELICAN"),
+        (
+            lambda: P.skew_residual(np.zeros(3), np.zeros(2)),
+            r"q must have shape \(\.\.\., 2\) \(last axis: joint 1, joint 2\), got shape \(3,\)",
+        ),
+        (
+            lambda: P.skew_residual(np.zeros((4, 2)), np.zeros((3, 2))),
+            r"batch shapes do not match: q \(4, 2\), dq \(3, 2\)",
+        ),
+        (lambda: P.skew_residual([np.nan, 0], [0, 0]), r"q contains NaN or inf"),
+        (lambda: P.skew_residual(np.zeros(2), np.zeros(2), face="urdf"), r"a face, got 'urdf'"),
+        (lambda: P.skew_residual(np.zeros(2), np.zeros(2), face=object()), r"object lacks params"),
+        (lambda: P.christoffel_identity_residual("q", np.zeros(2)), r"q must hold real numbers"),
+        (
+            lambda: P.exercise_product_residual(np.zeros(2), np.zeros(5)),
+            r"dq must have shape \(\.\.\., 2\) \(last axis: joint 1, joint 2\), got shape \(5,\)",
+        ),
+        (lambda: P.exercise_witness(face=object()), r"object lacks params"),
+        (lambda: P.exercise_witness(params="PELICAN"), r"params must be a PelicanParams, got str"),
     ],
 )
-def test_bad_input_raises_pelican_error(call):
-    with pytest.raises(PelicanError):
+def test_bad_input_raises_pelican_error(call, match):
+    with pytest.raises(PelicanError, match=match):
         call()
 
 

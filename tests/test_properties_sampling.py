@@ -140,24 +140,36 @@ def test_tight_bounds_hold_and_the_book_dominates_for_any_arm(params):
 
 
 @pytest.mark.parametrize(
-    "call",
+    ("call", "match"),
     [
-        lambda: P.check_bounds(samples=0),
-        lambda: P.check_bounds(samples=True),
-        lambda: P.check_bounds(seed=-1),
-        lambda: P.check_bounds(constants="loose"),
-        lambda: P.check_bounds(params="PELICAN"),
-        lambda: P.check_bounds(samples=10, face=object()),
-        lambda: P.check_bounds_many("book", samples=10),
-        lambda: P.check_bounds_many(None, samples=10),
-        lambda: P.inequality_ratios(
-            P.bounds(), np.zeros(2), np.zeros(2), np.zeros(2), np.zeros(2), np.zeros(3)
+        (lambda: P.check_bounds(samples=0), r"samples must be an integer >= 1, got 0"),
+        (lambda: P.check_bounds(samples=True), r"samples must be an integer >= 1, got True"),
+        (lambda: P.check_bounds(seed=-1), r"seed must be an integer >= 0, got \-1"),
+        (lambda: P.check_bounds(constants="loose"), r"constants must be None or 'book'"),
+        (lambda: P.check_bounds(params="PELICAN"), r"params must be a PelicanParams, got str"),
+        (lambda: P.check_bounds(samples=10, face=object()), r"object lacks params"),
+        (
+            lambda: P.check_bounds_many("book", samples=10),
+            r"constants must be a sequence of constant sets \(e\.g\. \['book', 'tight'\]\), got 'book'",
         ),
-        lambda: P.inequality_ratios({"kM": 1}, *([np.zeros(2)] * 5)),
+        (
+            lambda: P.check_bounds_many(None, samples=10),
+            r"constant sets \(e\.g\. \['book', 'tight'\]\), got None",
+        ),
+        (
+            lambda: P.inequality_ratios(
+                P.bounds(), np.zeros(2), np.zeros(2), np.zeros(2), np.zeros(2), np.zeros(3)
+            ),
+            r"w must have shape \(\.\.\., 2\)",
+        ),
+        (
+            lambda: P.inequality_ratios({"kM": 1}, *([np.zeros(2)] * 5)),
+            r"constants must be a Bounds or a TightBounds, got dict",
+        ),
     ],
 )
-def test_bad_input_raises_pelican_error(call):
-    with pytest.raises(PelicanError):
+def test_bad_input_raises_pelican_error(call, match):
+    with pytest.raises(PelicanError, match=match):
         call()
 
 

@@ -73,9 +73,15 @@ def test_verify_section_fails_for_a_wrong_model():
 
 
 @pytest.mark.parametrize(
-    "kwargs",
-    [{"samples": 0}, {"seed": -1}, {"pairs": 0}, {"samples": True}, {"params": "PELICAN"}],
+    ("kwargs", "match"),
+    [
+        ({"samples": 0}, r"samples must be an integer >= 1, got 0"),
+        ({"seed": -1}, r"seed must be an integer >= 0, got \-1"),
+        ({"pairs": 0}, r"pairs must be an integer >= 1, got 0"),
+        ({"samples": True}, r"samples must be an integer >= 1, got True"),
+        ({"params": "PELICAN"}, r"params must be a PelicanParams, got str"),
+    ],
 )
-def test_verify_section_bad_input(model, kwargs):
-    with pytest.raises(PelicanError):
+def test_verify_section_bad_input(model, kwargs, match):
+    with pytest.raises(PelicanError, match=match):
         verify_section(model, **kwargs)

@@ -267,6 +267,12 @@ def test_saturation_clips_and_reports():
     # the count is over every grid instant, recorded or not
     sparse = sim.simulate(ctrl, q0, np.zeros(2), 1.0, record_every=100)
     assert sparse.saturation.count == sat.count
+    # instants times runs: two runs clipping alike count twice one, and every recorded
+    # exceedance of the commanded torque counts
+    one = sim.simulate(ctrl, np.zeros(2), np.zeros(2), 1.0).saturation.count
+    three = sim.simulate(ctrl, np.array([[0.0, 0.0], [0.0, 0.0], q0[1]]), np.zeros(2), 1.0)
+    assert one[1] > 0 and three.saturation.count == (0, 2 * one[1])
+    assert three.saturation.count == tuple((np.abs(three.tau_cmd) > lim).sum(axis=(0, 1)))
 
 
 def test_no_saturation_reported_when_within_limits(rng):

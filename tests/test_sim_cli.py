@@ -36,6 +36,15 @@ def test_cli_run_writes_npz_and_plot(tmp_path, capsys):
     res = sim.SimResult.load_npz(out)
     assert res.q.shape == (501, 2) and np.abs(res.error[-1]).max() < 1e-2
     assert fig.stat().st_size > 10_000 and fig.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
+    # the printed figures are the run's: the end state (it moved), its error, the peak torques
+    assert np.abs(res.q[-1] - res.q[0]).min() > 0.1
+    assert f"q(T)   = [{res.q[-1, 0]:+.6f}, {res.q[-1, 1]:+.6f}] rad\n" in text
+    e = res.error
+    assert (
+        f"q~(T)  = [{e[-1, 0]:+.3e}, {e[-1, 1]:+.3e}] rad; max |q~| = {np.abs(e).max():.3e}" in text
+    )
+    peak = np.abs(res.tau).max(axis=0)
+    assert peak.min() > 0.1 and f"max |tau| = [{peak[0]:.3f}, {peak[1]:.3f}] N m\n" in text
 
 
 def test_cli_regulator_default_set_point_and_saturation(capsys):

@@ -164,29 +164,29 @@ def test_time_grid_ends_at_t_final():
 
 
 @pytest.mark.parametrize(
-    "call",
+    ("call", "match"),
     [
-        lambda: T.reference(-0.1),
-        lambda: T.reference([0.0, np.nan]),
-        lambda: T.reference("now"),
-        lambda: T.reference(1.0, b=(1.0, 2.0, 3.0)),
-        lambda: T.reference(1.0, omega=[[1, 2], [3, 4]]),
-        lambda: T.required_torque(1.0, face="mujoco"),
-        lambda: T.required_torque(1.0, face=object()),
-        lambda: T.peak_demands(t_final=0),
-        lambda: T.peak_demands(dt=-1e-3),
-        lambda: T.peak_demands(t_final=math.inf),
-        lambda: T.peak_demands(t_final=1e6, dt=1e-6),
-        lambda: T.peak_demands(limits=(150, 15)),
-        lambda: T.time_grid(t_final="10"),
-        lambda: verify_section(None, samples=0),
-        lambda: verify_section(None, seed=-1),
-        lambda: plot_reference("figure.jpeg"),
-        lambda: plot_reference("figure.png", dpi=5),
+        (lambda: T.reference(-0.1), r"t must be >= 0 s"),
+        (lambda: T.reference([0.0, np.nan]), r"t contains NaN or inf"),
+        (lambda: T.reference("now"), r"t must hold real numbers"),
+        (lambda: T.reference(1.0, b=(1.0, 2.0, 3.0)), r"b must have shape \(\.\.\., 2\)"),
+        (lambda: T.reference(1.0, omega=[[1, 2], [3, 4]]), r"b, c and omega must each be a pair"),
+        (lambda: T.required_torque(1.0, face="mujoco"), r"a face, got 'mujoco'"),
+        (lambda: T.required_torque(1.0, face=object()), r"object lacks params, fk"),
+        (lambda: T.peak_demands(t_final=0), r"t_final must be a number > 0 \(seconds\), got 0"),
+        (lambda: T.peak_demands(dt=-1e-3), r"dt must be a number > 0 \(seconds\), got \-0\.001"),
+        (lambda: T.peak_demands(t_final=math.inf), r"t_final must be a finite number, got inf"),
+        (lambda: T.peak_demands(t_final=1e6, dt=1e-6), r"time steps is too many \(max 1e8\)"),
+        (lambda: T.peak_demands(limits=(150, 15)), r"limits must be a JointLimits, got tuple"),
+        (lambda: T.time_grid(t_final="10"), r"t_final must hold real numbers"),
+        (lambda: verify_section(None, samples=0), r"samples must be an integer >= 1, got 0"),
+        (lambda: verify_section(None, seed=-1), r"seed must be an integer >= 0, got \-1"),
+        (lambda: plot_reference("figure.jpeg"), r"must end in one of \.png, \.pdf, \.svg"),
+        (lambda: plot_reference("figure.png", dpi=5), r"dpi must be an int in \[20, 1200\], got 5"),
     ],
 )
-def test_bad_input_raises_pelican_error(call):
-    with pytest.raises(PelicanError):
+def test_bad_input_raises_pelican_error(call, match):
+    with pytest.raises(PelicanError, match=match):
         call()
 
 

@@ -240,12 +240,18 @@ def test_unwritable_json_file_exits_2(tmp_path, capsys):
 
 
 @pytest.mark.parametrize(
-    "kwargs",
-    [{"samples": 2.5}, {"samples": True}, {"samples": -3}, {"seed": "0"}, {"urdf": 3}],
+    ("kwargs", "match"),
+    [
+        ({"samples": 2.5}, r"samples must be an integer >= 1, got 2\.5"),
+        ({"samples": True}, r"samples must be an integer >= 1, got True"),
+        ({"samples": -3}, r"samples must be an integer >= 1, got \-3"),
+        ({"seed": "0"}, r"seed must be an integer >= 0, got '0'"),
+        ({"urdf": 3}, r"urdf must be a path \(str or Path\) or None, got int"),
+    ],
     ids=repr,
 )
-def test_run_rejects_bad_arguments(kwargs):
-    with pytest.raises(PelicanError):
+def test_run_rejects_bad_arguments(kwargs, match):
+    with pytest.raises(PelicanError, match=match):
         verify.run(**kwargs)
 
 

@@ -89,6 +89,16 @@ def test_a_still_replaces_the_animation_and_its_path():
         assert _paths(v) == 1
 
 
+def test_animate_passes_play_and_repetitions_to_the_page():
+    t = np.linspace(0.0, 1.0, 11)
+    q = np.stack([t, -t], -1)
+    with viz.Viewer() as v:
+        v.animate(t, q)
+        assert _clips(v)[-1]["options"] == {"play": True, "repetitions": 1}  # the defaults
+        v.animate(t, q, play=False, repetitions=3)
+        assert _clips(v)[-1]["options"] == {"play": False, "repetitions": 3}
+
+
 def test_frame_triads_shown_after_a_pose_are_placed_at_it():
     # displayFrames made the triads at the world origin: shown after display(q), they sat
     # there until the next display

@@ -19,7 +19,9 @@ __all__ = [
 
 #: Gains used when a name is built without them: Kp = diag(30, 30) N m/rad satisfies
 #: λmin(Kp) > kg = 23.94 (Table 5.2); the computed-torque gains place the closed-loop poles
-#: of ``ë + Kv ė + Kp e = 0`` at -10 rad/s (critically damped).
+#: of ``ë + Kv ė + Kp e = 0`` at -10 rad/s (critically damped). The PID's are the book's
+#: example gains: they do not meet chapter 9's Kv condition (sufficient only; it asks for
+#: λmin(Kv) > 782 with Table 5.2, 67 with the tight constants), and the run converges.
 DEFAULT_GAINS: dict[str, dict[str, tuple[float, float]]] = {
     "pd": {"kp": (30.0, 30.0), "kv": (7.0, 3.0)},
     "pd-gravity": {"kp": (30.0, 30.0), "kv": (7.0, 3.0)},
