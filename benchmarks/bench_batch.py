@@ -32,7 +32,7 @@ import sys
 import tempfile
 import time
 import tracemalloc
-from datetime import datetime, timezone
+from datetime import UTC, datetime
 
 import numpy as np
 
@@ -103,7 +103,7 @@ def machine() -> str:
     import pinocchio as pin
 
     return (
-        f"{datetime.now(timezone.utc):%Y-%m-%d %H:%M} UTC; {os.cpu_count()} CPUs ({cpu}); "
+        f"{datetime.now(UTC):%Y-%m-%d %H:%M} UTC; {os.cpu_count()} CPUs ({cpu}); "
         f"Python {platform.python_version()}, numpy {np.__version__}, pin {pin.__version__}, "
         f"numba {nb}"
     )

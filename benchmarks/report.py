@@ -17,7 +17,7 @@ import subprocess
 import sys
 import tempfile
 import time
-from datetime import datetime, timezone
+from datetime import UTC, datetime
 from pathlib import Path
 
 HERE = Path(__file__).resolve().parent
@@ -98,7 +98,7 @@ def mutation_section(path: Path) -> str:
     lines = path.read_text(encoding="utf-8").rstrip().splitlines()
     targets = [line.split("; tests: ")[0] for line in lines if " mutants run, " in line]
     rate = [line for line in lines if line.startswith("kill rate:")]
-    when = datetime.fromtimestamp(path.stat().st_mtime, timezone.utc)
+    when = datetime.fromtimestamp(path.stat().st_mtime, UTC)
     summary = "\n".join([*targets, "", *rate[-1:]])
     return (
         "## Mutation testing (`make mutation`)\n\nThe last run's summary "
@@ -114,7 +114,7 @@ def main() -> int:
     args = ap.parse_args()
     scripts = args.only or sorted(p.name for p in HERE.glob("bench_*.py"))
     parts = [INTRO]
-    stamp = f"{datetime.now(timezone.utc):%Y-%m-%d %H:%M} UTC"
+    stamp = f"{datetime.now(UTC):%Y-%m-%d %H:%M} UTC"
     failed = 0
     for script in scripts:
         print(f"== {script}", flush=True)

@@ -204,16 +204,8 @@ def _read_file(path: Path) -> dict[str, Any]:
         if suffix == ".json":
             data = json.loads(raw.decode("utf-8"), object_pairs_hook=partial(_once, path))
         else:
-            try:
-                import tomllib
-            except ModuleNotFoundError:  # Python 3.10
-                try:
-                    import tomli as tomllib  # type: ignore[no-redef]
-                except ModuleNotFoundError:
-                    raise PelicanError(
-                        f"reading {str(path)!r} needs Python >= 3.11 (tomllib) or the tomli "
-                        "package; or give a .json file or NAME=VALUE pairs"
-                    ) from None
+            import tomllib
+
             data = tomllib.loads(raw.decode("utf-8"))
     except PelicanError:  # (a ValueError too): a name given twice, from _once
         raise

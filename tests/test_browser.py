@@ -14,6 +14,7 @@ from __future__ import annotations
 
 import colorsys
 import math
+import os
 import shutil
 from pathlib import Path
 
@@ -38,12 +39,13 @@ SIZE = (800, 600)
 def chromium() -> str:
     exe = screenshots.find_chromium()
     if exe is None:
-        pytest.skip(
-            "no Chromium on PATH (tried "
-            + ", ".join(screenshots.CHROMIUM_NAMES)
-            + "); `make browser` "
-            "installs Debian's chromium package where it can"
+        why = (
+            f"no Chromium on PATH (tried {', '.join(screenshots.CHROMIUM_NAMES)}); "
+            "`make browser` installs Debian's chromium package where it can"
         )
+        if os.environ.get("PELICAN_PIN_REQUIRE_BROWSER") == "1":  # a run that must draw
+            pytest.fail(f"{why} (PELICAN_PIN_REQUIRE_BROWSER=1)", pytrace=False)
+        pytest.skip(why)
     return exe
 
 

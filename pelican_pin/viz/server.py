@@ -81,17 +81,16 @@ class Server:
         env["PYTHONPATH"] = os.pathsep.join(
             p for p in (package_parent, env.get("PYTHONPATH", "")) if p
         )
-        # No current folder on its path (-P, and for Python 3.10 by hand): a tornado.py or
-        # zmq.py where the user runs would be imported, and run, in place of the library's.
+        # No current folder on its path (-P, and an empty PYTHONPATH entry dropped): a
+        # tornado.py or zmq.py where the user runs would be imported, and run, in its place.
         code = (
             "import sys; sys.path = [p for p in sys.path if p not in ('', '.')]; "
             f"from pelican_pin.viz.server import _serve_loopback; _serve_loopback({os.getpid()})"
         )
-        safe = ["-P"] if sys.version_info >= (3, 11) else []
         # A new session: Ctrl-C in a terminal (or a notebook interrupt) reaches this process,
         # which then stops the server in order, instead of killing the server underneath it.
         self.proc = subprocess.Popen(
-            [sys.executable, "-u", *safe, "-c", code],
+            [sys.executable, "-u", "-P", "-c", code],
             stdin=subprocess.DEVNULL,
             stdout=subprocess.PIPE,
             stderr=subprocess.DEVNULL,
