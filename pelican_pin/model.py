@@ -39,13 +39,25 @@ def _source(params: PelicanParams | None, urdf: str | Path | None) -> tuple[str,
             "give either params= (a variant built in memory) or urdf= (a file), not both"
         )
     if params is not None:
-        if isinstance(params, (str, os.PathLike)):  # load_model("my.urdf"): a path in params
-            raise PelicanError(
-                f"params must be a PelicanParams, got {type(params).__name__}; "
-                f"to load a URDF file pass urdf={os.fspath(params)!r}"
+        given = params
+        if isinstance(given, (str, os.PathLike)):  # load_model("my.urdf"): a path in params
+            text = os.fspath(given)
+            hint = (
+                f"to load a URDF file pass urdf={text!r}"
+                if str(text).lower().endswith((".urdf", ".xml"))
+                else f"read NAME=VALUE pairs or a .json/.toml file with "
+                f"pelican_pin.params.parse_params({text!r})"
             )
-        if not isinstance(params, PelicanParams):
-            raise PelicanError(f"params must be a PelicanParams, got {type(params).__name__}")
+            raise PelicanError(
+                f"params must be a PelicanParams, got {type(given).__name__}; {hint}"
+            )
+        if isinstance(given, dict):
+            raise PelicanError(
+                "params must be a PelicanParams, got dict; build one from it with "
+                "pelican_pin.params.parse_params(d) or PELICAN.replace(**d)"
+            )
+        if not isinstance(given, PelicanParams):
+            raise PelicanError(f"params must be a PelicanParams, got {type(given).__name__}")
         return urdf_string(params), None
     if urdf is not None and (isinstance(urdf, bool) or not isinstance(urdf, (str, os.PathLike))):
         raise PelicanError(

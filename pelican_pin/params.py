@@ -47,7 +47,8 @@ class PelicanParams:
 
     Construction rejects non-finite numbers, non-positive lengths, masses and inertias,
     negative gravity, and a centre of mass that lies beyond the end of its link.
-    Use :func:`dataclasses.replace` (or :meth:`replace`) to build a variant arm.
+    Build a variant arm with :meth:`replace`, which names a misspelt parameter
+    (:func:`dataclasses.replace` works too, with Python's ``TypeError`` for a wrong name).
     """
 
     l1: float = 0.26
@@ -63,6 +64,8 @@ class PelicanParams:
     def __post_init__(self) -> None:
         for f in fields(self):
             value = getattr(self, f.name)
+            if isinstance(value, np.ndarray) and value.shape == () and value.dtype.kind in "iuf":
+                value = value[()]  # a 0-d real array, as the functions take for a scalar
             if not is_real(value):
                 raise PelicanError(
                     f"PelicanParams.{f.name} must be a real number, got {value!r} "

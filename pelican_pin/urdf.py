@@ -308,11 +308,12 @@ def urdf_path() -> Path:
 def write_urdf(
     path: str | Path, params: PelicanParams | None = None, *, limits: JointLimits | None = None
 ) -> Path:
-    """Write ``urdf_string(params, limits=limits)`` to ``path`` atomically and return the path.
+    """Write ``urdf_string(params, limits=limits)`` to ``path`` (``.urdf`` or ``.xml``)
+    atomically and return the path.
 
     The folder must exist and be writable (else :class:`PelicanError`, before any work); the
     text goes to a temporary file renamed over ``path``, so an interrupted write leaves the old
     file (or none), never half of the new one.
     """
-    target = output_path(path, "URDF file")
+    target = output_path(path, "URDF file", (".urdf", ".xml"))
     return write_text(target, urdf_string(params, limits=limits), "URDF file")

@@ -7,7 +7,7 @@ import numpy as np
 import pytest
 
 import book
-from pelican_pin import PELICAN, PelicanError, analytic
+from pelican_pin import PELICAN, PelicanError, analytic, sim
 from pelican_pin.control import (
     PD,
     PID,
@@ -195,6 +195,23 @@ def test_bad_inputs():
         PDGravity(KP, KV, QD, face=object())
     with pytest.raises(PelicanError, match="a controller must be a Controller or a callable"):
         base.as_controller(42)
+
+
+@pytest.mark.parametrize(
+    ("given", "match"),
+    [
+        # a class is callable: PDGravity(t, q, dq) built a law of kp = t = 0 ("kp must be
+        # positive definite"), PID a TypeError at t = 0
+        (PDGravity, r"got the class PDGravity: .*make_controller\('pd-gravity'\)$"),
+        (PID, r"got the class PID: build one with its gains, PID\(\.\.\.\)"),
+        (base.Controller, r"got the class Controller: .*make_controller\(name\)$"),
+        ("pd-gravity", r"got str 'pd-gravity'; build one by name with .*make_controller"),
+        ("lqr", r"got str 'lqr'; known controllers \(.*make_controller\): \['computed-torque'"),
+    ],
+)
+def test_a_class_or_a_name_is_not_a_controller(given, match):
+    with pytest.raises(PelicanError, match=match):
+        base.as_controller(given)
     with pytest.raises(PelicanError, match=r"z must have shape \(\.\.\., 2\)"):
         PID(KP, KV, KI, QD)(0.0, QD, QD, z=[1.0])
 
@@ -669,3 +686,16 @@ def test_a_regulator_needs_its_set_point(make):
     assert not tracking.regulation
     assert np.array_equal(tracking.desired(1.0)[0], trajectory.reference(1.0)[0])
     assert make(QD).regulation
+
+
+def test_a_law_s_repr_names_a_model_other_than_table_5_1():
+    """A saved run's ``controller`` says which arm the law compensated (a model error shows)."""
+    heavy = PELICAN.replace(m2=3.0, l1=0.3)
+    text = repr(ComputedTorque(100.0, 20.0, face=heavy))
+    assert text.endswith(
+        ", tracking, model l1 = 0.3 (Table 5.1: 0.26), m2 = 3 (Table 5.1: 2.0458))"
+    )
+    assert repr(PDGravity(KP, KV, QD)).endswith(", regulation)")  # the book's arm: no note
+    assert "model" not in repr(PD(KP, KV, QD))  # no model at all
+    run = sim.simulate(PDPlus(KP, KV, face=heavy), [0.0, 0.0], [0.0, 0.0], 0.01, params=heavy)
+    assert "model l1 = 0.3" in run.controller

@@ -57,6 +57,16 @@ def test_pid_tuning_with_the_tight_constants():
     assert control.PID(20.0, 900.0, 1.0, QD).tuning(tight=True).holds
 
 
+def test_pid_tuning_with_a_margin_on_kp_below_one():
+    """λmin(Kp) - kg in (0, 1): the Kv bound is finite (it is inf only without a margin)."""
+    check = tuning.pid_tuning(24.5, 900.0, 1.0)
+    assert check.kp.rhs == pytest.approx(book.K_G, abs=0.01)  # 23.935, printed 23.94
+    gap = 24.5 - check.kp.rhs
+    assert 0.0 < gap < 1.0 and check.kp.holds
+    want = 1.0 / gap * 0.7193**2 / 0.0109  # Table 5.2's λMax(M), the tight λmin(M)
+    assert check.kv.rhs == pytest.approx(want, rel=2e-3) and check.kv.holds
+
+
 def test_pid_tuning_is_a_named_result():
     check = control.PID(30.0, 900.0, 1.0, QD).tuning()
     assert isinstance(check, control.PIDTuning)

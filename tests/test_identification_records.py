@@ -66,6 +66,9 @@ def test_bad_records(tmp_path):
     rec = I.Record(np.arange(3.0), np.zeros((3, 2)), np.zeros((3, 2)))
     with pytest.raises(PelicanError, match="does not exist"):
         rec.save_npz(tmp_path / "missing" / "r.npz")
+    with pytest.raises(PelicanError, match=r"identification record '.*r\.dat' must end in \.npz"):
+        rec.save_npz(tmp_path / "r.dat")
+    assert not (tmp_path / "r.dat").exists()
 
 
 def test_bad_noise_and_runs(clean):

@@ -243,6 +243,22 @@ def test_a_path_given_as_params_says_to_pass_urdf(loader, path):
 
 
 @pytest.mark.parametrize(
+    ("given", "hint"),
+    [
+        ("m2=3.0", "read NAME=VALUE pairs or a .json/.toml file with "),
+        ("arm.json", "pelican_pin.params.parse_params('arm.json')"),
+        ({"m2": 3.0}, "got dict; build one from it with pelican_pin.params.parse_params(d) or"),
+    ],
+    ids=str,
+)
+def test_parameters_in_another_form_say_how_to_read_them(given, hint):
+    """Not "pass urdf='m2=3.0'": that hint is for URDF paths only."""
+    with pytest.raises(PelicanError, match=r"^params must be a PelicanParams") as exc:
+        load_model(params=given)
+    assert hint in str(exc.value) and "urdf=" not in str(exc.value)
+
+
+@pytest.mark.parametrize(
     ("text", "line", "reason"),
     [
         ("<robot name='x'>\n  <link name='a'/>\n", 3, "no element found"),  # never closed

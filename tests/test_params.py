@@ -211,6 +211,10 @@ def test_numpy_real_scalars_are_stored_as_python_floats():
     heavy = PELICAN.replace(m2=np.int64(3))
     assert type(heavy.m2) is float and heavy == PELICAN.replace(m2=3.0)
     assert PelicanParams.from_mapping({"g": np.float64(1.62)}) == PELICAN.replace(g=1.62)
+    # a 0-d real array is a scalar, as in every function of the package
+    for value in (np.array(3.0), np.array(3), np.array(3.0, dtype=np.float32)):
+        arm = PELICAN.replace(m2=value)
+        assert type(arm.m2) is float and arm == PELICAN.replace(m2=3.0)
 
 
 @pytest.mark.parametrize(
@@ -222,6 +226,11 @@ def test_numpy_real_scalars_are_stored_as_python_floats():
         (np.float64("inf"), "must be finite"),
         (10**400, "must be finite"),  # an int too large for a float
         (np.float32(-0.1), "must be > 0"),
+        (np.array(-0.1), "must be > 0"),
+        (np.array(np.nan), "must be finite"),
+        (np.array(True), r"must be a real number, got array\(True\)"),
+        (np.array([3.0]), r"must be a real number, got array\(\[3\.\]\)"),
+        (np.array(1j), "must be a real number"),
     ],
     ids=repr,
 )

@@ -333,7 +333,8 @@ def test_options_are_keyword_only():
         ({"controller": 3}, "a controller must be a Controller or a callable"),
         ({"model": object()}, "model= is used by face='pinocchio' only"),
         ({"face": "pinocchio", "model": object()}, "model must be a pinocchio.Model"),
-        ({"face": PELICAN, "params": PELICAN}, "params= and model= go with face='analytic' or"),
+        ({"face": PELICAN, "params": PELICAN.replace(m2=3.0)}, "two arms (face vs params: m2 = "),
+        ({"face": PELICAN, "model": object()}, "model= is used by the Pinocchio face only"),
         ({"limits": (150.0, 15.0)}, "limits must be a JointLimits"),
         ({"rtol": 0.0}, "rtol must be a finite number > 0"),
         ({"dq0": [0.0, math.nan]}, "dq0 contains NaN or inf"),
@@ -352,6 +353,16 @@ def test_bad_input(kwargs, match):
     args.setdefault("t_final", 0.1)
     with pytest.raises(PelicanError, match=match if match.startswith("^") else re.escape(match)):
         sim.simulate(**args)
+
+
+def test_a_face_object_with_params_repeating_its_arm_is_that_arm():
+    """As everywhere a face is taken (README: params= may only repeat it): it was refused."""
+    arm = PELICAN.replace(m2=3.0)
+    run = (control.Passive(), [1.0, 0.0], [0.0, 0.0], 0.1)
+    alone = sim.simulate(*run, face=arm)
+    for face in (arm, analytic.AnalyticFace(arm)):
+        assert np.array_equal(sim.simulate(*run, face=face, params=arm).q, alone.q)
+    assert not np.array_equal(sim.simulate(*run).q, alone.q)  # (another arm moves otherwise)
 
 
 @pytest.mark.parametrize(

@@ -67,6 +67,9 @@ def test_save_npz_is_atomic_and_checks_its_folder(tmp_path, rng):
     assert sorted(p.name for p in tmp_path.iterdir()) == ["run.npz"]  # no temporary left
     res.save_npz(path)
     assert np.array_equal(sim.SimResult.load_npz(path).q, res.q)
+    with pytest.raises(PelicanError, match=r"simulation file '.*run\.txt' must end in \.npz"):
+        res.save_npz(tmp_path / "run.txt")  # (it was written, an npz by another name)
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["run.npz"]
 
 
 def test_files_that_say_backend_still_load(tmp_path, rng):

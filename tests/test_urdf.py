@@ -312,6 +312,11 @@ def test_write_urdf_into_a_missing_folder(tmp_path):
     assert not (tmp_path / "missing").exists()
     with pytest.raises(PelicanError, match="is a folder"):
         pelican_pin.write_urdf(tmp_path)
+    # the suffix the command line asks for, from Python too (w.txt was written)
+    with pytest.raises(PelicanError, match=r"URDF file '.*w\.txt' must end in \.urdf or \.xml"):
+        pelican_pin.write_urdf(tmp_path / "w.txt")
+    assert list(tmp_path.iterdir()) == []
+    assert pelican_pin.write_urdf(tmp_path / "w.XML").read_text() == pelican_pin.urdf_string()
 
 
 def test_write_urdf_is_atomic(tmp_path, monkeypatch):

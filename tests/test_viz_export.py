@@ -190,6 +190,17 @@ def test_pages_are_written_atomically(tmp_path, monkeypatch):
     assert [p.name for p in tmp_path.iterdir()] == ["page.html"]  # no temporary file left
 
 
+def test_python_writers_ask_for_the_suffixes_the_command_line_asks_for(tmp_path):
+    """export_html('page.png') wrote a page under a PNG's name (animate --out refused it)."""
+    with pytest.raises(PelicanError, match=r"HTML file '.*page\.png' must end in \.html or \.htm"):
+        viz.export_html(tmp_path / "page.png", q=Q)
+    with pytest.raises(PelicanError, match=r"PNG file '.*arm\.jpg' must end in \.png"):
+        viz.picture(tmp_path / "arm.jpg", q=Q)
+    with viz.Viewer() as v, pytest.raises(PelicanError, match=r"must end in \.html or \.htm"):
+        v.export_html(tmp_path / "scene.txt")
+    assert list(tmp_path.iterdir()) == []
+
+
 def _no_work(*args, **kwargs):
     raise AssertionError("the work started before Chromium was found")
 

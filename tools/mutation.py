@@ -533,6 +533,12 @@ EQUIVALENT: list[tuple[str, str, str]] = [
         "the stand-in divisor is used only where norm == 0 (to avoid 0/0), and the outer "
         "np.where puts [0, 1] in exactly those entries: step / 2 there is never read",
     ),
+    # control/tuning.py: the largest eigenvalue of a gain matrix, which is 2 x 2.
+    (
+        "pelican_pin/control/tuning.py",
+        r"^return float\(np\.linalg\.eigvalsh\(k\)\[-1\]\) \| `-1`: drop unary -$",
+        "gain_matrix makes every gain 2 x 2: eigvalsh's index 1 is its last, the largest",
+    ),
 ]
 
 
@@ -702,6 +708,13 @@ TARGETS = [
         _NO_NUMBA,
     ),
     Target(
+        "control-tuning",
+        "pelican_pin/control/tuning.py",
+        python_mutants,
+        _EXISTING("tests/test_control_tuning.py", "tests/test_control_registry.py"),
+        _NO_NUMBA,
+    ),
+    Target(
         "trajectory",
         "pelican_pin/trajectory.py",
         python_mutants,
@@ -772,6 +785,13 @@ TARGETS = [
         "pelican_pin/identification/options.py",
         python_mutants,
         _EXISTING("tests/test_identification_options.py"),
+        _NO_NUMBA,
+    ),
+    Target(
+        "identification-excitation",
+        "pelican_pin/identification/excitation.py",
+        python_mutants,
+        _EXISTING("tests/test_identification_excitation.py"),
         _NO_NUMBA,
     ),
     Target(

@@ -189,13 +189,28 @@ def as_controller(u: Controller | Callable[..., Any]) -> Controller:
     """``u`` itself if it is a :class:`Controller`, a plain callable wrapped, else an error."""
     if isinstance(u, Controller):
         return u
-    if callable(u):
-        return FunctionController(u)
     from .registry import CONTROLLERS
 
+    if isinstance(u, type):  # (a class is callable: PD(t, q, dq) would build a PD of kp = t)
+        names = [n for n, (cls, _) in CONTROLLERS.items() if cls is u]
+        default = f"make_controller({names[0]!r})" if names else "make_controller(name)"
+        raise PelicanError(
+            f"a controller must be an instance, got the class {u.__name__}: build one with "
+            f"its gains, {u.__name__}(...), or with the default gains, "
+            f"pelican_pin.control.{default}"
+        )
+    if callable(u):
+        return FunctionController(u)
+
+    hint = (
+        f"; build one by name with pelican_pin.control.make_controller({u!r})"
+        if isinstance(u, str) and u in CONTROLLERS
+        else f"; known controllers (pelican_pin.control.make_controller): {sorted(CONTROLLERS)}"
+    )
     raise PelicanError(
-        f"a controller must be a Controller or a callable u(t, q, dq) -> tau, got "
-        f"{type(u).__name__}; known controllers: {sorted(CONTROLLERS)}"
+        "a controller must be a Controller or a callable u(t, q, dq) -> tau, got "
+        f"{type(u).__name__} {u!r}"[:200]
+        + hint
     )
 
 

@@ -19,7 +19,7 @@ from .. import _laws as laws
 from .._validate import broadcast_vectors
 from ..errors import PelicanError
 from ..face import FaceLike, as_face
-from ..params import PelicanParams
+from ..params import PELICAN, PelicanParams
 from .base import Controller, _broadcast
 from .gains import Desired, bmv, check_time, desired_motion, full, gain_matrix
 from .tuning import PIDTuning, TuningCheck, pd_desired_gravity_tuning, pd_tuning, pid_tuning
@@ -142,7 +142,19 @@ class _PDBase(Controller):
         gains = f"kp={self.kp.tolist()}, kv={self.kv.tolist()}"
         gains += "" if ki is None else f", ki={ki.tolist()}"
         goal = "regulation" if self.regulation else "tracking"
-        return f"{type(self).__name__}({gains}, {goal})"
+        return f"{type(self).__name__}({gains}, {goal}{_model_note(self)})"
+
+
+def _model_note(law: object) -> str:
+    """``", model m2 = 3 (Table 5.1: 2.0458)"`` for a law whose model is not Table 5.1's: a
+    saved run's ``controller`` then says which arm the law compensated."""
+    face = getattr(law, "face", None)
+    if face is None or face.params == PELICAN:
+        return ""
+    book = PELICAN.as_dict()
+    diff = [f"{k} = {v:g} (Table 5.1: {book[k]:g})" for k, v in face.params.as_dict().items()
+            if v != book[k]]  # fmt: skip
+    return f", model {', '.join(diff)}"
 
 
 class PD(_PDBase):

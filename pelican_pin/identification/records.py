@@ -62,7 +62,7 @@ class Record:
 
     def save_npz(self, path: str | Path) -> Path:
         """Write the arrays and ``meta`` (JSON) to ``path``."""
-        path = output_path(path, "identification record")
+        path = output_path(path, "identification record", (".npz",))
         arrays: dict[str, Any] = {"t": self.t, "q": self.q, "tau": self.tau}
         if self.dq is not None:
             arrays["dq"] = self.dq

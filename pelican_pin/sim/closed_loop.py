@@ -75,7 +75,8 @@ def simulate(
             ``"pinocchio"`` (``aba`` on ``model``, default the URDF of ``params``; it must
             describe ``params``, which the energy uses), a ``PelicanParams`` (its analytic
             face) or a face object. ``params``, ``model``: None is the book's arm (Table 5.1,
-            the shipped URDF); they go with a face given by name.
+            the shipped URDF); with a face by name they choose its arm, with a face object
+            or a ``PelicanParams`` they may only repeat it (two arms: an error).
         limits: effort limits for the saturation (None: the URDF's, 150 / 15 N m);
             ``saturate=False`` only monitors them.
         record_every: keep every n-th step (and the last) to save memory on long batches.
@@ -211,12 +212,7 @@ def _face(
                 "model= is used by face='pinocchio' only; the analytic face takes params="
             )
         return as_face(face, params=params, model=model)
-    if params is not None or model is not None:
-        raise PelicanError(
-            "params= and model= go with face='analytic' or face='pinocchio'; "
-            f"face={type(face).__name__} already says which arm to simulate"
-        )
-    return as_face(face)
+    return as_face(face, params=params, model=model)  # (they may only repeat its arm)
 
 
 def _is_analytic(face: Face) -> bool:

@@ -157,7 +157,7 @@ class SimResult:
 
         The folder must exist; the file is written atomically (no half-written file).
         """
-        path = output_path(path, "simulation file")
+        path = output_path(path, "simulation file", (".npz",))
         arrays: dict[str, Any] = {  # Any: numpy's stub types savez's **arrays as its flags
             "t": self.t,
             "q": self.q,

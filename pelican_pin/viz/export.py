@@ -168,7 +168,7 @@ def export_html(
     A private server runs while the page is built and is stopped before this returns; the
     page opens from disk with no server.
     """
-    target = output_path(path, "HTML file")
+    target = output_path(path, "HTML file", (".html", ".htm"))
     options = page_options(
         params=params,
         frames=frames,
@@ -211,7 +211,7 @@ def picture(
     limit, s); ``size`` is (width, height) in px; other arguments as for :func:`export_html`.
     The folder of ``path`` and Chromium are checked first.
     """
-    target = output_path(path, "PNG file")
+    target = output_path(path, "PNG file", (".png",))
     if target.suffix.lower() != ".png":  # Chromium writes PNG bytes whatever the name says
         raise PelicanError(f"{str(target)!r}: a picture is a PNG; give a name ending in .png")
     exe = screenshots.chromium_path(chromium)

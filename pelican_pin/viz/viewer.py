@@ -419,7 +419,7 @@ class Viewer:
 
     def export_html(self, path: str | os.PathLike[str], *, controls: bool = True) -> Path:
         """Write :meth:`static_html` to ``path`` (atomically) and return it as a ``Path``."""
-        target = output_path(path, "HTML file")
+        target = output_path(path, "HTML file", (".html", ".htm"))
         return write_text(target, self.static_html(controls=controls), "HTML file")
 
     def screenshot(
