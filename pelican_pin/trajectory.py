@@ -109,17 +109,19 @@ def required_torque(
     t: Any,
     *,
     face: Face | PelicanParams | FaceName | None = None,
+    params: PelicanParams | None = None,
     b: Any = OFFSET,
     c: Any = AMPLITUDE,
     omega: Any = OMEGA,
 ) -> np.ndarray:
     """Torque ``τ = M(qd) q̈d + C(qd, q̇d) q̇d + g(qd)`` along eq. (5.7), N m, ``t.shape + (2,)``.
 
-    ``face``: anything :func:`pelican_pin.face.as_face` takes: None (analytic, Table 5.1), a
-    :class:`~pelican_pin.PelicanParams`, ``"analytic"``, ``"pinocchio"`` or a face object (the
-    Pinocchio face gives ``rnea``'s torques). ``b``, ``c``, ``omega`` go to :func:`reference`.
+    ``face``, ``params``: as :func:`pelican_pin.face.as_face` takes them: None (analytic, of
+    ``params``, default Table 5.1), a :class:`~pelican_pin.PelicanParams`, ``"analytic"``,
+    ``"pinocchio"`` or a face object (the Pinocchio face gives ``rnea``'s torques), which
+    ``params`` may only repeat. ``b``, ``c``, ``omega`` go to :func:`reference`.
     """
-    arm = as_face(face)
+    arm = as_face(face, params=params)
     qd, dqd, ddqd = reference(t, b=b, c=c, omega=omega)
     return np.asarray(arm.torque(qd, dqd, ddqd))
 
@@ -173,6 +175,7 @@ def peak_demands(
     dt: float = 1e-3,
     limits: JointLimits | None = None,
     face: Face | PelicanParams | FaceName | None = None,
+    params: PelicanParams | None = None,
     b: Any = OFFSET,
     c: Any = AMPLITUDE,
     omega: Any = OMEGA,
@@ -180,12 +183,12 @@ def peak_demands(
     """Peak torques and speeds of eq. (5.7) on :func:`time_grid` ``(t_final, dt)`` vs ``limits``.
 
     ``limits`` None: the Pelican's (:data:`pelican_pin.PELICAN_LIMITS`). The grid maximum is
-    within ``O(dt²)`` of the true one (about 1e-5 relative for the default step). ``face`` as
-    in :func:`required_torque`; ``b``, ``c``, ``omega`` go to :func:`reference`.
+    within ``O(dt²)`` of the true one (about 1e-5 relative for the default step). ``face`` and
+    ``params`` as in :func:`required_torque`; ``b``, ``c``, ``omega`` go to :func:`reference`.
     """
     limits = limits_or_book(limits)
     t = time_grid(t_final=t_final, dt=dt)
-    arm = as_face(face)
+    arm = as_face(face, params=params)
     qd, dqd, ddqd = reference(t, b=b, c=c, omega=omega)
     tau = np.abs(np.asarray(arm.torque(qd, dqd, ddqd)))
     spd, acc = np.abs(dqd), np.abs(ddqd)

@@ -228,9 +228,12 @@ def test_bad_input_raises_pelican_error():
 
 def test_g_and_max_condition_are_checked_before_any_work():
     t, q, _, tau = exact(1)
-    for g in ("9.81", -1, 0.0, True, math.nan, math.inf, None):
+    for g in ("9.81", -1, 0.0, True, math.nan, math.inf):
         with pytest.raises(PelicanError, match=r"^g must be a finite number > 0 \(gravity, m/s²\)"):
             I.identify(t, q, tau, period=EXC.period, g=g)
+    none = I.identify(t, q, tau, period=EXC.period, g=None)  # None: 9.81 for arrays
+    np.testing.assert_array_equal(none.theta, I.identify(t, q, tau, period=EXC.period).theta)
+    assert none.theta[3] == pytest.approx(THETA[3], rel=1e-9)
     for bad in (True, "0.26", -1.0):  # l2 too: before the estimation, not after it
         with pytest.raises(PelicanError, match=r"^l2 must be a length > 0"):
             I.identify(t, q[:, :1], tau, period=EXC.period, l2=bad)
@@ -487,3 +490,25 @@ def test_the_energy_form_on_noise_free_periods_has_simpson_s_error_as_documented
     assert 2e-3 < errors[100] < 4e-3 and 0.5e-5 < errors[400] < 2e-5
     assert 0.5e-9 < errors[4000] < 2e-9
     assert 200 < errors[100] / errors[400] < 350  # h⁴: 256 times smaller at h / 4
+
+
+def test_a_record_gives_its_samples_and_its_arm_s_gravity():
+    """identify(rec.t, rec.q, rec.tau) of a lunar record assumed 9.81: θ4 and θ5 came out
+    83 % off and "physically consistent". identify(rec) reads g from the record's arm."""
+    moon = PELICAN.replace(g=1.62)
+    rec = I.simulate_excitation(periods=2, params=moon, sigma=(0.0, 0.0), quantum=0.0)
+    m1, m2, l1, lc1, lc2 = book.M1, book.M2, book.L1, book.LC1, book.LC2  # Table 5.1
+    a = m1 * lc1**2 + m2 * (l1**2 + lc2**2) + book.I1 + book.I2
+    theta = np.array([a, m2 * l1 * lc2, m2 * lc2**2 + book.I2, m1 * lc1 + m2 * l1, m2 * lc2])
+    got = I.identify(rec, period=4.0).theta  # (θ holds no g: Y's gravity columns do)
+    np.testing.assert_allclose(got, theta, rtol=1e-6)  # noise-free, Fourier: 1e-9 above
+    assumed = I.identify(rec.t, rec.q, rec.tau, period=4.0).theta  # arrays: g = 9.81
+    assert abs(assumed[3] / theta[3] - 1.62 / 9.81) < 1e-3  # θ4 scaled by the wrong g
+    np.testing.assert_array_equal(I.identify(rec, period=4.0, g=9.81).theta, assumed)
+    with pytest.raises(PelicanError, match=r"^identify takes a Record, or t, q and tau: not both"):
+        I.identify(rec, rec.q, rec.tau)
+    with pytest.raises(PelicanError, match=r"^identify needs t, q and tau \(the samples\)"):
+        I.identify(rec.t, rec.q)
+    flat = Record(rec.t, rec.q, rec.tau, meta={"params": PELICAN.replace(g=0.0).as_dict()})
+    with pytest.raises(PelicanError, match=r"the record's arm has g = 0 m/s\^2 .* \(g=\)$"):
+        I.identify(flat, period=4.0)

@@ -55,3 +55,21 @@ def test_the_command_names_only_the_names_a_command_takes(capsys):
     err = capsys.readouterr().err
     assert "unknown ['Mx'] (did you mean 'M'?); choose names from ['com1'," in err
     assert "sympy" not in err and "latex: unknown" not in err
+
+
+def test_each_vocabulary_names_the_other_s_word():
+    """``prove("M")`` and ``latex("inertia")`` said only "unknown": the book's symbols are
+    latex's names, the faces' quantities the proofs' (PROOF_OF maps one to the other)."""
+    from pelican_pin.symbolic.latex import NAMES, PROOF_OF
+    from pelican_pin.symbolic.proofs import proof_names
+
+    assert set(PROOF_OF) <= set(NAMES) and set(PROOF_OF.values()) <= set(proof_names())
+    assert (
+        PROOF_OF["M"] == "inertia" and PROOF_OF["tau"] == "torque" and PROOF_OF["Y"] == "regressor"
+    )
+    with pytest.raises(PelicanError, match=r"^no proof named \['M'\] \('M' is 'inertia' here\);"):
+        symbolic.prove("M")
+    with pytest.raises(PelicanError, match=r"unknown \['inertia'\] \('inertia' is 'M' here\);"):
+        symbolic.latex(["inertia"])
+    with pytest.raises(PelicanError, match=r"unknown \['nope'\]; choose"):  # no hint to give
+        symbolic.latex("nope")

@@ -150,6 +150,20 @@ def test_peak_demands_can_exceed_limits():
     assert peaks.torque_ratio[0] > 1 and peaks.speed_ratio[1] > 1
 
 
+def test_another_arm_by_params_as_by_face():
+    """``params=`` as everywhere after the state arguments; a face it contradicts is refused."""
+    heavy = PELICAN.replace(m2=3.0)
+    t = np.linspace(0.0, 2.0, 21)
+    by_face = T.required_torque(t, face=heavy)
+    np.testing.assert_array_equal(T.required_torque(t, params=heavy), by_face)
+    np.testing.assert_array_equal(T.required_torque(t, face=heavy, params=heavy), by_face)
+    assert np.abs(by_face - T.required_torque(t)).max() > 1.0  # another arm, other torques
+    assert T.peak_demands(params=heavy) == T.peak_demands(face=heavy)
+    assert T.peak_demands(params=heavy).peak_torque != T.peak_demands().peak_torque
+    with pytest.raises(PelicanError, match=r"describe two arms \(face vs params: m2 = "):
+        T.required_torque(t, face=PELICAN, params=heavy)
+
+
 def test_peak_demands_grid():
     p = T.peak_demands(t_final=2.5, dt=0.01)
     assert p.t_final == 2.5

@@ -307,6 +307,11 @@ def test_cli_picture_at_a_time(saved_runs, tmp_path, monkeypatch):
     tip = last_transform(commands(seen["page"]), "/meshcat/pelican/visuals/tip_0")
     qd = trajectory.reference(np.array([1.2]))[0][0]
     assert np.allclose(tip[:3, 3], book_point(qd, book.L1, book.L2), atol=1e-12)
+    # (5.7) holds for every t >= 0: a time past the default 10 s extends the path drawn
+    assert main(["picture", "--reference", "--time", "12.5", "--out", str(out)]) == 0
+    tip = last_transform(commands(seen["page"]), "/meshcat/pelican/visuals/tip_0")
+    qd = trajectory.reference(np.array([12.5]))[0][0]
+    assert np.allclose(tip[:3, 3], book_point(qd, book.L1, book.L2), atol=1e-12)
     path, run = saved_runs["two"]
     argv = ["picture", "--from", str(path), "--run", "1", "--time", "0.25", "--out", str(out)]
     assert main([*argv, "--framing", "workspace"]) == 0
@@ -322,7 +327,8 @@ def test_cli_picture_at_a_time(saved_runs, tmp_path, monkeypatch):
     ("argv", "match"),
     [
         (["--q", "0", "0", "--time", "1"], "need a trajectory"),
-        (["--reference", "--time", "11"], "outside the trajectory"),
+        (["--reference", "--time", "11", "--t-final", "5"], "--time 11 s is after --t-final 5 s"),
+        (["--reference", "--time", "-1"], "outside the trajectory, which runs from 0 to 10 s"),
         (["--reference", "--run", "1"], "--from"),
         (["--q", "nan", "0"], "NaN"),
         (["--size", "0", "600"], "size"),

@@ -194,7 +194,7 @@ def test_python_writers_ask_for_the_suffixes_the_command_line_asks_for(tmp_path)
     """export_html('page.png') wrote a page under a PNG's name (animate --out refused it)."""
     with pytest.raises(PelicanError, match=r"HTML file '.*page\.png' must end in \.html or \.htm"):
         viz.export_html(tmp_path / "page.png", q=Q)
-    with pytest.raises(PelicanError, match=r"PNG file '.*arm\.jpg' must end in \.png"):
+    with pytest.raises(PelicanError, match=r"'.*arm\.jpg': a picture is a PNG; give a name ending"):
         viz.picture(tmp_path / "arm.jpg", q=Q)
     with viz.Viewer() as v, pytest.raises(PelicanError, match=r"must end in \.html or \.htm"):
         v.export_html(tmp_path / "scene.txt")

@@ -94,7 +94,10 @@ def register_cli(subparsers: Any) -> None:
         ),
     )
     p.add_argument("--urdf", metavar="PATH", default=None, help="URDF file (default: shipped)")
-    p.add_argument("--samples", metavar="N", type=int, default=1000, help="random states (1000)")
+    p.add_argument(
+        "--samples", metavar="N", type=int, default=1000,
+        help="random states (1000; the run grows by about 0.3 s per 1000 more)",
+    )  # fmt: skip
     p.add_argument("--seed", metavar="S", type=int, default=0, help="random seed (0)")
     p.add_argument(
         "--all-proofs",

@@ -11,6 +11,7 @@ from __future__ import annotations
 import argparse
 import dataclasses
 import functools
+import math
 import signal
 import sys
 import time
@@ -209,9 +210,15 @@ def _picture_command(args: argparse.Namespace) -> int:
     elif args.reference:
         from ..trajectory import reference
 
-        t_final = positive_time(
-            "--t-final", _REFERENCE_SECONDS if args.t_final is None else args.t_final
-        )
+        default = _REFERENCE_SECONDS  # (5.7) holds for every t >= 0: a later --time extends it
+        if args.time is not None and math.isfinite(args.time):
+            default = max(default, args.time)
+        t_final = positive_time("--t-final", default if args.t_final is None else args.t_final)
+        if args.time is not None and args.time > t_final:
+            raise PelicanError(
+                f"--time {args.time:g} s is after --t-final {t_final:g} s, the end of the path "
+                "drawn: raise --t-final (or leave it out)"
+            )
         t = np.linspace(0.0, t_final, max(2, round(t_final * _PICTURE_RATE) + 1))
         if args.time is not None and 0.0 <= args.time <= t_final:
             t = np.union1d(t, [args.time])  # a sample at that very time: the pose is (5.7)'s
@@ -266,7 +273,8 @@ def _add_source_options(p: argparse.ArgumentParser) -> None:
         "--t-final",
         type=float,
         default=None,
-        help="duration, s (default: 10 for the reference, all of a saved simulation)",
+        help="duration, s (default: 10 for the reference, or --time if later; all of a saved "
+        "simulation)",
     )
 
 

@@ -177,8 +177,8 @@ def _savgol(x: np.ndarray, h: float, half: int, order: int) -> list[np.ndarray]:
 
 def identify(
     t: Any,
-    q: Any,
-    tau: Any,
+    q: Any = None,
+    tau: Any = None,
     dq: Any = None,
     *,
     form: str = "direct",
@@ -186,21 +186,26 @@ def identify(
     harmonics: int = 20,
     smoothing: float = 0.1,
     interval: float = 0.1,
-    g: float = STANDARD_GRAVITY,
+    g: float | None = None,
     max_condition: float = 1e4,
     l2: float | None = None,
 ) -> Identification:
-    """Estimate θ from samples ``t`` (N,), ``q``, ``tau`` (N, 2) and optionally ``dq`` (N, 2).
+    """Estimate θ from samples ``t`` (N,), ``q``, ``tau`` (N, 2) and optionally ``dq`` (N, 2),
+    or from a :class:`~pelican_pin.identification.Record` given in place of ``t``.
 
     Args:
+        t: the sample times, or a record: its ``t``, ``q`` and ``tau`` (not its ``dq``
+            unless given as ``dq=record.dq``), and its arm's gravity for ``g`` None.
+        g: gravity, m/s² > 0 (the only number ``Y`` reads). None: a record's arm's (its
+            ``meta["params"]``, as ``pelican-pin identify`` reads it), else 9.81. An estimate
+            at the wrong ``g`` scales θ4 and θ5 and stays consistent: give the record's.
         form: ``"direct"`` (``τ = Y θ``) or ``"energy"`` (``Δφᵀ θ = ∫ q̇ᵀ τ dt``, no ``q̈``).
         period: s; the record then covers whole periods of a periodic motion (Fourier
             differentiation to ``harmonics`` multiples of ``1/period``, an integer >= 1).
             None: local polynomial differentiation over ``smoothing`` s (> 0).
         interval: s (> 0), the integration windows of the energy form. ``harmonics``,
             ``smoothing`` and ``interval`` are checked whether the chosen path uses them or not.
-        g: gravity, m/s² (the only number ``Y`` reads). ``l2``: passed to
-            :func:`~pelican_pin.identification.consistency`.
+        l2: passed to :func:`~pelican_pin.identification.consistency`.
         max_condition: larger condition numbers raise (a number >= 1, ``math.inf`` to accept
             any).
 
@@ -216,6 +221,23 @@ def identify(
             ``max_condition`` that is not a number >= 1, or an ill-conditioned regressor (the
             data do not excite every parameter, e.g. a constant pose).
     """
+    from .records import Record
+
+    if isinstance(t, Record):
+        if q is not None or tau is not None:
+            raise PelicanError("identify takes a Record, or t, q and tau: not both")
+        record, (t, q, tau) = t, (t.t, t.q, t.tau)
+        if g is None:
+            arm = record.meta.get("params")
+            g = PelicanParams.from_mapping(arm).g if arm is not None else STANDARD_GRAVITY
+            if g <= 0.0:
+                raise PelicanError(
+                    f"the record's arm has g = {g:g} m/s^2 (its meta params): without gravity "
+                    "θ4 and θ5 do not act and cannot be identified; give the g to assume (g=)"
+                )
+    elif q is None or tau is None:
+        raise PelicanError("identify needs t, q and tau (the samples), or a Record as t")
+    g = STANDARD_GRAVITY if g is None else g
     # every option, used by the chosen path or not, is checked before the samples
     harmonics, smoothing, interval, max_condition, l2 = check_options(
         form, harmonics, smoothing, interval=interval, max_condition=max_condition, l2=l2

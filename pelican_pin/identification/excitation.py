@@ -189,6 +189,7 @@ def design_excitation(
 
     Each limit is a finite number > 0 (rad, rad/s, N m) or a pair of them (joint 1, joint 2).
     Every argument is checked before the optimisation starts (else a :class:`PelicanError`).
+    It takes a while: about 2 s a seed on 2 cores (13 s with the default six).
     """
     from .._extras import require
 

@@ -22,10 +22,11 @@ hold; a controller state such as PID's integral is then updated by forward Euler
 period). ``T`` must be a whole number of steps ``dt``.
 
 Speed: RK4 runs of at least :data:`FUSE_AT` state-steps (batch size × steps) on the analytic
-face take the compiled passes of :mod:`pelican_pin.sim.fused` (compiled once, cached on disk:
-a few seconds the first time), with the numbers of the numpy step on numpy's arithmetic; smaller
-runs stay on numpy, and so does every run with ``PELICAN_PIN_NO_COMPILE=1`` (as the analytic
-face's ``backend="auto"``).
+face take the compiled passes of :mod:`pelican_pin.sim.fused` (compiled once per kind of
+controller, cached on disk: 10-20 s the first time on 2 cores, with the quantities they
+call; well under a second afterwards), with the numbers of the numpy step on numpy's
+arithmetic; smaller runs stay on numpy, and so does every run with
+``PELICAN_PIN_NO_COMPILE=1`` (as the analytic face's ``backend="auto"``).
 
 Reproducibility: the numpy step calls the analytic face with ``backend="auto"``, which takes
 its compiled loops once the calls of a process have cost their compile work (about a thousand

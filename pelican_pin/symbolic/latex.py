@@ -32,6 +32,21 @@ _LATEX = {
 #: The names :func:`latex` knows (the command line's choices).
 NAMES = tuple(_LATEX)
 
+#: The book's symbol of each derived quantity that has a proof and a function of the faces:
+#: ``latex("M")`` writes what ``prove(["inertia"])`` proves (each names the other when missed).
+PROOF_OF = {
+    "M": "inertia", "C": "coriolis", "g": "gravity", "tau": "torque", "K": "kinetic_energy",
+    "U": "potential_energy", "L": "lagrangian", "Mdot": "inertia_dot", "J": "jacobian",
+    "Jdot": "jacobian_dot", "tip": "fk", "dtau_dq": "torque_dq", "dtau_dv": "torque_dv",
+    "Y": "regressor", "theta": "base_parameters",
+}  # fmt: skip
+
+
+def other_name(name: str, table: dict[str, str]) -> str:
+    """The hint ``" ('M' is 'inertia' here)"`` for a name of the other vocabulary, or ""
+    (``table``: one direction of :data:`PROOF_OF`)."""
+    return f" ({name!r} is {table[name]!r} here)" if name in table else ""
+
 
 def _items(sp: Any, what: Any) -> list[Any]:
     """``what`` as a list of known names and sympy objects, or :class:`PelicanError`."""
@@ -47,6 +62,8 @@ def _items(sp: Any, what: Any) -> list[Any]:
     unknown = [n for n in items if isinstance(n, str) and n not in _LATEX]
     if unknown:
         hint = did_you_mean(unknown[0], _LATEX) if len(unknown) == 1 else ""
+        symbols = {proof: symbol for symbol, proof in PROOF_OF.items()}
+        hint += "".join(other_name(n, symbols) for n in unknown)
         raise PelicanError(
             f"latex: unknown {unknown}{hint}; choose {accepted.replace('a name', 'names')}"
         )

@@ -403,7 +403,10 @@ def prove(names: Iterable[str] | str | None = None) -> list[Proof]:
         )
     unknown = [n for n in chosen if n not in table]
     if unknown:
+        from .latex import PROOF_OF, other_name
+
         hint = did_you_mean(unknown[0], table) if len(unknown) == 1 else ""
+        hint += "".join(other_name(n, PROOF_OF) for n in unknown)
         raise PelicanError(f"no proof named {unknown}{hint}; the proofs are {list(table)}")
     return [_run(n, table[n]) for n in chosen]
 

@@ -211,7 +211,7 @@ def picture(
     limit, s); ``size`` is (width, height) in px; other arguments as for :func:`export_html`.
     The folder of ``path`` and Chromium are checked first.
     """
-    target = output_path(path, "PNG file", (".png",))
+    target = output_path(path, "PNG file")
     if target.suffix.lower() != ".png":  # Chromium writes PNG bytes whatever the name says
         raise PelicanError(f"{str(target)!r}: a picture is a PNG; give a name ending in .png")
     exe = screenshots.chromium_path(chromium)
