@@ -539,6 +539,28 @@ EQUIVALENT: list[tuple[str, str, str]] = [
         r"^return float\(np\.linalg\.eigvalsh\(k\)\[-1\]\) \| `-1`: drop unary -$",
         "gain_matrix makes every gain 2 x 2: eigvalsh's index 1 is its last, the largest",
     ),
+    # identification/excitation.py: the shape check reads shapes[1] for shapes[0] only after
+    # `shapes[0] != shapes[1]` was false, i.e. where the two are one shape.
+    (
+        "pelican_pin/identification/excitation.py",
+        r"^if offset != \(2,\) or shapes\[0\] != shapes\[1\] or .* \| `0`: index 0 -> 1 => "
+        r"if offset != \(2,\) or shapes\[0\] != shapes\[1\] or "
+        r"(len\(shapes\[1\]\) != 2|len\(shapes\[0\]\) != 2 or \(shapes\[1\]\[0\] != 2\))",
+        "`or` stops at shapes[0] != shapes[1]: the later tests run only when cos and sin have "
+        "one shape, so shapes[1] there is shapes[0]",
+    ),
+    (
+        "pelican_pin/identification/excitation.py",
+        r"^w = 2 \* math\.pi / self\.period \* np\.arange\(1, len\(self\.cos\[0\]\) \+ 1\) "
+        r"\| `(self\.cos`: cos -> sin|0`: index 0 -> 1)$",
+        "__post_init__ makes cos and sin rows of one shape (2, L): len(sin[0]) and len(cos[1]) "
+        "are len(cos[0]) = L",
+    ),
+    (
+        "pelican_pin/identification/excitation.py",
+        r"^return float\((np\.log\()?np\.linalg\.cond\(y\.reshape\(-1, 5\)\)+ \| `1`: 1 -> 2$",
+        "numpy's reshape reads any negative size as the one unknown: -2 is -1",
+    ),
 ]
 
 

@@ -111,6 +111,12 @@ class Excitation:
         return ExcitationPeaks(*(np.abs(v).max(axis=0) for v in (q, dq, tau)))
 
 
+#: How far past a limit a design may end and still count as feasible (rad, rad/s, or a
+#: fraction of the torque limit): SLSQP ends on an active limit to rounding, by a few ulps
+#: either side, and which side changed with the BLAS's threads (so did the seeds kept).
+FEASIBLE_TOL = 1e-9
+
+
 def _as_excitation(x: np.ndarray, period: float, harmonics: int) -> Excitation:
     c = x[2 : 2 + 2 * harmonics].reshape(2, harmonics)
     s = x[2 + 2 * harmonics :].reshape(2, harmonics)
@@ -242,7 +248,7 @@ def design_excitation(
             constraints=[{"type": "ineq", "fun": constraints}],
             options={"maxiter": 300},
         )
-        if constraints(res.x).min() >= 0 and (best is None or res.fun < best[0]):
+        if constraints(res.x).min() >= -FEASIBLE_TOL and (best is None or res.fun < best[0]):
             best = (float(res.fun), res.x)
     if best is None:
         raise PelicanError("no feasible excitation found; loosen the limits or add seeds")
