@@ -567,6 +567,13 @@ EQUIVALENT: list[tuple[str, str, str]] = [
 #: Mutants that are run, but excused if they survive: equivalent for every number, though a
 #: test may still notice them (e.g. by memory use). Same format as :data:`EQUIVALENT`.
 EXCUSED: list[tuple[str, str, str]] = [
+    # identification/excitation.py: a design's rounding margin at an active limit.
+    (
+        "pelican_pin/identification/excitation.py",
+        r"^FEASIBLE_TOL = 1e-9 \| `1e-9`: 1e-09 -> 2e-09$",
+        "a margin of rounding: SLSQP ends within a few ulps of an active limit, far inside "
+        "1e-9 and 2e-9 alike (a test fails without the margin)",
+    ),
     # trajectory.py: the guard against grids of more than 1e8 steps. Its boundary is not
     # tested: the first grid past it would be 0.8 GB.
     (
