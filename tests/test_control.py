@@ -699,3 +699,5 @@ def test_a_law_s_repr_names_a_model_other_than_table_5_1():
     assert "model" not in repr(PD(KP, KV, QD))  # no model at all
     run = sim.simulate(PDPlus(KP, KV, face=heavy), [0.0, 0.0], [0.0, 0.0], 0.01, params=heavy)
     assert "model l1 = 0.3" in run.controller
+    near = repr(PDPlus(KP, KV, face=PELICAN.replace(m2=2.0458001)))  # every digit that differs
+    assert near.endswith(", model m2 = 2.0458001 (Table 5.1: 2.0458))")
