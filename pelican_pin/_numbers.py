@@ -7,7 +7,7 @@ from typing import Any
 
 import numpy as np
 
-__all__ = ["finite_float", "is_real"]
+__all__ = ["finite_float", "is_real", "shortest"]
 
 
 def is_real(value: Any) -> bool:
@@ -27,3 +27,10 @@ def finite_float(value: Any) -> float | None:
     except OverflowError:
         return None
     return x if math.isfinite(x) else None
+
+
+def shortest(value: float) -> str:
+    """``value`` short (``3``, ``2.0458``), with all its digits when six do not hold it
+    (``2.0458001`` printed as ``2.0458``, the book's value, though it differs)."""
+    short = f"{value:g}"
+    return short if float(short) == value else repr(value)

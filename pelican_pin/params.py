@@ -14,7 +14,7 @@ from typing import Any
 import numpy as np
 
 from ._names import did_you_mean
-from ._numbers import finite_float, is_real
+from ._numbers import finite_float, is_real, shortest
 from .errors import PelicanError
 
 __all__ = [
@@ -105,6 +105,17 @@ class PelicanParams:
                     f"PelicanParams: the {what} overflows float64 for {self!r}; the model's "
                     "coefficients must be finite (give the arm in units that keep them so)"
                 )
+
+    def changes(self) -> str:
+        """``"m2 = 3 (Table 5.1: 2.0458)"`` for each parameter that differs from the book's,
+        every digit that differs shown; ``"Table 5.1"`` for the book's arm."""
+        book = PELICAN.as_dict()
+        diff = [
+            f"{k} = {shortest(v)} (Table 5.1: {shortest(book[k])})"
+            for k, v in self.as_dict().items()
+            if v != book[k]
+        ]
+        return ", ".join(diff) or "Table 5.1"
 
     def replace(self, **changes: float) -> PelicanParams:
         """A copy with some parameters changed (validated like a new instance)."""

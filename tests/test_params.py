@@ -307,3 +307,13 @@ def test_an_arm_whose_coefficients_overflow_is_refused(changes, which):
 def test_two_unknown_names_get_no_suggestion():
     with pytest.raises(PelicanError, match=r"\['L1', 'M2'\]; known: \['l1',"):
         PELICAN.replace(M2=1.0, L1=2.0)
+
+
+def test_changes_names_each_parameter_that_differs_from_table_5_1():
+    """Every digit that differs is shown (six would print 2.0458001 as the book's 2.0458)."""
+    assert PELICAN.changes() == "Table 5.1"
+    assert PELICAN.replace(m2=3.0, l1=0.3).changes() == (
+        "l1 = 0.3 (Table 5.1: 0.26), m2 = 3 (Table 5.1: 2.0458)"
+    )
+    assert PELICAN.replace(m2=2.0458001).changes() == "m2 = 2.0458001 (Table 5.1: 2.0458)"
+    assert PELICAN.replace(g=0.0).changes() == "g = 0 (Table 5.1: 9.81)"

@@ -197,3 +197,11 @@ def test_cli_says_its_options_by_their_names(argv, message, capsys):
     assert main(["simulate", *argv]) == 2
     err = capsys.readouterr().err
     assert message in err and "t_final" not in err and "None" not in err
+
+
+def test_the_arm_is_named_with_every_digit_that_differs(capsys):
+    """``arm: Table 5.1 with m2 = 2.0458`` was printed for m2 = 2.0458001 (six digits)."""
+    assert main(["simulate", "--t-final", "0.01", "--params", "m2=2.0458001"]) == 0
+    out = capsys.readouterr().out
+    assert "arm: Table 5.1 with m2 = 2.0458001 (simulated, and the controller's model)" in out
+    assert "model m2 = 2.0458001 (Table 5.1: 2.0458)" in out  # the controller's line

@@ -281,9 +281,7 @@ def test_a_variant_urdf_verifies_against_its_params(tmp_path, capsys):
     out = capsys.readouterr().out
     assert "against the given params (m2 = 3 (Table 5.1: 2.0458))" in out
     # a change in the 8th digit was printed as the book's own number
-    from pelican_pin.verify.book import changes
-
-    assert changes(PELICAN.replace(m2=2.0458001)) == "m2 = 2.0458001 (Table 5.1: 2.0458)"
+    assert PELICAN.replace(m2=2.0458001).changes() == "m2 = 2.0458001 (Table 5.1: 2.0458)"
     assert "the model agrees" in out
     assert data["params"]["m2"] == 3.0 and data["params_are_table_5_1"] is False
     sections = {c["section"] for c in data["checks"]}

@@ -8,6 +8,7 @@ import sys
 from collections.abc import Sequence
 from pathlib import Path
 
+from .._numbers import shortest
 from ..errors import PelicanError
 from ..params import PELICAN, PelicanParams, names_a_file
 
@@ -17,7 +18,7 @@ __all__ = ["arm_name", "emit", "params_files", "run_index"]
 def arm_name(params: PelicanParams) -> str:
     """``"Table 5.1"``, or ``"Table 5.1 with m2 = 3, l1 = 0.3"`` for another arm."""
     book = PELICAN.as_dict()
-    changed = [f"{k} = {v:g}" for k, v in params.as_dict().items() if v != book[k]]
+    changed = [f"{k} = {shortest(v)}" for k, v in params.as_dict().items() if v != book[k]]
     return "Table 5.1 with " + ", ".join(changed) if changed else "Table 5.1"
 
 

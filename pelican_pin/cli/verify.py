@@ -10,7 +10,6 @@ from .._io import distinct, output_path, write_text
 from ..errors import PelicanError
 from ..params import PELICAN, parse_params
 from ..verify import run
-from ..verify.book import changes
 from .output import params_files
 
 __all__ = ["register_cli"]
@@ -44,7 +43,7 @@ def _command(args: argparse.Namespace) -> int:
     where = args.urdf or (
         "the shipped urdf/pelican.urdf" if is_book else "the URDF generated from the given params"
     )
-    against = "the book (Table 5.1)" if is_book else f"the given params ({changes(params)})"
+    against = "the book (Table 5.1)" if is_book else f"the given params ({params.changes()})"
     print(
         f"pelican-pin verify: {where} against {against}, "
         f"{args.samples} random states (seed {args.seed}) plus hand-picked ones"

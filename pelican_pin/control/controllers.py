@@ -151,15 +151,7 @@ def _model_note(law: object) -> str:
     face = getattr(law, "face", None)
     if face is None or face.params == PELICAN:
         return ""
-    book, arm = PELICAN.as_dict(), face.params.as_dict()
-    diff = [f"{k} = {_digits(v)} (Table 5.1: {book[k]:g})" for k, v in arm.items() if v != book[k]]
-    return f", model {', '.join(diff)}"
-
-
-def _digits(value: float) -> str:
-    """``value`` short, or with every digit where 6 would hide its difference (2.0458001)."""
-    short = f"{value:g}"
-    return short if float(short) == value else repr(value)
+    return f", model {face.params.changes()}"
 
 
 class PD(_PDBase):

@@ -46,7 +46,7 @@ from .._validate import count
 from ..errors import PelicanError
 from ..params import PELICAN, STANDARD_GRAVITY, PelicanParams, parse_params
 from ..report import Check, Report
-from .book import book_section, changes
+from .book import book_section
 from .faces import faces_section
 from .tolerances import arm_factors, ratio_factors
 
@@ -84,7 +84,7 @@ def _properties_section(
     extra["skipped"] = {
         "Table 5.2 printed values": "the book prints Table 5.2 for Table 5.1's arm only; the "
         "Table 4.1 formulas, the tight bounds and the inequalities are checked for the given "
-        "params (" + changes(params) + ")"
+        "params (" + params.changes() + ")"
     }
     return kept, extra
 

@@ -19,7 +19,7 @@ from ..report import Check
 if TYPE_CHECKING:
     import pinocchio as pin
 
-__all__ = ["BOOK_RTOL", "TABLE_5_1", "book_section", "changes"]
+__all__ = ["BOOK_RTOL", "TABLE_5_1", "book_section"]
 
 #: Table 5.1 as printed in the book (SI units), written out here a second time so that the
 #: check does not trust :data:`pelican_pin.PELICAN`; ``g`` is the gravity the book uses.
@@ -155,7 +155,7 @@ def book_section(
     checks += [Check.of(name, err, BOOK_RTOL, sec, detail) for name, err, detail in rows]
     if not is_book:
         why = (
-            "the given params are not Table 5.1 (" + changes(params) + "): the URDF's numbers "
+            "the given params are not Table 5.1 (" + params.changes() + "): the URDF's numbers "
             "are checked against them in section 'params', not against the book's"
         )
         return checks, {"skipped": {"book": why}}
@@ -165,21 +165,3 @@ def book_section(
         Check.of("PELICAN = Table 5.1", params_err, BOOK_RTOL, "book", "the package's defaults")
     )
     return checks, {}
-
-
-def changes(params: PelicanParams) -> str:
-    """``"m2 = 3 (Table 5.1: 2.0458)"``, for the parameters that differ from the book's."""
-    book = PELICAN.as_dict()
-    diff = [
-        f"{k} = {_num(v)} (Table 5.1: {_num(book[k])})"
-        for k, v in params.as_dict().items()
-        if v != book[k]
-    ]
-    return ", ".join(diff) or "Table 5.1"
-
-
-def _num(value: float) -> str:
-    """``value`` short (``3``, ``2.0458``), all its digits when 6 do not hold it (``2.0458001``
-    was printed as 2.0458, the book's value, though it differs)."""
-    short = f"{value:g}"
-    return short if float(short) == value else repr(value)
