@@ -32,6 +32,7 @@ from .._validate import as_float_array, positive_time
 from ..errors import PelicanError
 from ..params import STANDARD_GRAVITY, PelicanParams
 from .options import FORMS, check_length, check_options, half_window, window_count, window_steps
+from .records import Record
 from .theta import (
     THETA_NAMES,
     THETA_UNITS,
@@ -221,8 +222,6 @@ def identify(
             ``max_condition`` that is not a number >= 1, or an ill-conditioned regressor (the
             data do not excite every parameter, e.g. a constant pose).
     """
-    from .records import Record
-
     if isinstance(t, Record):
         if q is not None or tau is not None:
             raise PelicanError("identify takes a Record, or t, q and tau: not both")
