@@ -201,6 +201,31 @@ def test_no_compile_keeps_every_run_on_numpy(monkeypatch):
     np.testing.assert_array_equal(run.q, sim.simulate(ctrl, [0.1, 0.0], [0.0, 0.0], 0.05).q)
 
 
+def test_the_threshold_counts_each_step_s_fixed_cost(monkeypatch):
+    """A run is fused once ``(batch + STEP_COST) × steps`` reaches ``FUSE_AT``: one state over
+    999 s (999,000 state-steps, under the threshold of batch × steps) stayed on numpy at 4.5
+    times the passes' time (benchmarks/bench_fuse.py measures both)."""
+    from pelican_pin.sim import fused
+
+    # the numpy step's fixed cost is worth about 1000 states (bench_fuse.py: 1071 measured);
+    # 1e7 is about 4 s of numpy steps at the first fused run of any batch size
+    assert (sim.STEP_COST, sim.FUSE_AT) == (1000, 10_000_000)
+    built = []
+
+    class Spy(fused.FusedRK4):
+        def __init__(self, *args, **kwargs):
+            built.append(args[2])  # the batch's shape
+            super().__init__(*args, **kwargs)
+
+    monkeypatch.setattr(fused, "FusedRK4", Spy)
+    ctrl = PDGravity(30.0, [7.0, 3.0], [0.3, 0.1])
+    monkeypatch.setattr(sim, "STEP_COST", 7)
+    monkeypatch.setattr(sim, "FUSE_AT", (1 + 7) * 40)  # one state: fused from 40 steps
+    for steps, shape in [(39, (2,)), (40, (2,)), (19, (9, 2)), (20, (9, 2))]:  # 9 + 7 = 16
+        sim.simulate(ctrl, np.zeros(shape), np.zeros(shape), steps * 1e-3)
+    assert built == [(2,), (9, 2)]  # 40 steps of one state, 20 of nine: (9 + 7) × 20 = 320
+
+
 class _AntiWindupPID(PID):
     """A PID whose integral stops at |z| = 0.01 rad s (its own state_derivative)."""
 

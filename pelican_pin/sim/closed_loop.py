@@ -100,7 +100,7 @@ def simulate(
             scipy missing for ``"dop853"``.
     """
     from .. import _engine  # (NO_COMPILE read at every run, like FUSE_AT)
-    from . import FUSE_AT  # read at every run: the threshold may be changed at any time
+    from . import FUSE_AT, STEP_COST  # read at every run: they may be changed at any time
     from .fused import FusedRK4, arm_vector, compiled_law
 
     if method not in METHODS:
@@ -156,7 +156,7 @@ def simulate(
             run = _on_record(full, rec, rhs, monitor, grid)
         else:
             fused = None
-            big = math.prod(batch) * steps >= FUSE_AT and not _engine.NO_COMPILE
+            big = (math.prod(batch) + STEP_COST) * steps >= FUSE_AT and not _engine.NO_COMPILE
             if method == "rk4" and _is_analytic(arm) and big:
                 lim = effort if saturate else np.full(2, np.inf)
                 law = compiled_law(ctrl, batch) if hold is None else None

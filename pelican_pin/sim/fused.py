@@ -1,11 +1,11 @@
 """RK4 steps whose stages are one compiled pass each over the batch (:mod:`pelican_pin._rk4`).
 
-Large runs on the analytic face (at least :data:`pelican_pin.sim.FUSE_AT` state-steps) take
-this path. With a controller of :mod:`pelican_pin.control` whose law is in
-:mod:`pelican_pin._laws` (and whose desired motion is one state or one per run), the law runs
-inside the passes too; any other controller runs in Python at each stage and the pass takes
-its torque. The arithmetic is that of the numpy step of :mod:`pelican_pin.sim.integrators`, in
-the same order, so the numbers are the same.
+Large runs on the analytic face (at least :data:`pelican_pin.sim.FUSE_AT` state-steps, a step
+counting :data:`pelican_pin.sim.STEP_COST` states more) take this path. With a controller of
+:mod:`pelican_pin.control` whose law is in :mod:`pelican_pin._laws` (and whose desired motion
+is one state or one per run), the law runs inside the passes too; any other controller runs
+in Python at each stage and the pass takes its torque. The arithmetic is that of the numpy
+step of :mod:`pelican_pin.sim.integrators`, in the same order, so the numbers are the same.
 """
 
 from __future__ import annotations
