@@ -212,12 +212,11 @@ def test_the_threshold_counts_each_step_s_fixed_cost(monkeypatch):
     assert (sim.STEP_COST, sim.FUSE_AT) == (1000, 10_000_000)
     built = []
 
-    class Spy(fused.FusedRK4):
-        def __init__(self, *args, **kwargs):
-            built.append(args[2])  # the batch's shape
-            super().__init__(*args, **kwargs)
+    def spy(arm, limits, shape, rhs, law):  # records the choice; None runs the numpy step
+        built.append(shape)
 
-    monkeypatch.setattr(fused, "FusedRK4", Spy)
+    monkeypatch.setattr(_engine, "NO_COMPILE", False)  # (as mutation testing runs the suite)
+    monkeypatch.setattr(fused, "FusedRK4", spy)
     ctrl = PDGravity(30.0, [7.0, 3.0], [0.3, 0.1])
     monkeypatch.setattr(sim, "STEP_COST", 7)
     monkeypatch.setattr(sim, "FUSE_AT", (1 + 7) * 40)  # one state: fused from 40 steps
