@@ -213,6 +213,37 @@ def test_a_negative_dt_is_refused_by_the_check_not_by_the_parser(capsys):
 
 
 @pytest.mark.parametrize(
+    ("argv", "said"),
+    [
+        (["simulate", "--kp", "30,30"], "argument --kp: invalid float value: '30,30' "),
+        (["simulate", "--kv", "7,", "3"], "argument --kv: invalid float value: '7,' "),
+        (["simulate", "--qd", "1.5,-2e-1"], "argument --qd: expected 2 arguments "),
+        (["picture", "--size", "300,200"], "argument --size: expected 2 arguments "),
+    ],
+)
+def test_numbers_written_with_commas_are_told_how_to_write_them(argv, said, capsys):
+    """argparse said only "invalid float value: '30,30'" (or "expected 2 arguments")."""
+    with pytest.raises(SystemExit):
+        main(argv)
+    numbers = " ".join(w for w in argv[2].split(",") if w)
+    hint = f"(write numbers without commas, separated by spaces: {numbers})"
+    assert capsys.readouterr().err.rstrip().endswith(said + hint)
+
+
+def test_a_number_that_is_wrong_otherwise_gets_no_comma_hint(capsys):
+    with pytest.raises(SystemExit):
+        main(["simulate", "--kp", "3O", "--qd", "1,2"])
+    assert capsys.readouterr().err.rstrip().endswith("argument --kp: invalid float value: '3O'")
+    assert main(["urdf", "--params", "m1=1,m2=2"]) == 0  # (NAME=VALUE lists take commas)
+    capsys.readouterr()
+    from pelican_pin.cli import build_parser
+
+    with pytest.raises(SystemExit):  # a parser used after main() reads no words of main's
+        build_parser().parse_args(["simulate", "--kp", "x", "--qd", "1,2"])
+    assert capsys.readouterr().err.rstrip().endswith("invalid float value: 'x'")
+
+
+@pytest.mark.parametrize(
     "argv, message",
     [
         # animate wrote its page over the run it read, and exited 0

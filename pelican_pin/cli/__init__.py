@@ -17,7 +17,7 @@ import re
 import sys
 import warnings
 from collections.abc import Sequence
-from typing import Any
+from typing import Any, NoReturn
 
 from .. import __version__
 from ..errors import PelicanError
@@ -42,8 +42,25 @@ class _Parser(argparse.ArgumentParser):
         super().__init__(*args, **kwargs)
         self._negative_number_matcher = _NEGATIVE_NUMBER
 
+    #: The words being parsed (set by :func:`_parse`), for :meth:`error`'s hint.
+    words: tuple[str, ...] = ()
+
+    def error(self, message: str) -> NoReturn:
+        """argparse's message, and for numbers written with commas (``--kp 30,30``, refused as
+        an invalid float or as too few numbers) how several numbers are given (``30 30``)."""
+        value = _INVALID.search(message)  # the word refused, else any of the words
+        seen = (value[1],) if value else _Parser.words if "expected" in message else ()
+        listed = next((w for w in seen if _LISTED.fullmatch(w)), None)
+        if listed is not None and message.startswith("argument "):
+            numbers = " ".join(w for w in listed.split(",") if w)
+            message += f" (write numbers without commas, separated by spaces: {numbers})"
+        super().error(message)
+
 
 _NEGATIVE_NUMBER = re.compile(r"^-(\d+\.?\d*|\.\d+)([eE][-+]?\d+)?$|^-(inf|infinity|nan)$", re.I)
+_NUMBER = r"[-+]?(\d+\.?\d*|\.\d+)([eE][-+]?\d+)?"
+_LISTED = re.compile(rf"{_NUMBER}(,({_NUMBER})?)+")  # 30,30 and 7, (a comma and a space)
+_INVALID = re.compile(r"invalid \w+ value: '(.*)'$")
 
 
 def build_parser() -> argparse.ArgumentParser:
@@ -89,9 +106,17 @@ def _plain_streams() -> None:
 def _parse(parser: argparse.ArgumentParser, argv: Sequence[str] | None) -> argparse.Namespace:
     """``parser.parse_args``, with an unknown command or option said by its command's parser,
     with the closest name (argparse gave the top level's usage, and no hint)."""
+    words = list(sys.argv[1:] if argv is None else argv)
+    _Parser.words = tuple(words)
+    try:
+        return _parse_words(parser, words)
+    finally:
+        _Parser.words = ()
+
+
+def _parse_words(parser: argparse.ArgumentParser, words: list[str]) -> argparse.Namespace:
     from .._names import did_you_mean
 
-    words = list(sys.argv[1:] if argv is None else argv)
     commands: dict[str, argparse.ArgumentParser] = parser.commands  # type: ignore[attr-defined]
     first = next((w for w in words if not w.startswith("-")), None)
     if (
