@@ -2,8 +2,8 @@
 
 For PD + gravity compensation (chapter 7) on batches of 1 to 10,000 states: the time per RK4
 step of the numpy path and of the compiled passes (each best of 3, after both have run once),
-and their ratio. A straight line through the numpy times gives the step's fixed cost and its
-cost per state; their quotient is the fixed cost counted in states, next to
+and their ratio. One state's numpy step is its fixed cost; the growth from one state to
+10,000 its cost per state; their quotient is the fixed cost counted in states, next to
 ``sim.STEP_COST``. Then what the threshold ``sim.FUSE_AT`` picks for each batch (the first
 fused step count, and the numpy time up to it), the passes' cost in a new process: first
 compile on an empty numba cache and load from the disk cache, and one state over 999 s, the
@@ -85,8 +85,10 @@ def main() -> None:
         rows.append((batch, numpy_s, fused_s))
         print(f"{batch:6d} {steps:6d} {numpy_s * 1e6:10.1f} {fused_s * 1e6:10.1f} "
               f"{numpy_s / fused_s:12.1f}")  # fmt: skip
-    b = np.array([r[0] for r in rows], float)
-    slope, fixed = np.polyfit(b, np.array([r[1] for r in rows]), 1)
+    # the fixed cost: one state's step (its arithmetic is a ten-thousandth of the largest's);
+    # the cost per state: from one state to the largest batch
+    fixed = rows[0][1]
+    slope = (rows[-1][1] - rows[0][1]) / (rows[-1][0] - rows[0][0])
     print(f"\nnumpy step: {fixed * 1e6:.0f} us fixed + {slope * 1e9:.0f} ns per state, so its "
           f"fixed cost is worth {fixed / slope:.0f} states (sim.STEP_COST = {sim.STEP_COST})")  # fmt: skip
 

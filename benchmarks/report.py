@@ -57,6 +57,13 @@ numpy: one `evaluate` call at one state, and per state on batches of 1e3 and 1e5
 closed loop (2 s at 1 kHz, RK4) and the controller's share of it; and what one call of the
 numpy path costs, counted in states, next to the `CALL_COST` with which `backend="auto"`
 decides when a loop of small calls has done enough numpy work to compile.""",
+    "bench_fuse.py": """\
+When `sim.simulate` takes the compiled RK4 passes: for PD + gravity compensation on batches of
+1 to 10,000 states, the time per RK4 step of the numpy path and of the passes and their ratio;
+the numpy step's fixed cost counted in states, next to `sim.STEP_COST`; the first step count
+`sim.FUSE_AT` fuses for each batch, with the numpy and fused times up to it; the passes' cost in
+a new process (first compile on an empty numba cache, load from the disk cache); one state
+over 999 s.""",
     "bench_properties.py": """Table 5.2's bounds and their checks.""",
 }
 
