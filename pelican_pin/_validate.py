@@ -50,18 +50,50 @@ def as_float_array(name: str, value: Any) -> np.ndarray:
                 f"{name} must be a numeric array, got {type(value).__name__}: {exc}"
             ) from exc
     kind = arr.dtype.kind
+    if kind == "O":  # numpy keeps Python ints beyond 64 bits (10**30) as objects
+        arr = _python_numbers(name, arr)
+        kind = arr.dtype.kind
     if kind not in "iuf":
         what = {"b": "a boolean", "c": "a complex", "O": "an object", "U": "a string",
                 "S": "a bytes"}.get(kind, f"a {arr.dtype}")  # fmt: skip
         raise PelicanError(f"{name} must hold real numbers (int or float), got {what} array")
     arr = arr.astype(np.float64, copy=False)
-    # The sum is finite when every entry is (no temporary array); if not, look entry by entry
-    # (finite entries may still overflow the sum).
-    if not np.isfinite(arr.sum()) and not np.isfinite(arr).all():
+    if not _all_finite(arr):
         if arr.ndim == 0:  # one number: it has no entries
             raise PelicanError(f"{name} must be a finite number, got {float(arr)!r}")
         raise PelicanError(f"{name} contains NaN or inf; every entry must be finite")
     return arr
+
+
+#: Arrays up to this size are checked entry by entry; larger ones by their sum first.
+_SMALL = 4096
+
+
+def _all_finite(arr: np.ndarray) -> bool:
+    """Every entry is finite. A large array: its sum is finite when every entry is (no
+    temporary array; finite entries may still overflow the sum, silently: a finite input is no
+    error, and numpy's warnings are not shown); a small one, as fast, entry by entry
+    (the warning switched off costs more than the check)."""
+    if arr.size <= _SMALL:
+        return bool(np.isfinite(arr).all())
+    with np.errstate(over="ignore", invalid="ignore"):  # (inf - inf in the sum: NaN)
+        total = arr.sum()
+    return bool(np.isfinite(total) or np.isfinite(arr).all())
+
+
+def _python_numbers(name: str, arr: np.ndarray) -> np.ndarray:
+    """An object array of Python ints and floats (not bools) as float64; any other object
+    array as it is (refused by the caller). An int beyond float64 is refused here."""
+    values = arr.ravel().tolist()
+    if not values or not all(type(v) in (int, float) for v in values):
+        return arr
+    try:
+        return np.array([float(v) for v in values]).reshape(arr.shape)
+    except OverflowError:
+        raise PelicanError(
+            f"{name} holds an integer too large for float64 (at most about 1.8e308); every "
+            "entry must be a finite real number"
+        ) from None
 
 
 def shape_error(name: str, size: int, shape: tuple[int, ...]) -> PelicanError:

@@ -1,5 +1,6 @@
 """Table 5.2, the tight bounds and their numerical search (pelican_pin.properties.constants)."""
 
+import json
 import math
 
 import numpy as np
@@ -369,7 +370,11 @@ def re_escape(value):
 def test_bound_constants_take_zero_ints_and_numpy_scalars():
     assert P.Bounds(0, 0, 0, 0, 0).as_dict() == dict.fromkeys(BOOK_VALUES, 0)
     k = P.Bounds(np.float64(0.7), np.int64(1), 0.5, 0.25, np.float32(2.0))
-    assert k.lambda_max == 0.7 and type(k.kM) is np.int64  # stored as given
+    # kept as Python floats: as_dict() gave back an np.int64 and an np.float32 (json.dumps
+    # refuses the float32), for fields typed float
+    assert k.as_dict() == {"lambda_max": 0.7, "kM": 1.0, "kC1": 0.5, "kC2": 0.25, "kg": 2.0}
+    assert all(type(v) is float for v in k.as_dict().values())
+    json.dumps(k.as_dict())
     assert P.Bounds(**P.bounds().as_dict()) == P.bounds()
     assert P.TightBounds(**P.tight_bounds().as_dict()) == P.tight_bounds()
     # the package's own constructions: no gravity gives kg = 0, which is valid

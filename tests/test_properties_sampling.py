@@ -1,6 +1,7 @@
 """The Chapter 4 inequalities on seeded random pairs (pelican_pin.properties.sampling)."""
 
 import math
+import warnings
 
 import numpy as np
 import pytest
@@ -164,7 +165,8 @@ def test_tight_bounds_hold_and_the_book_dominates_for_any_arm(params):
         ),
         (
             lambda: P.inequality_ratios({"kM": 1}, *([np.zeros(2)] * 5)),
-            r"constants must be a Bounds or a TightBounds, got dict",
+            r"constants must be None or 'book' \(Table 4\.1 formulas\), 'tight', a Bounds or a "
+            r"TightBounds; got \{'kM': 1\}",
         ),
     ],
 )
@@ -295,6 +297,53 @@ def test_zero_over_zero_holds_and_a_positive_side_over_zero_is_violated():
         assert r["kg"] == math.inf, (step, r)
         assert 0.0 < np.linalg.norm(book.gravity(x) - book.gravity(y)) < 1.0
     assert P.inequality_ratios(weightless, x, x, zero, zero, zero)["kg"] == 0.0
+
+
+@pytest.mark.parametrize("size", [1e160, 1e-170, 1e-300, 1e300])
+def test_the_ratios_do_not_depend_on_the_vectors_sizes(size, rng):
+    """Each inequality is homogeneous in ``z, v`` (together) and in ``w``: vectors of 1e160
+    overflowed ``zᵀMz`` (NaN ratios, numpy warnings), of 1e-170 underflowed (ratios of 0, read
+    as "holds"). Scaled, they give the unit vectors' ratios to rounding: the scaling divides by
+    a number that is not a power of 2, a few ulps of each term; a small ratio (kM's 1e-4 here)
+    is a difference of terms the size of its bound, so the rounding is 1e-15 absolute."""
+    x, y = rng.uniform(-np.pi, np.pi, (2, 5, 2))
+    z, v, w = rng.normal(size=(3, 5, 2))
+    for k in (P.bounds(), "tight"):
+        want = P.inequality_ratios(k, x, y, z, v, w)
+        with warnings.catch_warnings():
+            warnings.simplefilter("error")
+            got = P.inequality_ratios(k, x, y, size * z, size * v, w)
+            other = P.inequality_ratios(k, x, y, z, v, size * w)
+        for name in want:
+            np.testing.assert_allclose(got[name], want[name], rtol=1e-14, atol=1e-15, err_msg=name)
+            np.testing.assert_allclose(other[name], want[name], rtol=1e-14, atol=1e-15)
+        assert min(r.min() for r in want.values()) > 1e-5  # (the ratios compared are not 0)
+
+
+def test_inequality_ratios_take_the_constants_check_bounds_takes(rng):
+    x, y = rng.uniform(-np.pi, np.pi, (2, 3, 2))
+    z, v, w = rng.normal(size=(3, 3, 2))
+    arm = PELICAN.replace(m2=3.0)
+    for name, k in (("book", P.bounds(params=arm)), (None, P.bounds(params=arm)),
+                    ("tight", P.tight_bounds(params=arm))):  # fmt: skip
+        got = P.inequality_ratios(name, x, y, z, v, w, params=arm)  # the face's arm's constants
+        want = P.inequality_ratios(k, x, y, z, v, w, params=arm)
+        assert got.keys() == want.keys()
+        for key in want:
+            np.testing.assert_array_equal(got[key], want[key])
+    assert "lambda_min" not in P.inequality_ratios("book", x, y, z, v, w)
+
+
+def test_no_constant_set_draws_no_pairs(monkeypatch):
+    from pelican_pin.properties import sampling
+
+    def no_sampling(*args, **kwargs):
+        raise AssertionError("pairs drawn for no constant set")
+
+    monkeypatch.setattr(sampling, "_sample_pairs", no_sampling)
+    assert P.check_bounds_many([], samples=10) == []
+    with pytest.raises(PelicanError, match="samples must be"):  # (still checked first)
+        P.check_bounds_many([], samples=0)
 
 
 def test_the_verdict_is_each_ratio_at_most_1_within_its_tolerance():

@@ -33,9 +33,21 @@ def test_as_float_array_upcasts_and_rejects_non_numbers():
         as_float_array("q", [[1.0], [1.0, 2.0]])
 
 
-@pytest.mark.filterwarnings("ignore:overflow encountered")  # their sum overflows; numpy says so
+@pytest.mark.filterwarnings("error")  # their sum overflows: numpy's warning leaked to the user
 def test_huge_finite_entries_are_accepted():
+    from pelican_pin import _validate
+
     np.testing.assert_array_equal(as_float_array("q", [1e308, 1e308]), [1e308, 1e308])
+    with pytest.raises(PelicanError, match="q contains NaN or inf"):
+        as_float_array("q", [1e308, math.inf])
+    # beyond _SMALL entries the sum is tried first: an overflowing sum of finite entries is
+    # no error, a NaN or an inf among them is
+    large = np.full((_validate._SMALL // 2 + 1, 2), 1e308)
+    assert as_float_array("q", large) is large
+    for bad in (math.nan, -math.inf):
+        large[-1, 1] = bad
+        with pytest.raises(PelicanError, match="q contains NaN or inf"):
+            as_float_array("q", large)
 
 
 def test_as_vectors_checks_the_last_axis():
@@ -142,6 +154,20 @@ def test_switches_are_true_or_false_only():
             flag("x", bad)
 
 
+def test_python_ints_beyond_64_bits_are_numbers_and_beyond_float64_are_refused():
+    """numpy keeps ints beyond 64 bits as objects: [10**30, 0.5] was refused as "an object
+    array", and [10**400, 0] said so too, not that the number is too large."""
+    got = as_float_array("q", [[10**30, 0.5], [-(2**64), 3]])
+    assert got.dtype == np.float64 and got.shape == (2, 2)
+    np.testing.assert_array_equal(got, [[1e30, 0.5], [-(2.0**64), 3.0]])
+    np.testing.assert_array_equal(as_float_array("q", np.zeros(2, object)), [0.0, 0.0])
+    for big in ([10**400, 0], [[0.5, 1], [2, -(10**400)]]):
+        with pytest.raises(PelicanError, match=r"^q holds an integer too large for float64 \("):
+            as_float_array("q", big)
+    with pytest.raises(PelicanError, match=r"got an object array$"):  # a bool is no number
+        as_float_array("q", [True, 10**30])
+
+
 def test_ints_too_large_for_a_float_are_not_finite_numbers():
     with pytest.raises(PelicanError, match=r"^x must be a finite number > 0, got 1000"):
         positive("x", 10**400)
@@ -197,8 +223,11 @@ def test_a_matrix_is_read_as_the_plain_array_it_holds():
 
 
 def test_the_error_says_an_object_array():
-    with pytest.raises(PelicanError, match=r"got an object array$"):
-        as_float_array("q", np.zeros(2, object))
+    from fractions import Fraction
+
+    for objects in (np.array([None, 1.0], object), [Fraction(1, 2), 0.5], np.zeros(0, object)):
+        with pytest.raises(PelicanError, match=r"^q must hold real numbers .*got an object array$"):
+            as_float_array("q", objects)
     with pytest.raises(PelicanError, match=r"got a complex array$"):
         as_float_array("q", [1j, 0])
 

@@ -247,6 +247,9 @@ def test_unwritable_json_file_exits_2(tmp_path, capsys):
         ({"samples": -3}, r"samples must be an integer >= 1, got \-3"),
         ({"seed": "0"}, r"seed must be an integer >= 0, got '0'"),
         ({"urdf": 3}, r"urdf must be a path \(str or Path\) or None, got int"),
+        # "no" and 1 ran the slow proofs (any truthy value), before any check said so
+        ({"all_proofs": "no"}, r"all_proofs must be True or False, got 'no'"),
+        ({"all_proofs": 1}, r"all_proofs must be True or False, got 1"),
     ],
     ids=repr,
 )

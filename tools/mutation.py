@@ -343,6 +343,14 @@ EQUIVALENT: list[tuple[str, str, str]] = [
         r"get_close_matches\(name, known, n=1, cutoff=0\.5\) \| `1`: 1 -> 2$",
         "only match[0], the closest, is shown: asking difflib for two changes nothing printed",
     ),
+    # _validate.py: the size up to which finiteness is checked entry by entry, beyond which
+    # by the sum first. Both checks are exact; only their speed differs.
+    (
+        "pelican_pin/_validate.py",
+        r"^_SMALL = 4096 \| `4096`: 4096 -> 4097$",
+        "an array of 4097 entries checked entry by entry instead of by its sum: the same "
+        "verdict (tests/test_validate.py runs both checks on finite, huge and NaN entries)",
+    ),
     # face.py: the Protocol's methods are declarations (bodies "..."); no code calls them.
     (
         "pelican_pin/face.py",

@@ -95,7 +95,8 @@ def register_cli(subparsers: Any) -> None:
     p.add_argument("--urdf", metavar="PATH", default=None, help="URDF file (default: shipped)")
     p.add_argument(
         "--samples", metavar="N", type=int, default=1000,
-        help="random states (1000; the run grows by about 0.3 s per 1000 more)",
+        help="random states of the faces' and the properties' checks (1000; the run grows by "
+        "about 0.3 s per 1000 more); Table 5.2's inequalities always take 100,000 pairs",
     )  # fmt: skip
     p.add_argument("--seed", metavar="S", type=int, default=0, help="random seed (0)")
     p.add_argument(

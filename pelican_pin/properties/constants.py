@@ -59,7 +59,8 @@ BOOK_TABLE_5_2: dict[str, Printed] = {
 
 def _check_constants(k: Bounds | TightBounds) -> None:
     """Refuse a constant that is not a finite real number >= 0 (NaN, inf, negative, a string,
-    None, a bool): the inequalities' ratios would be inf or NaN, not a verdict on the arm."""
+    None, a bool): the inequalities' ratios would be inf or NaN, not a verdict on the arm.
+    Each is kept as a Python float (``as_dict`` gave back a ``float32`` or an ``int`` given)."""
     for f in fields(k):
         value = getattr(k, f.name)
         x = finite_float(value)
@@ -68,6 +69,7 @@ def _check_constants(k: Bounds | TightBounds) -> None:
                 f"{type(k).__name__}.{f.name} must be a finite real number >= 0 (int, float or "
                 f"numpy real scalar; every bound constant is), got {value!r}"
             )
+        object.__setattr__(k, f.name, x)  # (frozen: set once, while it is built)
 
 
 def _computed(make: Callable[..., _K], what: str, **values: float) -> _K:

@@ -111,8 +111,19 @@ def _ratios(terms: dict[str, Array], k: Bounds | TightBounds) -> dict[str, Array
     return out
 
 
+def _unit_scale(z: Array, v: Array, w: Array) -> tuple[Array, Array, Array]:
+    """``z, v`` divided by their largest entry's size and ``w`` by its own: each ratio is the
+    same for ``(s z, s v, r w)`` as for ``(z, v, w)`` (``C`` is linear in its vector, every side
+    is of degree 1 or 2 in each), and ``zᵀMz`` or ``C(x, z) w`` of vectors of 1e160 overflowed
+    (NaN ratios), of 1e-170 underflowed (ratios of 0: "holds")."""
+    zv = np.maximum(np.abs(z).max(axis=-1), np.abs(v).max(axis=-1))[..., None]
+    ww = np.abs(w).max(axis=-1)[..., None]
+    zv, ww = np.where(zv > 0, zv, 1.0), np.where(ww > 0, ww, 1.0)
+    return z / zv, v / zv, w / ww
+
+
 def inequality_ratios(
-    constants: Bounds | TightBounds,
+    constants: Bounds | TightBounds | str | None,
     x: ArrayLike,
     y: ArrayLike,
     z: ArrayLike,
@@ -127,15 +138,16 @@ def inequality_ratios(
     Keys ``lambda_max``, ``kM``, ``kC1``, ``kC2``, ``kg`` and, for :class:`TightBounds`,
     ``lambda_min`` (its ratio is ``λMin ‖z‖² / zᵀM(x)z``). A ratio ``<= 1`` means the inequality
     holds there. Arrays of the broadcast batch shape; numpy scalars for one set of vectors (as
-    the faces return). ``face``: None for the analytic face of ``params`` (None: Table 5.1).
+    the faces return). ``constants`` as :func:`check_bounds` takes them (None or ``"book"``:
+    Table 4.1's formulas for the face's arm, ``"tight"``, a :class:`Bounds` or a
+    :class:`TightBounds`). ``face``: None for the analytic face of ``params`` (None: Table 5.1).
+    The ratios do not depend on the sizes of ``z, v`` (together) and ``w``: any finite sizes
+    give the ratios of unit vectors.
     """
-    if not isinstance(constants, (Bounds, TightBounds)):
-        raise PelicanError(
-            f"constants must be a Bounds or a TightBounds, got {type(constants).__name__}"
-        )
     f = as_face(face, params=params)
-    arrays = broadcast_vectors({"x": x, "y": y, "z": z, "v": v, "w": w})
-    ratios = _ratios(_lhs_terms(f, *arrays), constants)
+    constants = _constants(constants, f.params)
+    xa, ya, za, va, wa = broadcast_vectors({"x": x, "y": y, "z": z, "v": v, "w": w})
+    ratios = _ratios(_lhs_terms(f, xa, ya, *_unit_scale(za, va, wa)), constants)
     return {k: r[()] if r.ndim == 0 else r for k, r in ratios.items()}
 
 
@@ -305,6 +317,8 @@ def check_bounds_many(
             f"got {constants!r}"
         )
     sets = [_constants(k, p) for k in constants]
+    if not sets:  # nothing to check: no pairs drawn, no model evaluated
+        return []
     tol = ratio_tolerances(p)  # an arm float64 cannot sample is refused before the sampling
     arrays = _sample_pairs(samples, seed, p)
     terms = _lhs_terms(f, *arrays)

@@ -42,7 +42,7 @@ from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
-from .._validate import count
+from .._validate import count, flag
 from ..errors import PelicanError
 from ..params import PELICAN, STANDARD_GRAVITY, PelicanParams, parse_params
 from ..report import Check, Report
@@ -241,7 +241,8 @@ def run(
             model gets ``params.g`` (a URDF carries no gravity).
 
     Raises:
-        PelicanError: ``samples`` < 1 or > :data:`MAX_SAMPLES`, ``seed`` < 0, bad ``params``,
+        PelicanError: ``samples`` < 1 or > :data:`MAX_SAMPLES`, ``seed`` < 0, an
+            ``all_proofs`` that is not True or False, bad ``params``,
             or the URDF is missing, malformed or not a chain of two revolute joints (one of
             that structure whose numbers or form differ from the book's gives failed checks).
     """
@@ -251,6 +252,7 @@ def run(
     # quarter of an hour and a few GB; more is a typo, refused before any work.
     samples = count("samples", samples, 1, MAX_SAMPLES)
     seed = count("seed", seed, 0)
+    all_proofs = flag("all_proofs", all_proofs)
     if urdf is not None and not isinstance(urdf, (str, Path)):
         raise PelicanError(f"urdf must be a path (str or Path) or None, got {type(urdf).__name__}")
     params = parse_params(params)
