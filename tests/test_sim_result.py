@@ -252,6 +252,11 @@ def test_load_npz_cross_checks_the_arrays(tmp_path, saved_run):
         # a run backwards in time loaded, and animate failed with an IndexError
         ({"t": arrays["t"][::-1].copy()}, r"'t' must increase, got t\[0\] = 0\.02 s, t\[1\] ="),
         ({"t": np.r_[arrays["t"][:-1], np.nan]}, rf"'t' must hold finite times, got t\[{t - 1}\]"),
+        # a NaN pose reached animate and picture, which said only "q contains NaN or inf"
+        (
+            {"q": np.where(arrays["t"][:, None, None] >= arrays["t"][5], np.nan, arrays["q"])},
+            rf"'q' must hold finite angles, got NaN or inf at t = {arrays['t'][5]:g} s",
+        ),
     ]
     for changes, match in cases:
         path = tampered(tmp_path, arrays, **changes)

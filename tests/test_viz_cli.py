@@ -329,6 +329,9 @@ def test_cli_picture_at_a_time(saved_runs, tmp_path, monkeypatch):
         (["--q", "0", "0", "--time", "1"], "need a trajectory"),
         (["--reference", "--time", "11", "--t-final", "5"], "--time 11 s is after --t-final 5 s"),
         (["--reference", "--time", "-1"], "outside the trajectory, which runs from 0 to 10 s"),
+        # inf said "after --t-final 10 s ... raise --t-final", which no --t-final reaches
+        (["--reference", "--time", "inf"], r"--time must be a finite number of seconds, got inf$"),
+        (["--reference", "--time", "nan"], r"--time must be a finite number of seconds, got nan$"),
         (["--reference", "--run", "1"], "--from"),
         (["--q", "nan", "0"], "NaN"),
         (["--size", "0", "600"], "size"),
@@ -381,6 +384,27 @@ def test_cli_controls_are_one_switch_in_both_commands(
     assert main(argv) == 0
     page = out.read_text("utf-8") if command == "animate" else seen["page"]
     assert (".dg { display: none" not in page) is shown
+
+
+def test_cli_animate_samples_the_reference_every_1_over_fps_and_draws_its_whole_path(tmp_path):
+    """--fps 2.5 over 1 s gave 3 frames (linspace of round(T fps) + 1), 2 a second, while a saved
+    run is sampled every 1/fps s and its end; and the path was the polygon through the frames."""
+    trajectory = pytest.importorskip("pelican_pin.trajectory")
+    out = tmp_path / "slow.html"
+    assert main(["animate", "--out", str(out), "--t-final", "1", "--fps", "2.5"]) == 0
+    cmds = commands(out.read_text(encoding="utf-8"))
+    (anim,) = [c for c in cmds if c["type"] == "set_animation"]
+    clip = {a["path"]: a["clip"] for a in anim["animations"]}["/meshcat/pelican/visuals/tip_0"]
+    keys = {tr["name"]: tr for tr in clip["tracks"]}[".position"]["keys"]
+    times = np.array([k["time"] for k in keys]) / 30.0  # (30 clip frames a second)
+    frames = np.array([0.0, 0.4, 0.8, 1.0])  # every 1/2.5 s, and the end
+    np.testing.assert_allclose(times[np.searchsorted(times, frames - 1e-9)], frames, atol=1e-12)
+    (path,) = [c for c in cmds if c["path"] == "/meshcat/pelican/path"]
+    data = path["object"]["geometries"][0]["data"]["attributes"]["position"]["array"]
+    points = np.frombuffer(data.data, np.float32).reshape(-1, 3)
+    t = np.linspace(0.0, 1.0, 101)  # (5.7) at 100 samples a second, as picture draws it
+    want = book_point(trajectory.reference(t).q, book.L1, book.L2)
+    np.testing.assert_allclose(points, want, atol=1e-6)  # (float32 in the page)
 
 
 def test_cli_no_trail_draws_no_path(tmp_path):

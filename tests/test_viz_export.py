@@ -236,6 +236,8 @@ def test_picture_needs_chromium_and_says_so_first(tmp_path, monkeypatch, capsys)
         ({"t": [0.0, 1.0], "q": [[0.0, 0.0], [math.nan, 0.0]]}, "NaN"),
         ({"q": [0.0, 0.0], "distance": 0.0}, "distance"),
         ({"q": [0.0, 0.0], "frames": "yes"}, "frames"),
+        # read by animations only, it was not checked for a still
+        ({"q": [0.0, 0.0], "progress": "x"}, r"^progress must be True or False, got 'x'$"),
         ({"q": [0.0, 0.0], "params": "PELICAN"}, "params"),
     ],
 )

@@ -5,6 +5,7 @@ Real pictures are taken in test_browser.py (slow, needs Chromium).
 
 from __future__ import annotations
 
+import numpy as np
 import pytest
 
 from pelican_pin import PelicanError, viz
@@ -20,6 +21,20 @@ def test_screenshot_rejects_bad_input(tmp_path):
         viz.screenshot(page, tmp_path / "x.png", size=(0, 600), chromium="/bin/true")
     with pytest.raises(PelicanError, match="Chromium failed"):
         viz.screenshot(page, tmp_path / "x.png", chromium="/bin/false")
+    # a program that exits 0 without a picture said "Chromium failed (exit code 0): "
+    with pytest.raises(
+        PelicanError,
+        match=r"^Chromium failed \(exit code 0\) and wrote no screenshot \(/bin/true may not be a",
+    ):
+        viz.screenshot(page, tmp_path / "x.png", chromium="/bin/true")
+    # at 0 ms Chromium never ended (the call waited for its timeout, 120 s)
+    for budget in (0, 99):
+        with pytest.raises(
+            PelicanError, match=rf"^budget_ms must be an integer >= 100, got {budget}"
+        ):
+            viz.screenshot(page, tmp_path / "x.png", budget_ms=budget, chromium="/bin/true")
+    assert screenshots.MIN_BUDGET_MS == 100
+    assert not (tmp_path / "x.png").exists()
 
 
 def test_screenshot_writes_only_a_png_and_never_over_its_page(tmp_path):
@@ -48,6 +63,7 @@ def test_chromium_is_looked_up_or_named(monkeypatch):
     with pytest.raises(PelicanError, match="no Chromium found on PATH"):
         screenshots.chromium_path(None)
     assert screenshots.window_size((640, 480)) == (640, 480)
-    for bad in ((640,), [640, 480], (8, 600), (640, True)):
-        with pytest.raises(PelicanError, match="size"):
+    assert screenshots.window_size([640, np.int64(480)]) == (640, 480)  # a list was refused
+    for bad in ((640,), [640, 480, 3], (8, 600), (640, True), "640x480", np.array([640, 480])):
+        with pytest.raises(PelicanError, match=r"^size \(--size WIDTH HEIGHT\) must be \(width"):
             screenshots.window_size(bad)

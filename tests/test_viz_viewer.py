@@ -25,6 +25,46 @@ def test_attach_to_a_running_server_leaves_it_running():
         owner.display([0.0, 0.0])  # the server still answers
 
 
+def test_a_viewer_whose_server_died_says_so_at_once():
+    """Every call waited for zmq's 20 s timeout, then said the server stopped answering."""
+    import signal
+
+    with viz.Viewer() as v:
+        pid = v.server_pid
+        psutil.Process(pid).send_signal(signal.SIGKILL)
+        psutil.Process(pid).wait(10)  # (reaped by the viewer's server handle, or gone)
+        assert not v.alive()
+        for call in (lambda: v.display(Q), lambda: v.static_html()):
+            with pytest.raises(
+                PelicanError,
+                match=rf"^the meshcat server this viewer started \(pid {pid}\) has stopped; close",
+            ):
+                call()
+
+
+def test_every_call_on_a_closed_viewer_says_it_is_closed(tmp_path, monkeypatch):
+    """Its screenshot looked for Chromium first: without one it said "no Chromium found"."""
+    from pelican_pin.viz import screenshots
+
+    monkeypatch.setattr(screenshots, "find_chromium", lambda: None)
+    v = viz.Viewer()
+    v.close()
+    calls = {
+        "display": lambda: v.display(Q),
+        "draw_path": lambda: v.draw_path(np.zeros((3, 2))),
+        "animate": lambda: v.animate([0.0, 1.0], np.zeros((2, 2))),
+        "set_camera": lambda: v.set_camera(1.0),
+        "static_html": lambda: v.static_html(),
+        "export_html": lambda: v.export_html(tmp_path / "x.html"),
+        "screenshot": lambda: v.screenshot(tmp_path / "x.png"),
+    }
+    for name, call in calls.items():
+        with pytest.raises(PelicanError, match=r"^this viewer is closed; create a new Viewer$"):
+            call()
+            pytest.fail(f"{name} ran on a closed viewer")
+    assert not v.alive() and list(tmp_path.iterdir()) == []
+
+
 def test_tip_positions_are_the_books_kinematics():
     q = np.array([Q, [0.0, 0.0], [-2.0, 1.2]])
     with viz.Viewer(params=PelicanParams(l1=0.4, l2=0.2, lc1=0.15, lc2=0.05)) as v:

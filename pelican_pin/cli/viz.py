@@ -117,7 +117,7 @@ def _cut(run: Recording, t_final: float | None) -> Recording:
 @_stoppable
 def _animate_command(args: argparse.Namespace) -> int:
     from ..viz import export
-    from ..viz.inputs import MAX_FRAMES, decimate, resample, trajectory
+    from ..viz.inputs import MAX_FRAMES, decimate, frame_times, resample, trajectory
 
     target = output_path(args.out, "HTML file", (".html", ".htm"))  # first: before the work
     distinct(**{"--from": args.source, "--out": target})
@@ -150,16 +150,18 @@ def _animate_command(args: argparse.Namespace) -> int:
         t_final = positive_time(
             "--t-final", _REFERENCE_SECONDS if args.t_final is None else args.t_final
         )
-        n = max(2, round(t_final * fps) + 1)
+        n = math.ceil(t_final * fps) + 1  # the frames (checked before they are made)
         if n > MAX_FRAMES:
             raise PelicanError(
                 f"--t-final {t_final:g} s at --fps {fps:g} makes {n} frames; at most {MAX_FRAMES}"
             )
         from ..trajectory import reference
 
-        t = np.linspace(0.0, t_final, n)
+        t = frame_times(0.0, t_final, fps)  # every 1/fps s and the end, as a saved run's
         q = reference(t).q
-        trail = None if args.no_trail else q
+        # the path: (5.7) at the picture's rate, however few the frames
+        path = np.linspace(0.0, t_final, max(2, round(t_final * _PICTURE_RATE) + 1))
+        trail = None if args.no_trail else reference(path).q
         what = "the reference (5.7)"
     motion = trajectory(t, q)
     print(
@@ -210,8 +212,10 @@ def _picture_command(args: argparse.Namespace) -> int:
     elif args.reference:
         from ..trajectory import reference
 
+        if args.time is not None and not math.isfinite(args.time):  # (inf: "after --t-final")
+            raise PelicanError(f"--time must be a finite number of seconds, got {args.time}")
         default = _REFERENCE_SECONDS  # (5.7) holds for every t >= 0: a later --time extends it
-        if args.time is not None and math.isfinite(args.time):
+        if args.time is not None:
             default = max(default, args.time)
         t_final = positive_time("--t-final", default if args.t_final is None else args.t_final)
         if args.time is not None and args.time > t_final:

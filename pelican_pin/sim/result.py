@@ -340,6 +340,12 @@ def _check_arrays(path: str | Path, arrays: dict[str, np.ndarray]) -> None:
             "the array 'q'",
             f"must have shape (T, *batch, 2) with T = {t.size} (as t), got {q.shape}",
         )
+    finite = np.isfinite(q).reshape(t.size, -1).all(axis=-1)
+    if not finite.all():  # save_npz refuses them; simulate stops a run that diverges
+        k = int(np.argmin(finite))
+        raise _not_valid(
+            path, "the array 'q'", f"must hold finite angles, got NaN or inf at t = {t[k]:g} s"
+        )
     batch = q.shape[1:-1]
     expected: dict[str, tuple[int, ...]] = {
         "dq": q.shape,

@@ -169,6 +169,7 @@ def export_html(
     page opens from disk with no server.
     """
     target = output_path(path, "HTML file", (".html", ".htm"))
+    progress = flag("progress", progress)  # (read by animations only: checked for stills too)
     options = page_options(
         params=params,
         frames=frames,
@@ -217,6 +218,7 @@ def picture(
     exe = screenshots.chromium_path(chromium)
     size = screenshots.window_size(size)
     timeout = positive_time("timeout", timeout)
+    progress = flag("progress", progress)
     options = page_options(
         params=params,
         frames=frames,

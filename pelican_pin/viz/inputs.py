@@ -22,6 +22,7 @@ __all__ = [
     "Trajectory",
     "decimate",
     "densify",
+    "frame_times",
     "pose",
     "pose_at",
     "resample",
@@ -131,14 +132,21 @@ def decimate(q: np.ndarray, n: int = MAX_TRAIL) -> np.ndarray:
     return q[np.unique(np.linspace(0, len(q) - 1, n).round().astype(int))]
 
 
+def frame_times(start: float, end: float, fps: float) -> np.ndarray:
+    """Times every ``1/fps`` s from ``start``, and ``end`` (at least the two ends)."""
+    step = 1.0 / fps
+    times = np.arange(start, end, step)
+    if len(times) == 0 or end - times[-1] > 1e-9 * step:
+        times = np.append(times, end)
+    if len(times) < 2:
+        times = np.array([start, end])
+    return times
+
+
 def resample(t: np.ndarray, q: np.ndarray, fps: float) -> Trajectory:
     """``q(t)`` at ``fps`` samples per second (linear), or as it is if sampled more coarsely."""
     step = 1.0 / fps
     if len(t) < 2 or np.min(np.diff(t)) >= step * (1.0 - 1e-9):
         return Trajectory(t, q)
-    times = np.arange(t[0], t[-1], step)
-    if t[-1] - times[-1] > 1e-9 * step:
-        times = np.append(times, t[-1])
-    if len(times) < 2:
-        times = np.array([t[0], t[-1]])
+    times = frame_times(t[0], t[-1], fps)
     return Trajectory(times, np.stack([np.interp(times, t, q[:, k]) for k in range(2)], -1))

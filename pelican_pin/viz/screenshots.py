@@ -37,6 +37,9 @@ __all__ = [
 CHROMIUM_NAMES = ("chromium", "chromium-browser", "google-chrome", "google-chrome-stable")
 #: Virtual time a page is given to draw before the picture is taken, ms.
 BUDGET_MS = 5000
+#: The least ``budget_ms`` taken: Chromium never ends at 0 (it waited for ``timeout``), and
+#: hung 3 times in 5 at 1 ms.
+MIN_BUDGET_MS = 100
 
 
 def find_chromium() -> str | None:
@@ -68,9 +71,9 @@ def chromium_path(chromium: str | None) -> str:
 
 
 def window_size(size: Any) -> tuple[int, int]:
-    """``size`` checked as a (width, height) tuple of ints in 16..8192, px."""
+    """``size`` checked as a (width, height) tuple (or list) of ints in 16..8192, px."""
     if (
-        not isinstance(size, tuple)
+        not isinstance(size, (tuple, list))
         or len(size) != 2
         or not all(
             isinstance(v, (int, np.integer)) and not isinstance(v, bool) and 16 <= v <= 8192
@@ -78,7 +81,7 @@ def window_size(size: Any) -> tuple[int, int]:
         )
     ):
         raise PelicanError(
-            "size (--size WIDTH HEIGHT) must be a (width, height) tuple of ints in 16..8192, "
+            "size (--size WIDTH HEIGHT) must be (width, height), two ints in 16..8192, "
             f"got {size!r}"
         )
     return int(size[0]), int(size[1])
@@ -124,7 +127,10 @@ def render(exe: str, page: Path, size: tuple[int, int], budget_ms: int, timeout:
                     os.killpg(proc.pid, signal.SIGKILL)
         if proc.returncode != 0 or not shot.is_file():
             tail = "\n".join(err.decode("utf-8", "replace").strip().splitlines()[-5:])
-            raise PelicanError(f"Chromium failed (exit code {proc.returncode}): {tail}")
+            raise PelicanError(
+                f"Chromium failed (exit code {proc.returncode}) and wrote no screenshot"
+                + (f": {tail}" if tail else f" ({exe} may not be a Chromium)")
+            )
         return shot.read_bytes()
 
 
@@ -142,10 +148,11 @@ def screenshot(
     save a PNG.
 
     Chromium runs with a fresh temporary profile, no network services, software WebGL, and
-    ``budget_ms`` of virtual time for the page to draw; it is killed (its whole process group)
-    after ``timeout`` seconds. The PNG is written atomically, to a ``.png`` file; ``controls=False`` hides meshcat's
-    control panel (in a copy of the page). The sandbox is off (``--no-sandbox``) so that it
-    runs as root in containers: render only pages you wrote yourself.
+    ``budget_ms`` of virtual time for the page to draw (at least :data:`MIN_BUDGET_MS`); it is
+    killed (its whole process group) after ``timeout`` seconds. The PNG is written atomically,
+    to a ``.png`` file; ``controls=False`` hides meshcat's control panel (in a copy of the
+    page). The sandbox is off (``--no-sandbox``) so that it runs as root in containers: render
+    only pages you wrote yourself.
     """
     exe = chromium_path(chromium)
     page = Path(html_path).resolve() if isinstance(html_path, (str, os.PathLike)) else None
@@ -154,7 +161,7 @@ def screenshot(
     target = output_path(png_path, "PNG file", (".png",))
     distinct(html_path=page, png_path=target)  # never the PNG over its own page
     size = window_size(size)
-    budget_ms = count("budget_ms", budget_ms, 0)
+    budget_ms = count("budget_ms", budget_ms, MIN_BUDGET_MS)
     timeout = positive_time("timeout", timeout)
     if flag("controls", controls):
         return write_bytes(target, render(exe, page, size, budget_ms, timeout), "PNG file")

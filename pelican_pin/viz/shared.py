@@ -12,7 +12,7 @@ import atexit
 import logging
 from typing import Any
 
-from .._validate import params_or_book
+from .._validate import flag, params_or_book
 from ..params import PelicanParams
 from .inputs import pose, trajectory
 from .viewer import Viewer
@@ -24,9 +24,10 @@ _log = logging.getLogger("pelican_pin.viz")
 _shared: Viewer | None = None
 
 
-def _shared_viewer(params: PelicanParams | None, zmq_url: str | None, open: bool) -> Viewer:
+def _shared_viewer(params: PelicanParams | None, zmq_url: Any, open: Any) -> Viewer:
     global _shared
     arm = params_or_book(params)
+    open = flag("open", open)  # (checked on every call, as by a new Viewer)
     if _shared is not None and (
         not _shared.alive()
         or _shared.params != arm
@@ -37,6 +38,10 @@ def _shared_viewer(params: PelicanParams | None, zmq_url: str | None, open: bool
     if _shared is None:
         _shared = Viewer(params=arm, zmq_url=zmq_url, open=open)
         _log.info("meshcat viewer: %s", _shared.url)
+    elif open:  # reused: open= opens its page, as it does for a new viewer
+        import webbrowser
+
+        webbrowser.open(_shared.url)
     return _shared
 
 

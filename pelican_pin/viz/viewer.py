@@ -174,6 +174,11 @@ class Viewer:
 
         if self._closed:
             raise PelicanError("this viewer is closed; create a new Viewer")
+        if self._server is not None and not self._server.alive():  # (else a 20 s wait)
+            raise PelicanError(
+                f"the meshcat server this viewer started (pid {self._server.pid}) has stopped; "
+                "close this viewer and create a new one"
+            )
         try:
             yield
         except zmq.ZMQError as exc:
@@ -433,6 +438,8 @@ class Viewer:
     ) -> Path:
         """Photograph the scene as it stands and write a PNG (see
         :func:`~pelican_pin.viz.screenshot`)."""
+        if self._closed:  # (before Chromium is looked for: that is not what is wrong)
+            raise PelicanError("this viewer is closed; create a new Viewer")
         target = output_path(path, "PNG file", (".png",))
         exe = _shots.chromium_path(chromium)
         _shots.window_size(size)
