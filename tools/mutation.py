@@ -20,7 +20,8 @@ Each mutant is the repository with one small change:
   regressor's directions, the parameters measured on a model), its check of the book's form
   ``pelican_pin/pin_face/form.py``, verify's tolerances ``pelican_pin/verify/tolerances.py``,
   the inequality sampler of Table 5.2 ``pelican_pin/properties/sampling.py``, the check of the
-  step before a run ``pelican_pin/sim/stability.py``,
+  step before a run ``pelican_pin/sim/stability.py``, :func:`simulate` itself (its checks, the
+  choice of the compiled passes, the result assembled) ``pelican_pin/sim/closed_loop.py``,
   ``pelican_pin/control/gains.py``, ``pelican_pin/_names.py`` and ``pelican_pin/_frozen.py``,
   by their syntax trees.
 - ``urdf/pelican.urdf``: each number of an ``<inertial>`` (mass, origin, inertia) or of a
@@ -533,6 +534,31 @@ EQUIVALENT: list[tuple[str, str, str]] = [
         r"^return jac\.reshape\(-1, k, k\) \| `1`: 1 -> 2$",
         "numpy's reshape reads any negative size as the one unknown: -2 is -1",
     ),
+    # sim/closed_loop.py: a default never read.
+    (
+        "pelican_pin/sim/closed_loop.py",
+        r"^nz = int\(getattr\(ctrl, \"state_dim\", 0\)\) \| `0`: 0 -> 1$",
+        "as_controller returns a Controller, whose class attribute state_dim = 0 getattr always "
+        "finds: its default is never read",
+    ),
+    # properties/sampling.py: inequality_ratios' scaling of the vectors. A zero vector is
+    # divided by its stand-in size (0 / 1 and 0 / 2 are both 0), and w enters every term
+    # once, next to numbers of order 1, so only its overflow needs the scaling: an unscaled w
+    # with entries up to 1 gives the same ratios (down to subnormal w, which is no number to
+    # rely on at all).
+    (
+        "pelican_pin/properties/sampling.py",
+        r"^zv, ww = np\.where\(zv > 0, zv, 1\.0\), np\.where\(ww > 0, ww, 1\.0\) \| "
+        r"`1\.0`: 1\.0 -> 2\.0",
+        "the stand-in size of a zero vector: its entries stay 0 whatever they are divided by",
+    ),
+    (
+        "pelican_pin/properties/sampling.py",
+        r"^zv, ww = np\.where\(zv > 0, zv, 1\.0\), .* \| `0`: 0 -> 1 => .*np\.where\(ww > 1,",
+        "w is scaled against overflow only (its terms are products with numbers of order 1); "
+        "left unscaled up to entries of 1 it gives the same ratios "
+        "(tests/test_properties_sampling.py scales it from 1e-300 to 1e300)",
+    ),
     # properties/sampling.py: the stand-in divisor of the floor's direction, for y = x only.
     (
         "pelican_pin/properties/sampling.py",
@@ -651,6 +677,14 @@ EXCUSED: list[tuple[str, str, str]] = [
         "the Euler check's margins (|μ| > 1 + 1e-6 a step, Re λ dt >= -1e-3): the tests' "
         "steps have |μ| at most 0.99 or at least 1.0005 for their modes, and Re λ dt of "
         "-1.3e-4 (a free swing) or below -0.01",
+    ),
+    # sim/closed_loop.py: the rounding margin of a control period's whole number of steps.
+    (
+        "pelican_pin/sim/closed_loop.py",
+        r"^if n < 1 or abs\(n \* dt - period\) > 1e-9 \* period: \| `1e-9`: 1e-09 -> 2e-09$",
+        "a margin of rounding: a period of whole steps is off n dt by a few ulps (1e-16 "
+        "relative), far inside 1e-9 and 2e-9 alike; only a period 1e-9 to 2e-9 relative off a "
+        "step tells them apart (tests/test_sim_closed_loop.py refuses 1e-4 off)",
     ),
     (
         "pelican_pin/analytic/",
@@ -801,6 +835,13 @@ TARGETS = [
         "pelican_pin/sim/stability.py",
         python_mutants,
         _EXISTING("tests/test_sim_stability.py"),
+        _NO_NUMBA,
+    ),
+    Target(
+        "sim-closed-loop",
+        "pelican_pin/sim/closed_loop.py",
+        python_mutants,
+        _EXISTING("tests/test_sim_closed_loop.py"),
         _NO_NUMBA,
     ),
     Target(

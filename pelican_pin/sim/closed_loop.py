@@ -166,11 +166,16 @@ def simulate(
                 rhs, monitor, q0a, dq0a, z0, grid, rec, method, hold, dt, fused, progress
             )
     except MemoryError:  # numpy's, allocating the records: before the integration starts
-        size = (len(grid) if method == "dop853" else len(rec)) * math.prod(batch) * (9 + nz) * 8
+        states = math.prod(batch)
+        if method == "dop853":  # it keeps every instant of its grid, whatever record_every
+            size = len(grid) * states * (9 + nz) * 8
+            what, fewer = f"the {len(grid):,} instants of its grid", ""
+        else:
+            size = len(rec) * states * (9 + nz) * 8
+            what, fewer = f"{len(rec):,} records", "record fewer (record_every=), "
         raise PelicanError(
-            f"the run does not fit in memory: {len(rec):,} records of {math.prod(batch):,} "
-            f"states need about {size / 1e9:.3g} GB; record fewer (record_every=), shorten "
-            "t_final or use a larger dt"
+            f"the run does not fit in memory: {what} of {states:,} states need about "
+            f"{size / 1e9:.3g} GB; {fewer}shorten t_final or use a larger dt"
         ) from None
     assert run.tau_cmd is not None  # both paths give the commanded torque at the records
     tau = rhs.clip(run.tau_cmd)
@@ -228,31 +233,26 @@ def _on_record(
     monitor: SaturationMonitor,
     grid: np.ndarray,
 ) -> Trajectory:
-    """The DOP853 run at the recorded steps, the commanded torque seen at every grid instant."""
-    batch = full.q.shape[1:-1]
-    tau_cmd = np.empty((len(rec), *batch, 2))
+    """The DOP853 run at the recorded steps, the commanded torque seen at every grid instant
+    (checked there: real, finite, of the batch's shape, as rk4 and euler check every stage;
+    only the records were, so that NaN between them passed with ``record_every`` > 1)."""
+    shape = (*full.q.shape[1:-1], 2)
+    tau_cmd = np.empty((len(rec), *shape))
     i = 0
     for k in range(len(grid)):  # the monitor sees every grid instant, as for rk4/euler
+        t = float(grid[k])
         if full.tau_cmd is not None:
             u = full.tau_cmd[k]
         else:  # (checked as at every stage)
             z = None if full.z is None else full.z[k]
-            u = rhs.sample(float(grid[k]), full.q[k], full.dq[k], z)[0]
-        try:
-            monitor.see(float(grid[k]), u)
-            if rec[i] == k:
-                tau_cmd[i] = np.broadcast_to(u, (*batch, 2))
-                i += 1
-        except ValueError:  # numpy's, for torques of the wrong shape
-            bad = torque_error(float(grid[k]), u, (*batch, 2))
-            if bad is None:
-                raise
-            raise bad from None
-    if not np.isfinite(tau_cmd).all():  # once, over the records (the state there is finite)
-        i = int(np.flatnonzero(~np.isfinite(tau_cmd).reshape(len(rec), -1).all(axis=1))[0])
-        bad = torque_error(float(grid[rec[i]]), tau_cmd[i], (*batch, 2))
-        assert bad is not None
-        raise bad
+            u = rhs.sample(t, full.q[k], full.dq[k], z)[0]
+        bad = torque_error(t, u, shape)  # (the state is finite: run_dop853 checked it)
+        if bad is not None:
+            raise bad
+        monitor.see(t, u)
+        if rec[i] == k:
+            tau_cmd[i] = np.broadcast_to(u, shape)
+            i += 1
     z = None if full.z is None else full.z[rec]
     return Trajectory(full.q[rec], full.dq[rec], z, full.work[rec], tau_cmd)
 
