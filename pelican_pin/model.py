@@ -66,10 +66,22 @@ def _source(params: PelicanParams | None, urdf: str | Path | None) -> tuple[str,
         )
     if urdf is not None and os.fspath(urdf) == "":
         raise PelicanError("the URDF path is empty; give the path of a .urdf file")
+    if isinstance(urdf, str) and urdf.lstrip().startswith("<"):  # the text, not a path
+        raise PelicanError(
+            "urdf must be the path of a URDF file, got XML text; write it to a file first "
+            "(pathlib.Path('arm.urdf').write_text(text)), or build a model from the text with "
+            "pinocchio.buildModelFromXML(text)"
+        )
     path = Path(urdf).expanduser() if urdf is not None else urdf_path()
-    if path.is_dir():
+    try:
+        folder, found = path.is_dir(), path.is_file()
+    except OSError as exc:  # a name too long for the file system (Python 3.11 lets it through)
+        raise PelicanError(
+            f"cannot read the URDF path {str(path)[:80]!r}...: {exc.strerror}"
+        ) from None
+    if folder:
         raise PelicanError(f"URDF path {str(path)!r} is a folder; give the path of a .urdf file")
-    if not path.is_file():
+    if not found:
         raise PelicanError(f"URDF file not found: {path} (give the path of an existing .urdf file)")
     try:
         return path.read_text(encoding="utf-8"), str(path)
@@ -206,7 +218,9 @@ def _parser_output() -> Iterator[list[str]]:
 _URDF_IS = "a URDF file is an XML document <robot name=...>...</robot>"
 
 
-def _build(text: str, where: str, geometry: bool, physical: bool = True):
+def _build(
+    text: str, where: str, geometry: bool, physical: bool = True, folder_of_file: bool = False
+):
     import pinocchio as pin
 
     _check_xml(text, where)
@@ -228,11 +242,19 @@ def _build(text: str, where: str, geometry: bool, physical: bool = True):
     _check_structure(model, where, physical)
     if not geometry:
         return model, None, None
+    # a relative mesh path is the URDF's folder's (as URDF readers resolve it), not the cwd's
+    folder = [str(Path(where).resolve().parent)] if folder_of_file else None
     try:
-        collision = pin.buildGeomFromUrdfString(model, text, pin.GeometryType.COLLISION)
-        visual = pin.buildGeomFromUrdfString(model, text, pin.GeometryType.VISUAL)
+        collision, visual = (
+            pin.buildGeomFromUrdfString(model, text, kind, package_dirs=folder)
+            for kind in (pin.GeometryType.COLLISION, pin.GeometryType.VISUAL)
+        )
     except Exception as exc:
-        raise PelicanError(f"cannot read the geometry of {where}: {exc}") from exc
+        raise PelicanError(
+            f"cannot read the geometry of {where}: {exc} (meshes of package:// URIs need "
+            "their package folders: pinocchio.RobotWrapper.BuildFromURDF(path, package_dirs); "
+            "load_model reads no geometry)"
+        ) from exc
     return model, collision, visual
 
 
@@ -248,6 +270,12 @@ def load_model(params: PelicanParams | None = None, urdf: str | Path | None = No
     Args:
         params: build a variant arm in memory from :func:`urdf_string` (Table 5.1 when None).
         urdf: load this URDF file instead of the shipped one.
+
+    A file is checked for the structure of a Pelican, not for the book's form (the links'
+    directions at ``q = 0``, gravity along ``-y`` of ``base_link``, ...): a file whose
+    ``world_to_base`` joint lost its rotation loads, with gravity along the joint axes (no
+    gravity torque). :class:`~pelican_pin.PinocchioFace` and ``pelican-pin verify`` check the
+    form and say what differs.
 
     Raises:
         PelicanError: both arguments given, the file is missing, malformed, or not a Pelican
@@ -270,15 +298,17 @@ def load(params: PelicanParams | None = None, urdf: str | Path | None = None) ->
     """A ``pinocchio.RobotWrapper`` (model, collision and visual models) of the Pelican.
 
     Same arguments and errors as :func:`load_model`. The shipped and generated URDFs' geometry
-    is primitives only, so no ``package_dirs`` are needed; a file of your own with meshes
-    (``package://`` or relative URIs) is refused with the parser's reason: load it with
-    ``pinocchio.RobotWrapper.BuildFromURDF(path, package_dirs)``, or use :func:`load_model`,
-    which reads no geometry.
+    is primitives only, so no ``package_dirs`` are needed; in a file of your own, a mesh of a
+    relative path is read from the file's folder, and one of a ``package://`` URI is refused
+    with the parser's reason: load it with ``pinocchio.RobotWrapper.BuildFromURDF(path,
+    package_dirs)``, or use :func:`load_model`, which reads no geometry.
     """
     import pinocchio as pin
 
     text, path = _source(params, urdf)
-    model, collision, visual = _build(text, path or "generated URDF", geometry=True)
+    model, collision, visual = _build(
+        text, path or "generated URDF", geometry=True, folder_of_file=path is not None
+    )
     _set_gravity(model, params)
     return pin.RobotWrapper(model, collision, visual)
 

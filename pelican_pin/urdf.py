@@ -313,7 +313,9 @@ def write_urdf(
 
     The folder must exist and be writable (else :class:`PelicanError`, before any work); the
     text goes to a temporary file renamed over ``path``, so an interrupted write leaves the old
-    file (or none), never half of the new one.
+    file (or none), never half of the new one. ``params.g`` is not written: a URDF holds no
+    gravity, and every consumer applies its own (9.81 m/s² along world ``-z`` by default; set
+    it to ``params.g``, as :func:`pelican_pin.load_model` does for Pinocchio).
     """
     target = output_path(path, "URDF file", (".urdf", ".xml"))
     return write_text(target, urdf_string(params, limits=limits), "URDF file")

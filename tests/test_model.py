@@ -185,6 +185,43 @@ def test_missing_file(tmp_path):
         load_model(urdf=tmp_path)
 
 
+def test_urdf_text_given_as_a_path_is_said_to_be_text():
+    """load_model(urdf=urdf_string()) raised OSError "File name too long" from Path.is_dir; a
+    short text was "URDF file not found: <robot ...>"."""
+    for loader in (load_model, load):
+        for text in (urdf_string(), '  <robot name="x"/>'):
+            with pytest.raises(
+                PelicanError, match=r"^urdf must be the path of a URDF file, got XML text; write"
+            ):
+                loader(urdf=text)
+    with pytest.raises(PelicanError, match=r"^cannot read the URDF path 'aaaa.*File name too long"):
+        load_model(urdf="a" * 5000)
+
+
+def test_load_reads_a_relative_mesh_from_the_urdf_s_folder(tmp_path, monkeypatch):
+    """A mesh beside the URDF (filename="bar.stl") was not found unless the process ran in
+    that folder; a package:// mesh is refused with the way to load it."""
+    trimesh = pytest.importorskip("trimesh")
+    folder = tmp_path / "arm"
+    folder.mkdir()
+    trimesh.creation.box((0.02, 0.26, 0.02)).export(folder / "bar.stl")
+    box = re.compile(r'<box size="[^"]*"\s*/>')
+    (folder / "rel.urdf").write_text(box.sub('<mesh filename="bar.stl"/>', urdf_string(), 1))
+    pkg = box.sub('<mesh filename="package://arm/bar.stl"/>', urdf_string(), 1)
+    (folder / "pkg.urdf").write_text(pkg)
+    monkeypatch.chdir(tmp_path)  # not the URDF's folder
+    robot = load(urdf="arm/rel.urdf")
+    models = (robot.visual_model, robot.collision_model)
+    meshes = [g.meshPath for m in models for g in m.geometryObjects]
+    assert str(folder.resolve() / "bar.stl") in meshes
+    with pytest.raises(
+        PelicanError,
+        match=r"^cannot read the geometry of arm/pkg\.urdf: .*package://arm/bar\.stl.* need their "
+        r"package folders: pinocchio\.RobotWrapper\.BuildFromURDF\(path, package_dirs\)",
+    ):
+        load(urdf="arm/pkg.urdf")
+
+
 def test_malformed_file(tmp_path):
     bad = tmp_path / "bad.urdf"
     bad.write_text("<robot name='x'><link name='a'></robot", encoding="utf-8")

@@ -10,6 +10,7 @@ from __future__ import annotations
 
 import json
 import sys
+import time
 from pathlib import Path
 
 import nbformat
@@ -53,6 +54,26 @@ def _kernel_children() -> set[int]:
     return {p.pid for p in psutil.Process().children(recursive=True)}
 
 
+def _meshcat_servers() -> set[int]:
+    """Every meshcat server of the package on the machine, whoever its parent: a server that
+    outlives its kernel is re-parented to init (its own session, as viz.server starts it), out
+    of reach of the children of this process."""
+    found = set()
+    for proc in psutil.process_iter(["cmdline"]):
+        if any("_serve_loopback" in part for part in proc.info["cmdline"] or ()):
+            found.add(proc.pid)
+    return found
+
+
+def _servers_left(before: set[int], grace: float = 5.0) -> list[int]:
+    """The servers started since ``before`` still running after ``grace`` s (a server whose
+    parent is gone stops itself within about 0.5 s: its watchdog)."""
+    deadline = time.monotonic() + grace
+    while (left := sorted(_meshcat_servers() - before)) and time.monotonic() < deadline:
+        time.sleep(0.1)
+    return left
+
+
 def _kernel(folder: Path):
     """A kernel manager whose only spec runs ``sys.executable``: this test's interpreter."""
     from jupyter_client import KernelManager
@@ -74,7 +95,7 @@ def test_executes_top_to_bottom(path, tmp_path):
     from nbclient import NotebookClient
     from nbclient.exceptions import CellExecutionError
 
-    before = _kernel_children()
+    before, servers = _kernel_children(), _meshcat_servers()
     nb = nbformat.read(path, as_version=4)
     # first, a cell that proves which Python runs the notebook
     nb.cells.insert(
@@ -98,3 +119,4 @@ def test_executes_top_to_bottom(path, tmp_path):
         if p.pid not in before and p.status() != psutil.STATUS_ZOMBIE
     ]
     assert not left, f"{path.name} left processes running: {[p.cmdline() for p in left]}"
+    assert not _servers_left(servers), f"{path.name} left a meshcat server running"
