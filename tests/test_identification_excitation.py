@@ -280,14 +280,41 @@ def test_design_excitation_takes_limits_as_numbers_or_pairs_and_seeds_as_sequenc
     assert I.design_excitation(seeds=range(2, 3), q_max=np.float64(2.6), **kw) == ref
 
 
+def test_an_excitation_and_its_mirror_image_are_one_design():
+    """q(t) and -q(t): τ is odd in (q, q̇, q̈), so the regressor changes sign and its condition
+    number, the peaks and every limit stay; design_excitation returns the image whose shoulder
+    offset is <= 0 (SLSQP ended the default design on the other image on another CPU)."""
+    from pelican_pin.identification.excitation import _canonical
+
+    mirror = I.Excitation(
+        EXC.period,
+        tuple(-v for v in EXC.offset),
+        tuple(tuple(-v for v in row) for row in EXC.cos),
+        tuple(tuple(-v for v in row) for row in EXC.sin),
+    )
+    assert mirror.condition() == pytest.approx(EXC.condition(), rel=1e-12)
+    for a, b in zip(mirror.peaks(), EXC.peaks()):
+        np.testing.assert_allclose(a, b, rtol=1e-12)
+    x = np.array([0.5, -0.3, 1.0, -2.0])  # a positive shoulder offset: flipped, whole
+    np.testing.assert_array_equal(_canonical(x), [-0.5, 0.3, -1.0, 2.0])
+    for kept in (-x, np.array([0.0, 0.7, 1.0, 2.0])):  # <= 0: kept, whatever the elbow's
+        np.testing.assert_array_equal(_canonical(kept), kept)
+
+
 @pytest.mark.slow
 def test_design_excitation_reproduces_the_shipped_one():
     """The one run with every default: as EXCITATION's comment says, it ends near the shipped
-    design (coefficients within 0.06 rad; measured 0.026 with scipy 1.17.1), condition number
-    within 0.1 % (1.108 against 1.1075). A different start ends elsewhere (e.g. 1.1 rad)."""
+    design, condition number within 0.1 % (1.108 against 1.1075). Near means up to the
+    design's symmetries, which SLSQP's path (the BLAS's rounding, the CPU) picks between: the
+    mirror image -q(t) (design_excitation returns the one of shoulder offset <= 0) and a shift
+    in time (which turns each harmonic's cos and sin, not its amplitude). Offsets and
+    amplitudes within 0.06 rad: measured 0.026 on one CPU, where the coefficients themselves
+    matched; 0.016 on another, where the design came out mirrored and shifted. A different
+    start ends elsewhere (e.g. an offset 1.1 rad off)."""
     exc = I.design_excitation()
-    for got, want in ((exc.offset, OFFSET), (exc.cos, COS), (exc.sin, SIN)):
-        np.testing.assert_allclose(got, want, rtol=0, atol=0.06)
+    np.testing.assert_allclose(exc.offset, OFFSET, rtol=0, atol=0.06)
+    amplitude = np.hypot(np.array(exc.cos), np.array(exc.sin))
+    np.testing.assert_allclose(amplitude, np.hypot(COS, SIN), rtol=0, atol=0.06)
     assert exc.condition() == pytest.approx(EXC.condition(), rel=1e-3)
 
 

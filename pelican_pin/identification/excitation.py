@@ -128,10 +128,22 @@ def _as_excitation(x: np.ndarray, period: float, harmonics: int) -> Excitation:
     )
 
 
+def _canonical(x: np.ndarray) -> np.ndarray:
+    """``x`` or ``-x``, the one whose shoulder offset is <= 0 (as :data:`EXCITATION`'s).
+
+    ``q(t)`` and ``-q(t)`` are one excitation mirrored: τ is odd in ``(q, q̇, q̈)`` (``cos q2``
+    is even; ``sin q1``, ``sin(q1 + q2)`` and the Coriolis terms odd), so ``Y`` changes sign
+    and its condition number and every limit stay. SLSQP ends on either image as its path
+    follows the BLAS's rounding (two CPUs ended the default design on the two images)."""
+    return -x if x[0] > 0 else x
+
+
 #: The shipped excitation: a design of :func:`design_excitation` with its defaults (the best
 #: of its six seeds, seed 3), rounded to 1e-6 rad and fixed. Re-run with scipy 1.17.1, the
-#: same seed ends at a nearby optimum (coefficients within 0.06 rad, condition number 1.108
-#: against this one's 1.1075): SLSQP's path depends on the scipy and BLAS versions.
+#: design ends at a nearby optimum (coefficients within 0.06 rad, condition number 1.108
+#: against this one's 1.1075): SLSQP's path depends on the scipy and BLAS versions and the
+#: CPU (on one, seed 4 ends best, on a mirrored and time-shifted copy of it, with the same
+#: offsets and amplitudes within 0.016 rad and condition number: see :func:`_canonical`).
 #: Condition number of ``Y`` about 1.1; peaks about 2.5 / 1.8 rad, 3.4 / 2.9 rad/s,
 #: 15 / 0.63 N m (shoulder / elbow) for Table 5.1.
 EXCITATION = Excitation(
@@ -191,7 +203,8 @@ def design_excitation(
     starts ``seeds`` (a non-empty sequence of integers >= 0), subject to ``|q| <= q_max``,
     ``|q̇| <= dq_max``, ``|τ| <= tau_max`` (inverse dynamics of ``params``, an arm with
     g > 0; None: Table 5.1) at ``per_period`` samples (3 to :data:`MAX_SAMPLES`); the best
-    feasible result.
+    feasible result, or its mirror image ``-q(t)`` (the same condition and peaks), whichever
+    has the shoulder's offset <= 0.
 
     Each limit is a finite number > 0 (rad, rad/s, N m) or a pair of them (joint 1, joint 2).
     Every argument is checked before the optimisation starts (else a :class:`PelicanError`).
@@ -252,4 +265,4 @@ def design_excitation(
             best = (float(res.fun), res.x)
     if best is None:
         raise PelicanError("no feasible excitation found; loosen the limits or add seeds")
-    return _as_excitation(best[1], period, harmonics)
+    return _as_excitation(_canonical(best[1]), period, harmonics)
