@@ -24,8 +24,8 @@ period). ``T`` must be a whole number of steps ``dt``.
 Speed: RK4 runs of at least :data:`FUSE_AT` state-steps on the analytic face, each step
 counting its batch plus :data:`STEP_COST` states for its fixed cost (one state fuses from
 9,991 steps, a batch of 1000 from 5,000), take the compiled passes of
-:mod:`pelican_pin.sim.fused` (compiled once per kind of controller, cached on disk: 20-60 s
-the first time on 2 cores, with the quantities they call; well under a second afterwards),
+:mod:`pelican_pin.sim.fused` (compiled once per kind of controller, cached on disk: about a
+minute the first time on 2 cores, with the quantities they call; a second or so afterwards),
 with the numbers of the numpy step on numpy's arithmetic; smaller runs stay on numpy, and so
 does every run with ``PELICAN_PIN_NO_COMPILE=1`` (as the analytic face's ``backend="auto"``).
 
@@ -66,13 +66,14 @@ __all__ = [
 
 #: RK4 runs of at least this much numpy work on the analytic face take the compiled passes
 #: (:mod:`pelican_pin.sim.fused`): work counted in state-steps, each step adding
-#: :data:`STEP_COST` states for its fixed cost. 1e7 is about 4 s of numpy steps (3.2-4.9 s at
-#: the first fused run of each batch size), against 0.7-2.2 s on the passes plus about a second
-#: to load them from the disk cache; their first compile takes 20-60 s
+#: :data:`STEP_COST` states for its fixed cost. 1e7 is 3-9 s of numpy steps at the first
+#: fused run of each batch size (two machines), against 0.7-3.4 s on the passes plus 1-3 s to
+#: load them from the disk cache; their first compile takes about a minute (37-90 s)
 #: (``benchmarks/bench_fuse.py`` measures each). Read at every run, so it can be changed.
 FUSE_AT = 10_000_000
 
 #: What the fixed cost of one numpy RK4 step (its calls, checks and small arrays) is worth in
-#: states of its arithmetic: about 440 µs against 0.4 µs a state (``benchmarks/bench_fuse.py``).
-#: Without it, one state over 999 s (999,000 state-steps) stayed on numpy, 4.5 times slower.
+#: states of its arithmetic: 440-850 µs against 0.4-0.85 µs a state, 1000-1100 states
+#: (``benchmarks/bench_fuse.py``). Without it, one state over 999 s (999,000 state-steps)
+#: stayed on numpy, 4.3-5.8 times slower.
 STEP_COST = 1000
