@@ -303,19 +303,21 @@ def test_an_excitation_and_its_mirror_image_are_one_design():
 
 @pytest.mark.slow
 def test_design_excitation_reproduces_the_shipped_one():
-    """The one run with every default: as EXCITATION's comment says, it ends near the shipped
-    design, condition number within 0.1 % (1.108 against 1.1075). Near means up to the
-    design's symmetries, which SLSQP's path (the BLAS's rounding, the CPU) picks between: the
-    mirror image -q(t) (design_excitation returns the one of shoulder offset <= 0) and a shift
-    in time (which turns each harmonic's cos and sin, not its amplitude). Offsets and
-    amplitudes within 0.06 rad: measured 0.026 on one CPU, where the coefficients themselves
-    matched; 0.016 on another, where the design came out mirrored and shifted. A different
-    start ends elsewhere (e.g. an offset 1.1 rad off)."""
+    """The one run with every default ends at a design as good as the shipped one, within the
+    limits. Which of the neighbouring optima SLSQP reaches follows the BLAS's rounding (the
+    CPU, its threads), and so do the coefficients: on one CPU they matched within 0.026 rad;
+    on another the design came out mirrored (-q(t): design_excitation returns the image of
+    shoulder offset <= 0) and shifted in time, amplitudes within 0.016 rad; there with one
+    BLAS thread, another optimum, amplitudes within 0.10 rad and condition number 0.18 %
+    higher. What held on all three: the offsets within 0.06 rad (the arm's mean pose) and the
+    condition number within 0.5 % (1.1075 shipped). A different start ends elsewhere (e.g. an
+    offset 1.1 rad off), and a wrong objective or limit elsewhere too."""
     exc = I.design_excitation()
     np.testing.assert_allclose(exc.offset, OFFSET, rtol=0, atol=0.06)
-    amplitude = np.hypot(np.array(exc.cos), np.array(exc.sin))
-    np.testing.assert_allclose(amplitude, np.hypot(COS, SIN), rtol=0, atol=0.06)
-    assert exc.condition() == pytest.approx(EXC.condition(), rel=1e-3)
+    assert exc.condition() == pytest.approx(EXC.condition(), rel=5e-3)
+    peaks = exc.peaks(per_period=200)  # the design's own samples: within its limits
+    assert (peaks.q <= 2.6 + 1e-9).all() and (peaks.dq <= 0.8 * 2 * math.pi + 1e-9).all()
+    assert (peaks.tau <= np.array([120.0, 12.0]) * (1 + 1e-9)).all()
 
 
 def test_per_period_must_be_a_whole_number_of_samples():
