@@ -33,6 +33,11 @@ _REFERENCE_SECONDS = 10.0  # default --t-final of the reference trajectory (5.7)
 _PICTURE_RATE = 100.0  # samples per second of the reference's path in a picture
 
 
+def _path_times(t_final: float) -> np.ndarray:
+    """The times at which the reference's path is drawn: :data:`_PICTURE_RATE` a second."""
+    return np.linspace(0.0, t_final, max(2, round(t_final * _PICTURE_RATE) + 1))
+
+
 class Recording(NamedTuple):
     """One run of a saved simulation: times (N,), s, configurations (N, 2), rad, and the arm."""
 
@@ -160,8 +165,7 @@ def _animate_command(args: argparse.Namespace) -> int:
         t = frame_times(0.0, t_final, fps)  # every 1/fps s and the end, as a saved run's
         q = reference(t).q
         # the path: (5.7) at the picture's rate, however few the frames
-        path = np.linspace(0.0, t_final, max(2, round(t_final * _PICTURE_RATE) + 1))
-        trail = None if args.no_trail else reference(path).q
+        trail = None if args.no_trail else reference(_path_times(t_final)).q
         what = "the reference (5.7)"
     motion = trajectory(t, q)
     print(
@@ -223,7 +227,7 @@ def _picture_command(args: argparse.Namespace) -> int:
                 f"--time {args.time:g} s is after --t-final {t_final:g} s, the end of the path "
                 "drawn: raise --t-final (or leave it out)"
             )
-        t = np.linspace(0.0, t_final, max(2, round(t_final * _PICTURE_RATE) + 1))
+        t = _path_times(t_final)
         if args.time is not None and 0.0 <= args.time <= t_final:
             t = np.union1d(t, [args.time])  # a sample at that very time: the pose is (5.7)'s
         out = export.picture(target, t, reference(t).q, time=args.time, **options)
