@@ -415,10 +415,11 @@ def test_a_run_too_large_for_memory_says_what_it_needs(monkeypatch, method):
 
     monkeypatch.setattr(closed_loop, "run_fixed", no_memory)
     monkeypatch.setattr(closed_loop, "run_dop853", no_memory)
-    with pytest.raises(
-        PelicanError,
-        match=r"does not fit in memory: 11 records of 3 states need about 2\.[0-9]+e-06 GB; record fewer",
-    ):
+    what = {  # (DOP853 keeps its whole grid, whatever record_every: no "record fewer")
+        "rk4": r"11 records of 3 states need about 2\.[0-9]+e-06 GB; record fewer",
+        "dop853": r"the 11 instants of its grid of 3 states need about 2\.[0-9]+e-06 GB; shorten",
+    }[method]
+    with pytest.raises(PelicanError, match=rf"does not fit in memory: {what}"):
         sim.simulate(PDGravity(KP, KV, QD), np.zeros((3, 2)), [0.0, 0.0], 0.01, method=method)
 
 
