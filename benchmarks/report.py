@@ -6,6 +6,9 @@ mutation-testing summary is included from ``benchmarks/mutation.txt`` when ``mak
 has written it.
 
     python benchmarks/report.py [--only bench_sim.py ...] [--out benchmarks/README.md]
+
+``--only`` runs the scripts named and keeps the other scripts' sections of the page as they
+were (each still dated by its own run).
 """
 
 from __future__ import annotations
@@ -13,6 +16,7 @@ from __future__ import annotations
 import argparse
 import os
 import platform
+import re
 import subprocess
 import sys
 import tempfile
@@ -57,6 +61,12 @@ numpy: one `evaluate` call at one state, and per state on batches of 1e3 and 1e5
 closed loop (2 s at 1 kHz, RK4) and the controller's share of it; and what one call of the
 numpy path costs, counted in states, next to the `CALL_COST` with which `backend="auto"`
 decides when a loop of small calls has done enough numpy work to compile.""",
+    "bench_fma.py": """\
+What the compiled loops would gain and lose by fusing multiply-adds (`fastmath={"contract"}`,
+which they do not): a second set of loops compiled so, in a new process on an empty numba
+cache, against the shipped ones on the same states: ns/state at N = 1e5 (best of 5, `out=`),
+and, of 4,000 states, how many of the fused loops' results differ from the numpy path's bits
+and how many differ between a state alone and the same state in the batch.""",
     "bench_fuse.py": """\
 When `sim.simulate` takes the compiled RK4 passes: for PD + gravity compensation on batches of
 1 to 10,000 states, the time per RK4 step of the numpy path and of the passes and their ratio;
@@ -92,6 +102,18 @@ def run(script: str) -> tuple[str, float, int]:
     return out.rstrip(), time.perf_counter() - start, res.returncode
 
 
+def previous_sections(path: Path) -> dict[str, str]:
+    """The ``## `bench_*.py` `` sections of an earlier page, by script, as they were written."""
+    if not path.is_file():
+        return {}
+    sections = {}
+    for chunk in re.split(r"(?m)^(?=## )", path.read_text(encoding="utf-8")):
+        name = re.match(r"## `(bench_\w+\.py)`\n", chunk)
+        if name:
+            sections[name.group(1)] = chunk.rstrip("\n") + "\n"
+    return sections
+
+
 def write_atomically(path: Path, text: str) -> None:
     fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", dir=path.parent)
     with os.fdopen(fd, "w", encoding="utf-8") as fh:
@@ -119,11 +141,17 @@ def main() -> int:
     ap.add_argument("--only", nargs="*", help="scripts to run (default: every bench_*.py)")
     ap.add_argument("--out", default=str(HERE / "README.md"))
     args = ap.parse_args()
-    scripts = args.only or sorted(p.name for p in HERE.glob("bench_*.py"))
+    every = sorted(p.name for p in HERE.glob("bench_*.py"))
+    chosen = args.only or every
+    kept = previous_sections(Path(args.out)) if args.only else {}
     parts = [INTRO]
     stamp = f"{datetime.now(UTC):%Y-%m-%d %H:%M} UTC"
     failed = 0
-    for script in scripts:
+    for script in [*every, *(s for s in chosen if s not in every)]:
+        if script not in chosen:
+            if script in kept:
+                parts.append(kept[script])
+            continue
         print(f"== {script}", flush=True)
         out, seconds, code = run(script)
         print(out, flush=True)

@@ -1,10 +1,10 @@
 """Evaluation of one quantity of :mod:`pelican_pin.quantities` over a batch.
 
 Two paths evaluate the same formula function (the sines and cosines are plain arithmetic,
-:func:`pelican_pin.formulas.sincos`, in both) and agree to an ulp or so of the terms:
+:func:`pelican_pin.formulas.sincos`, in both) and give the same bits:
 
 - **compiled** (:mod:`pelican_pin._numba`): one numba loop per quantity over the flat batch (and
-  a twin for rows), compiled on first use, with fused multiply-adds, and cached on disk;
+  a twin for rows), compiled on first use, with no fast-math licence, and cached on disk;
 - **numpy** (no compilation): the formula on numpy columns, in blocks of :data:`NUMPY_BLOCK` states
   (bounded scratch memory). It is also the reference the compiled path is tested against, and
   the path for angles beyond :data:`~pelican_pin.formulas.LIMIT`, where numpy's own sine and

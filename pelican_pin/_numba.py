@@ -10,10 +10,13 @@ sizes do not fit together; 3 ``out`` overlaps an input. Its twin ``rows`` takes 
 flat views. Each is compiled for one signature (compilation is then disabled, so other types
 are a TypeError the caller catches) and cached on disk, keyed by the digest of the formulas.
 
-Compiled with floating-point contraction only (``a * b + c`` as one fused multiply-add, no
-other fast-math licence): twice as fast, each product rounded once, so results differ from the
-numpy path's by an ulp or so of the terms (tests/test_fast.py bounds it by 1e-13 of the largest
-entry). A state gives the same bits alone and inside any batch (the same operations fuse).
+Compiled as written, with no fast-math licence: every operation rounded as numpy rounds it, in
+the same order, and the formulas take their sines and cosines from plain arithmetic
+(:func:`~pelican_pin.formulas.sincos`), so a loop gives the numpy path's bits, on every CPU, for
+a state alone or anywhere in a batch. Fusing multiply-adds (``fastmath={"contract"}``) runs
+1.2-1.9 times as fast (``benchmarks/bench_fma.py``), but LLVM then chooses per copy of a loop
+which product of ``a * b + c * d`` to fuse: on an AMD Zen, ``forward_dynamics_dv`` of half the
+states came out an ulp apart alone (the scalar remainder) and in a batch (the vectorised body).
 """
 
 from __future__ import annotations
@@ -42,7 +45,6 @@ except ImportError as exc:  # pragma: no cover - numba is a dependency
 else:
     _IMPORT_ERROR = None
 
-_FASTMATH = {"contract"}  # fused multiply-add only: no reassociation, NaN and inf kept
 _BIG = 1.7976931348623157e308  # largest float: abs(v) <= _BIG is False for NaN and inf
 _LIMIT = F.LIMIT
 
@@ -228,7 +230,7 @@ def kernel(qty: Quantity) -> tuple[Any, Any]:
 def _jit(fn: Any, kind: str, qty: Quantity, sig: Any) -> Any:
     # A plain name: the disk cache keys functions by qualified name and closure contents.
     fn.__qualname__ = fn.__name__ = f"{kind}_{'_'.join(qty.args)}"
-    fn = njit(fn, sig, fastmath=_FASTMATH)
+    fn = njit(fn, sig)
     fn.disable_compile()
     return fn
 

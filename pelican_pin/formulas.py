@@ -102,8 +102,8 @@ class Angles(NamedTuple):
 # Cody-Waite reduction by π/2 in four parts, then the Taylor series of sin to r¹⁵ and of cos to
 # r¹⁶ on |r| <= π/4 (truncation below 5e-17). No branch and no library call: LLVM vectorises it
 # inside a compiled loop (numba's math.sin does not vectorise here), and numpy evaluates the
-# very same operations on arrays. The compiled loops fuse multiply-adds, so the two paths differ
-# by an ulp or so; each is within 2 ulps of the C library.
+# very same operations on arrays, so the two paths give the same bits (the loops fuse no
+# multiply-adds); both are within 2 ulps of the C library.
 
 #: Largest |q| (rad) :func:`sincos` is accurate for; larger angles take numpy's sin and cos.
 LIMIT = 1.0e6

@@ -302,26 +302,35 @@ def test_an_array_like_beside_a_dask_array_is_checked_as_in_memory(face):
 
 def test_auto_is_decided_once_for_the_whole_graph(monkeypatch, rng):
     """backend="auto" compiles for a call of COMPILE_WORK states; its dask blocks each counted
-    their own work, so the first blocks ran on numpy: 8059 of 1.2e6 states differed from the
-    in-memory call (by up to 1.4e-17). Here with a threshold of 10,000 states and blocks of
-    2,000 (the first three were numpy's)."""
+    their own work, so the first blocks of a graph that compiles ran on numpy (and, while the
+    loops fused multiply-adds, 8059 of 1.2e6 states differed from the in-memory call). Here
+    with a threshold of 10,000 states and blocks of 2,000: every block takes the path the
+    in-memory call takes."""
     from pelican_pin import _engine
 
     q = rng.uniform(-3, 3, (20_000, 2))
     dq = rng.uniform(-3, 3, (20_000, 2))
     qty = FACE_QUANTITIES["coriolis"]
-    compiled = A.coriolis(q, dq, backend="numba")
-    plain = A.coriolis(q, dq, backend="numpy")
-    assert not np.array_equal(compiled, plain)  # (else this test could not tell them apart)
+    want = A.coriolis(q, dq, backend="numpy")
+    chose = []
+    use_compiled = _engine._use_compiled
+
+    def spy(qty, n, backend):
+        chose.append((n, use_compiled(qty, n, backend)))
+        return chose[-1][1]
+
+    monkeypatch.setattr(_engine, "_use_compiled", spy)
     monkeypatch.setattr(_engine, "COMPILE_WORK", 10_000)
     monkeypatch.setattr(_engine, "NO_COMPILE", False)
     for case in range(2):
         monkeypatch.setattr(_engine, "_KERNELS", {})  # nothing compiled yet, no work counted
         monkeypatch.setattr(_engine, "_WORK", {})
+        chose.clear()
         if case == 0:  # the in-memory call would compile: the graph does, for every block
             lazy = A.coriolis(da.from_array(q, chunks=(2_000, 2)), dq)
         else:  # a smaller graph would not: numpy for every block
             lazy = A.coriolis(da.from_array(q[:5_000], chunks=(1_000, 2)), dq[:5_000])
-        want = compiled if case == 0 else plain[:5_000]
-        assert np.array_equal(lazy.compute(scheduler="synchronous"), want)
+        assert np.array_equal(lazy.compute(scheduler="synchronous"), want[: len(lazy)])
+        blocks = [c for n, c in chose if n in (1_000, 2_000)]
+        assert blocks == [case == 0] * (10 if case == 0 else 5), chose
         assert (qty.name in _engine._KERNELS) == (case == 0)

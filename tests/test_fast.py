@@ -278,9 +278,10 @@ def test_fast_path_equals_the_book_formulas(name, params, pdict, rng):
 @pytest.mark.parametrize("backend", ["numpy", "numba", "compiled-auto"])
 @pytest.mark.parametrize("name", NAMES)
 def test_a_single_state_is_bit_for_bit_an_element_of_the_batch(name, backend, rng):
-    """Across block boundaries and in the ragged last block too. The compiled loop fuses
-    multiply-adds in its vectorised body and in its scalar remainder alike; "compiled-auto" is
-    the default backend once compiled: rows of one batch, and one state, straight to the loop."""
+    """Across block boundaries and in the ragged last block too: the compiled loop's vectorised
+    body and its scalar remainder round alike (no fused multiply-adds, which LLVM may pair
+    differently in each); "compiled-auto" is the default backend once compiled: rows of one
+    batch, and one state, straight to the loop. Slices of 1 to 9 states start anywhere."""
     if backend != "numpy":
         pytest.importorskip("numba")
         A.precompile(name)
@@ -294,6 +295,10 @@ def test_a_single_state_is_bit_for_bit_an_element_of_the_batch(name, backend, rn
         np.testing.assert_array_equal(
             call(name, [a[i : i + 3] for a in args], **kw), batch[i : i + 3]
         )
+    for m in range(1, 10):  # fewer states than the vectorised body takes, and a few more
+        for i in range(0, 24, 1 if m < 3 else 5):
+            got = call(name, [a[i : i + m] for a in args], **kw)
+            np.testing.assert_array_equal(got, batch[i : i + m], err_msg=f"{m} from {i}")
     if not TAILS[name]:
         assert isinstance(call(name, [a[0] for a in args], **kw), np.float64)
 
@@ -615,20 +620,18 @@ def test_large_but_finite_values_are_not_mistaken_for_inf(rng):
 
 
 def agree(got, want):
-    """Equal to 1e-13 relative to the largest entry of ``want``: the compiled loops fuse
-    multiply-adds (each product rounded once, not twice), so their results differ from the
-    numpy path's by an ulp or so of the terms they are summed from (measured: below 1e-15). An
-    entry near a zero of a sine or of a sum that cancels carries the rounding of those larger
-    terms, so a bound relative to each entry would not hold there, in either path."""
+    """The same bits: the compiled loops evaluate the same formulas in the same order with no
+    fast-math licence (no fused multiply-adds), and the same plain-arithmetic sine and cosine,
+    so every operation rounds as numpy's does, on any CPU."""
     assert got.shape == want.shape and got.dtype == np.float64
-    np.testing.assert_allclose(got, want, rtol=0, atol=1e-13 * np.abs(want).max(initial=0.0))
+    np.testing.assert_array_equal(got, want)
 
 
 @pytest.mark.parametrize("name", NAMES)
 def test_compiled_and_numpy_paths_agree(name, rng):
-    """Within 1e-13 (see ``agree``) whatever the batch shape or memory layout; the compiled
-    results themselves are the same bits on every compiled route: the general one, workers=2,
-    and the default backend once compiled (rows straight to the loop)."""
+    """Bit for bit (see ``agree``) whatever the batch shape or memory layout, on every compiled
+    route: the general one, workers=2, and the default backend once compiled (rows straight to
+    the loop)."""
     A.precompile(name)
     for batch in [(), (3,), (2, 5), (4, 3, 2), (2 * BLOCK + 9,)]:
         args = [make(k, batch, rng) for k in KINDS[name]]
@@ -653,19 +656,16 @@ def test_compiled_and_numpy_paths_agree(name, rng):
         args[0][..., :2] = rng.uniform(-scale, scale, (1000, 2))
         want = call(name, args, backend="numpy")
         for kw in ({"backend": "numba"}, {}):
-            if scale > 1e6:
-                np.testing.assert_array_equal(call(name, args, **kw), want)
-            else:
-                agree(call(name, args, **kw), want)
+            agree(call(name, args, **kw), want)
         if scale < 1e6:  # beyond, the reference's rounded q1 + q2 is off by ~ulp(q) ~ 1e-10
             close(want, getattr(Ref(BOOK), name)(*args))
 
 
 def test_compiled_sincos_is_within_2_ulps_of_the_c_library():
-    """The sine and cosine as the loops compile them (fused multiply-adds) keep the bound that
-    formulas.sincos states, on the angles of tests/test_formulas.py and on the float multiples
-    of π/2 and π/4 up to 1e6 rad, where sin or cos is nearly zero and the reduction by π/2 is
-    what sets the error."""
+    """The sine and cosine as the loops compile them keep the bound that formulas.sincos
+    states, on the angles of tests/test_formulas.py and on the float multiples of π/2 and π/4
+    up to 1e6 rad, where sin or cos is nearly zero and the reduction by π/2 is what sets the
+    error; and they are the numpy path's bits there too."""
     numba = pytest.importorskip("numba")
     from test_formulas import angles_to_test, ulps
 
@@ -673,7 +673,7 @@ def test_compiled_sincos_is_within_2_ulps_of_the_c_library():
 
     _numba._register()
 
-    @numba.njit(fastmath=_numba._FASTMATH)
+    @numba.njit  # as the loops are compiled: no fast-math licence
     def loop(x, s, c):
         for i in range(x.size):
             s[i], c[i] = formulas.sincos(x[i])
@@ -685,6 +685,9 @@ def test_compiled_sincos_is_within_2_ulps_of_the_c_library():
     want_s, want_c = np.array([math.sin(v) for v in x]), np.array([math.cos(v) for v in x])
     assert ulps(s, want_s).max() <= 2
     assert ulps(c, want_c).max() <= 2
+    mine_s, mine_c = formulas.sincos(x)
+    np.testing.assert_array_equal(s, mine_s)
+    np.testing.assert_array_equal(c, mine_c)
 
 
 def test_the_compiled_fast_path_hands_anything_else_to_the_general_path(rng):

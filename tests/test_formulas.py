@@ -70,7 +70,7 @@ def test_sincos_is_the_same_on_floats_and_arrays():
 
 def test_compiled_sincos_gives_the_bits_of_the_python_one():
     """The same function compiled as it is written (no fused multiply-adds) gives the numpy
-    path's bits; the quantities' loops fuse multiply-adds (within 2 ulps: test_fast.py)."""
+    path's bits, as the quantities' loops do (tests/test_fast.py)."""
     numba = pytest.importorskip("numba")
     from pelican_pin import _numba
 

@@ -493,3 +493,34 @@ def test_simulate_refuses_torques_that_are_not_pairs(torques):
         FunctionController(lambda t, q, dq: np.ones(2)), [[0.0, 0.0]] * 3, [0.0, 0.0], 0.01
     )
     assert one.tau.shape == (11, 3, 2) and (one.tau == 1.0).all()  # one pair: the rule's
+
+
+@pytest.mark.parametrize(
+    "ctrl",
+    [
+        pytest.param(PDGravity(800.0, 60.0, [1.2, -0.4]), id="saturated-pd-gravity"),
+        pytest.param(ComputedTorque(100.0, 20.0), id="computed-torque"),
+    ],
+)
+@pytest.mark.parametrize("method", ["rk4", "dop853"])
+def test_a_run_has_the_same_bits_before_and_after_the_face_compiles(ctrl, method, monkeypatch):
+    """The numpy step calls the analytic face with backend="auto", which takes its compiled
+    loops once a quantity's calls have cost their compile work. Those loops round as the numpy
+    path does, so a run does not change when they take over (with fused multiply-adds it moved
+    by up to 2e-13 over these 2 s)."""
+    pytest.importorskip("numba")
+    from pelican_pin import _engine
+
+    monkeypatch.setattr(sim, "FUSE_AT", 10**12)  # the numpy step, not the compiled passes
+    q0, dq0 = [[0.3, -1.1], [-2.0, 0.5]], [[0.0, 2.0], [-1.0, 0.0]]
+    with monkeypatch.context() as numpy_only:
+        numpy_only.setattr(_engine, "_KERNELS", {})
+        numpy_only.setattr(_engine, "COMPILE_WORK", math.inf)
+        want = sim.simulate(ctrl, q0, dq0, 2.0, dt=1e-3, method=method)
+    monkeypatch.setattr(_engine, "COMPILE_WORK", 0)  # every call compiles, or takes the loop
+    got = sim.simulate(ctrl, q0, dq0, 2.0, dt=1e-3, method=method)
+    assert {"forward_dynamics", "gravity"} <= set(_engine._KERNELS)
+    for field in ("q", "dq", "tau_cmd", "tau", "work"):
+        np.testing.assert_array_equal(getattr(got, field), getattr(want, field), err_msg=field)
+    if isinstance(ctrl, PDGravity):
+        assert sum(want.saturation.count) > 0

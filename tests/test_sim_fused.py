@@ -2,10 +2,8 @@
 
 ``sim.FUSE_AT`` is the threshold in state-steps: 0 sends every RK4 run on the analytic face
 through the compiled passes, 10**12 none. Both paths must give the same numbers as the numpy
-step. The reference runs on the analytic face's numpy path: its compiled loops (used once a
-quantity has been compiled in this process, e.g. by test_fast.py) fuse multiply-adds, which
-the fused passes do not, so they differ from both by an ulp or so, and a saturated closed loop
-can grow an ulp into a visible difference.
+step. The reference runs on the analytic face's numpy path (its compiled loops, used once a
+quantity has been compiled in this process, give the same bits: tests/test_sim.py).
 """
 
 import math

@@ -21,10 +21,9 @@ keyword-only: ``params=`` (a :class:`~pelican_pin.PelicanParams`; None, the defa
   :mod:`pelican_pin._engine`), and from then on every call of it, single states included, runs
   the compiled loop; before that, and with ``"numpy"``, the same formula runs on numpy arrays
   without compiling. :func:`precompile` compiles ahead. ``"numba"`` compiles at once. The
-  compiled loops fuse multiply-adds, so they agree with the numpy path to an ulp or so of the
-  terms (tests bound it by 1e-13 of the largest entry); on either path a single state gives the
-  bits it has inside any batch (a compiled batch holding an angle beyond 1e6 rad runs on the
-  numpy path as a whole). The sines and cosines are :func:`pelican_pin.formulas.sincos`
+  compiled loops round every operation as the numpy path does (no fused multiply-adds), so the
+  two give the same bits, on any CPU, and a single state gives the bits it has inside any batch
+  (a compiled batch holding an angle beyond 1e6 rad runs on the numpy path as a whole). The sines and cosines are :func:`pelican_pin.formulas.sincos`
   (within 2 ulps of the C library's for ``|q| <= 1e6`` rad; beyond that numpy's own are used).
 
 Inputs must be finite (NaN and inf raise :class:`PelicanError`); finite inputs so large that a

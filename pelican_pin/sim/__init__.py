@@ -31,10 +31,9 @@ does every run with ``PELICAN_PIN_NO_COMPILE=1`` (as the analytic face's ``backe
 
 Reproducibility: the numpy step calls the analytic face with ``backend="auto"``, which takes
 its compiled loops once the calls of a process have cost their compile work (about a thousand
-calls of a quantity, :mod:`pelican_pin.analytic`); they fuse multiply-adds, so from then on an
-identical run may differ from an earlier one, and from the compiled passes, by an ulp or so
-(1.8e-15 rad measured; a chaotic or sampled loop grows that over time). Runs are bit for bit
-reproducible with ``PELICAN_PIN_NO_COMPILE=1``.
+calls of a quantity, :mod:`pelican_pin.analytic`); those loops give the numpy path's bits, so
+a run gives the same numbers before and after they take over, and as the compiled passes (the
+PD family; a few ulps for laws whose sums the numpy controller orders otherwise).
 
 Divergence: a state that becomes NaN or inf stops the run with a :class:`PelicanError` saying
 when, and suggesting a smaller ``dt``. A controller whose torques go wrong at some instant (the
