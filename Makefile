@@ -26,7 +26,7 @@ verify: $(STAMP)
 	$(BIN)/pelican-pin verify
 
 test: $(STAMP) browser
-	$(BIN)/python -m pytest -q
+	$(BIN)/python -m pytest -q --numprocesses=auto --dist=loadfile
 
 lint: $(STAMP)
 	$(BIN)/ruff check .

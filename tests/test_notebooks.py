@@ -9,6 +9,7 @@ name another Python), with notebooks/ as working directory.
 from __future__ import annotations
 
 import json
+import os
 import sys
 import time
 from pathlib import Path
@@ -57,12 +58,26 @@ def _kernel_children() -> set[int]:
 def _meshcat_servers() -> set[int]:
     """Every meshcat server of the package on the machine, whoever its parent: a server that
     outlives its kernel is re-parented to init (its own session, as viz.server starts it), out
-    of reach of the children of this process."""
+    of reach of the children of this process. The live servers of the suite's other workers
+    (pytest -n: this process's siblings and their children) are theirs, not a notebook's."""
+    others = _other_workers()
     found = set()
     for proc in psutil.process_iter(["cmdline"]):
         if any("_serve_loopback" in part for part in proc.info["cmdline"] or ()):
-            found.add(proc.pid)
+            try:
+                if not others & {p.pid for p in proc.parents()}:
+                    found.add(proc.pid)
+            except psutil.NoSuchProcess:
+                pass
     return found
+
+
+def _other_workers() -> set[int]:
+    """The pids of the other pytest-xdist workers of this run (none when run alone)."""
+    if not os.environ.get("PYTEST_XDIST_WORKER"):
+        return set()
+    me = psutil.Process()
+    return {p.pid for p in me.parent().children() if p.pid != me.pid}
 
 
 def _servers_left(before: set[int], grace: float = 5.0) -> list[int]:
