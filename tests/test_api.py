@@ -114,7 +114,9 @@ def test_the_formulas_are_the_registry_s_and_the_faces_export_them():
     assert set(pin_face.__all__) == set(FACE_QUANTITIES) | {"PinocchioFace"}
 
 
-@pytest.mark.parametrize("module", ["pelican_pin", *(f"pelican_pin.{m}" for m in PUBLIC_MODULES)])
+@pytest.mark.parametrize(
+    "module", ["pelican_pin", *(f"pelican_pin.{m}" for m in sorted(PUBLIC_MODULES))]
+)
 def test_every_public_module_says_what_it_is_for_and_exports_no_plumbing(module):
     mod = importlib.import_module(module)
     doc = (mod.__doc__ or "").strip()
