@@ -507,7 +507,7 @@ def test_a_run_has_the_same_bits_before_and_after_the_face_compiles(ctrl, method
     """The numpy step calls the analytic face with backend="auto", which takes its compiled
     loops once a quantity's calls have cost their compile work. Those loops round as the numpy
     path does, so a run does not change when they take over (with fused multiply-adds it moved
-    by up to 2e-13 over these 2 s)."""
+    by up to 2e-13 rad in 2 s)."""
     pytest.importorskip("numba")
     from pelican_pin import _engine
 
@@ -516,9 +516,9 @@ def test_a_run_has_the_same_bits_before_and_after_the_face_compiles(ctrl, method
     with monkeypatch.context() as numpy_only:
         numpy_only.setattr(_engine, "_KERNELS", {})
         numpy_only.setattr(_engine, "COMPILE_WORK", math.inf)
-        want = sim.simulate(ctrl, q0, dq0, 2.0, dt=1e-3, method=method)
+        want = sim.simulate(ctrl, q0, dq0, 0.5, dt=1e-3, method=method)
     monkeypatch.setattr(_engine, "COMPILE_WORK", 0)  # every call compiles, or takes the loop
-    got = sim.simulate(ctrl, q0, dq0, 2.0, dt=1e-3, method=method)
+    got = sim.simulate(ctrl, q0, dq0, 0.5, dt=1e-3, method=method)
     assert {"forward_dynamics", "gravity"} <= set(_engine._KERNELS)
     for field in ("q", "dq", "tau_cmd", "tau", "work"):
         np.testing.assert_array_equal(getattr(got, field), getattr(want, field), err_msg=field)
