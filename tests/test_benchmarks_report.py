@@ -27,12 +27,9 @@ def report(monkeypatch):
 
 def page(report, tmp_path, *args):
     out = tmp_path / "README.md"
-    sys_argv = ["report.py", *args, "--out", str(out)]
-    old, sys.argv = sys.argv, sys_argv
-    try:
+    with pytest.MonkeyPatch.context() as mp:
+        mp.setattr(sys, "argv", ["report.py", *args, "--out", str(out)])
         assert report.main() == 0
-    finally:
-        sys.argv = old
     return out.read_text(encoding="utf-8")
 
 

@@ -23,8 +23,9 @@ keyword-only: ``params=`` (a :class:`~pelican_pin.PelicanParams`; None, the defa
   without compiling. :func:`precompile` compiles ahead. ``"numba"`` compiles at once. The
   compiled loops round every operation as the numpy path does (no fused multiply-adds), so the
   two give the same bits, on any CPU, and a single state gives the bits it has inside any batch
-  (a compiled batch holding an angle beyond 1e6 rad runs on the numpy path as a whole). The sines and cosines are :func:`pelican_pin.formulas.sincos`
-  (within 2 ulps of the C library's for ``|q| <= 1e6`` rad; beyond that numpy's own are used).
+  (a compiled batch holding an angle beyond 1e6 rad runs on the numpy path as a whole). The
+  sines and cosines are :func:`pelican_pin.formulas.sincos` (within 2 ulps of the C library's
+  for ``|q| <= 1e6`` rad; beyond that numpy's own are used).
 
 Inputs must be finite (NaN and inf raise :class:`PelicanError`); finite inputs so large that a
 result overflows float64 (joint speeds past about 1e150 rad/s) give ``inf`` or NaN entries, as
