@@ -7,7 +7,7 @@ has written it.
 
     python benchmarks/report.py [--only bench_sim.py ...] [--out benchmarks/README.md]
 
-``--only`` runs the scripts named and keeps the other scripts' sections of the page as they
+``--only`` runs the scripts named (``bench_sim`` or ``bench_sim.py``) and keeps the other scripts' sections of the page as they
 were (each still dated by its own run).
 """
 
@@ -142,12 +142,15 @@ def main() -> int:
     ap.add_argument("--out", default=str(HERE / "README.md"))
     args = ap.parse_args()
     every = sorted(p.name for p in HERE.glob("bench_*.py"))
-    chosen = args.only or every
+    chosen = [s if s.endswith(".py") else f"{s}.py" for s in args.only or every]
+    unknown = [s for s in chosen if s not in every]
+    if unknown:  # before any run, and before the page is touched
+        ap.error(f"no benchmark named {', '.join(unknown)}: the scripts are {', '.join(every)}")
     kept = previous_sections(Path(args.out)) if args.only else {}
     parts = [INTRO]
     stamp = f"{datetime.now(UTC):%Y-%m-%d %H:%M} UTC"
     failed = 0
-    for script in [*every, *(s for s in chosen if s not in every)]:
+    for script in every:
         if script not in chosen:
             if script in kept:
                 parts.append(kept[script])

@@ -58,3 +58,25 @@ def test_only_on_a_new_page_writes_the_scripts_run(report, tmp_path):
     text = page(report, tmp_path, "--only", "bench_fuse.py")
     assert report.ran == ["bench_fuse.py"]
     assert [line for line in text.splitlines() if line.startswith("## `")] == ["## `bench_fuse.py`"]
+
+
+def test_only_refuses_a_script_that_does_not_exist_before_writing(report, tmp_path, capsys):
+    """Before: ``--only bench_fuse`` (no ``.py``) ran nothing, wrote the error into the page as
+    that script's section, and returned success."""
+    out = tmp_path / "README.md"
+    out.write_text("the page as it was", "utf-8")
+    with pytest.MonkeyPatch.context() as mp:
+        mp.setattr(sys, "argv", ["report.py", "--only", "bench_nothing", "--out", str(out)])
+        with pytest.raises(SystemExit) as exc:
+            report.main()
+    assert exc.value.code == 2
+    assert "no benchmark named bench_nothing.py: the scripts are bench_batch.py" in (
+        capsys.readouterr().err
+    )
+    assert out.read_text("utf-8") == "the page as it was" and report.ran == []
+
+
+def test_only_takes_a_script_s_name_without_py(report, tmp_path):
+    every = sorted(p.name for p in HERE.glob("bench_*.py"))
+    page(report, tmp_path, "--only", every[0].removesuffix(".py"))
+    assert report.ran == [every[0]]

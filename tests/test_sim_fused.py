@@ -15,6 +15,8 @@ from sim_support import LONG_STEPS
 from pelican_pin import PelicanError, _engine, analytic, sim
 from pelican_pin.control import PD, PID, ComputedTorque, PDDesiredGravity, PDGravity, PDPlus
 
+LIMITS = np.array([150.0, 15.0])  # the effort limits of Table 5.1 (N m)
+
 
 @pytest.fixture(autouse=True)
 def numpy_step(monkeypatch):
@@ -284,3 +286,40 @@ def test_what_the_compiled_law_does_not_compute_runs_in_python(ctrl, monkeypatch
         law = staticmethod(_laws.pd)
 
     assert compiled_law(OwnLaw(30.0, 7.0, (0.3, 0.1)), (4,)) is None
+
+
+def test_a_law_is_one_compiled_loop_for_the_three_stages(monkeypatch):
+    """The stage of RK4 (first, middle, last) is an argument of one loop per law, where there
+    were three loops, each compiled (a third of the compile time: benchmarks/bench_fuse.py).
+    The loop refuses a stage it does not know, and arrays not of the batch's size."""
+    from pelican_pin import AnalyticFace, _laws, _rk4
+    from pelican_pin.sim.fused import arm_vector
+
+    monkeypatch.setattr(sim, "FUSE_AT", 0)
+    sim.simulate(PDGravity(30.0, [7.0, 3.0], [0.3, 0.1]), np.zeros((3, 2)), np.zeros((3, 2)), 0.01)
+    # one loop per law and stride of the desired motion (2: one set point per run, above)
+    assert {key for key in _rk4._KERNELS if key[0] == "pd_gravity"} <= {
+        ("pd_gravity", 0),
+        ("pd_gravity", 2),
+    }
+    assert ("pd_gravity", 0) in _rk4._KERNELS
+    loop = _rk4.stage(_laws.pd_gravity)
+    assert len(loop.signatures) == 1
+
+    # held at rest where PD + g(q) with zero gains commands g(q): τ = g(q), q̈ = 0
+    k, q = arm_vector(AnalyticFace()), np.array([0.3, -0.2])
+    zero = [np.zeros(2) for _ in range(5)]
+    ins = [k, k, np.zeros(12), q, zero[0], zero[1], zero[2], q, zero[3], zero[4], LIMITS]
+    sums = [np.zeros(1) for _ in range(7)]
+    state = [q, np.zeros(2), np.zeros(1), np.zeros(2), *sums, np.empty(2), np.empty(1)]
+    outs = [np.empty(2), np.empty(2), np.empty(1), np.empty(2), np.empty(2)]
+    for mode in (0, 1, 2):
+        outs[-1][:] = np.nan
+        assert loop(mode, *ins, 0.5, 1.0, *state, *outs) == 0
+        np.testing.assert_array_equal(outs[-1], analytic.gravity(q))
+        np.testing.assert_array_equal(outs[0], q)  # q + c q̇, q̇ = 0
+        assert np.abs(state[-2]).max() < 1e-12  # q̈: the rounding of g(q) against g(q)
+    for mode in (3, -1):
+        assert loop(mode, *ins, 0.5, 1.0, *state, *outs) == 2
+    short = [*state[:-2], np.zeros(4), state[-1]]  # q̈ of two states for a batch of one
+    assert loop(0, *ins, 0.5, 1.0, *short, *outs) == 2

@@ -24,8 +24,8 @@ period). ``T`` must be a whole number of steps ``dt``.
 Speed: RK4 runs of at least :data:`FUSE_AT` state-steps on the analytic face, each step
 counting its batch plus :data:`STEP_COST` states for its fixed cost (one state fuses from
 9,991 steps, a batch of 1000 from 5,000), take the compiled passes of
-:mod:`pelican_pin.sim.fused` (compiled once per kind of controller, cached on disk: about a
-minute the first time on 2 cores, with the quantities they call; a second or so afterwards),
+:mod:`pelican_pin.sim.fused` (compiled once per kind of controller, cached on disk: 15-40 s
+the first time on 2 cores; a second or so afterwards),
 with the numbers of the numpy step on numpy's arithmetic; smaller runs stay on numpy, and so
 does every run with ``PELICAN_PIN_NO_COMPILE=1`` (as the analytic face's ``backend="auto"``).
 
@@ -67,8 +67,9 @@ __all__ = [
 #: (:mod:`pelican_pin.sim.fused`): work counted in state-steps, each step adding
 #: :data:`STEP_COST` states for its fixed cost. 1e7 is 3-9 s of numpy steps at the first
 #: fused run of each batch size (two machines), against 0.7-3.4 s on the passes plus 1-3 s to
-#: load them from the disk cache; their first compile takes about a minute (37-90 s)
-#: (``benchmarks/bench_fuse.py`` measures each). Read at every run, so it can be changed.
+#: load them from the disk cache; their first compile takes 15-40 s (one loop a law for
+#: RK4's four stages; 37-90 s with one loop a stage) (``benchmarks/bench_fuse.py`` measures
+#: each). Read at every run, so it can be changed.
 FUSE_AT = 10_000_000
 
 #: What the fixed cost of one numpy RK4 step (its calls, checks and small arrays) is worth in

@@ -1,4 +1,4 @@
-"""RK4 steps whose stages are one compiled pass each over the batch (:mod:`pelican_pin._rk4`).
+"""RK4 steps whose stages are one compiled call each over the batch (:mod:`pelican_pin._rk4`).
 
 Large runs on the analytic face (at least :data:`pelican_pin.sim.FUSE_AT` state-steps, a step
 counting :data:`pelican_pin.sim.STEP_COST` states more) take this path. With a controller of
@@ -76,7 +76,7 @@ def arm_vector(face: Face) -> np.ndarray:
 
 
 class FusedRK4:
-    """RK4 steps of the closed loop ``rhs``, each stage one compiled pass.
+    """RK4 steps of the closed loop ``rhs``, each stage one compiled call.
 
     ``vec``: the arm's parameter combinations; ``effort``: the limits to clip to (inf: none);
     ``law``: from :func:`compiled_law`, or None to run the controller in Python.
@@ -100,7 +100,7 @@ class FusedRK4:
         if law:
             ref = self.ctrl.desired(0.0)
             self.rs = 0 if ref is None or np.size(ref[0]) == 2 else 2
-        self.kernels = stage(law[0] if law else laws.given, self.rs)
+        self.kernel = stage(law[0] if law else laws.given, self.rs)
         n = math.prod(shape)
         self.acc = [np.empty(n // 2) for _ in range(7)]  # the RK4 sums
         self.a = [np.empty(n) for _ in range(3)]  # stage states (two sets, alternating)
@@ -108,7 +108,9 @@ class FusedRK4:
         self.next = [np.empty(n), np.empty(n), np.empty(n // 2), np.empty(n)]  # the next step
         self.zero = np.zeros(n)
         self.nogains = np.zeros(12)
-        self.u1 = np.empty(n)
+        self.u1 = np.empty(n)  # the torque commanded at the step's start (the first stage)
+        self.u_later = np.empty(n)  # the later stages' torques (not kept)
+        self.ddq, self.pw = np.empty(n), np.empty(n // 2)  # a stage's q̈ and power
 
     def _u(self, u: Any, t: float) -> np.ndarray:
         """The torque ``u`` given at ``t`` as a flat float64 array (NaN is the passes' to find:
@@ -155,7 +157,7 @@ class FusedRK4:
     ) -> tuple[np.ndarray, np.ndarray, np.ndarray | None, np.ndarray, np.ndarray]:
         """One step from ``(q, q̇, z, W)``; returns the next state and the torque commanded at
         ``t`` (from the law, or ``u1`` given)."""
-        (first, middle, last), lim, nz, shape = self.kernels, self.lim, self.nz, self.shape
+        kern, lim, nz, shape = self.kernel, self.lim, self.nz, self.shape
         law, acc, sample = self.law, self.acc, self.sample
         kp = self.vec
         kc, gains = (law[1], law[2]) if law else (kp, self.nogains)
@@ -171,7 +173,7 @@ class FusedRK4:
         end = self._ref(t + h) if law else ref
 
         def run(
-            kern: Any,
+            mode: int,
             qs: np.ndarray,
             dqs: np.ndarray,
             zs: np.ndarray,
@@ -181,8 +183,8 @@ class FusedRK4:
             wgt: float,
             outs: tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray],
         ) -> int:
-            return kern(kp, kc, gains, qs, dqs, zs, u, *r, lim, c, wgt, q0, dq0, w0, z0, *acc,
-                        *outs, self.u1)  # fmt: skip
+            return kern(mode, kp, kc, gains, qs, dqs, zs, u, *r, lim, c, wgt, q0, dq0, w0, z0,
+                        *acc, self.ddq, self.pw, *outs, self.u1 if mode == 0 else self.u_later)  # fmt: skip
 
         def torque(
             ts: float,
@@ -206,13 +208,13 @@ class FusedRK4:
             return self._u(u, ts), dz
 
         ua, dz = (self.zero, None) if law else (self._u(u1, t), dz1)
-        b1 = run(first, q0, dq0, z0, ua, ref, hh, 1.0, (qa, dqa, wn, za))
+        b1 = run(0, q0, dq0, z0, ua, ref, hh, 1.0, (qa, dqa, wn, za))
         ub, dz2 = torque(t + hh, qa, dqa, za, dz, hh)
-        b2 = run(middle, qa, dqa, za, ub, mid, hh, 2.0, (qb, dqb, wn, zb))
+        b2 = run(1, qa, dqa, za, ub, mid, hh, 2.0, (qb, dqb, wn, zb))
         uc, dz3 = torque(t + hh, qb, dqb, zb, dz2, hh)
-        b3 = run(middle, qb, dqb, zb, uc, mid, h, 2.0, (qa, dqa, wn, za))
+        b3 = run(1, qb, dqb, zb, uc, mid, h, 2.0, (qa, dqa, wn, za))
         ud, dz4 = torque(t + h, qa, dqa, za, dz3, h)
-        b4 = run(last, qa, dqa, za, ud, end, h6, 1.0, (qn, dqn, wn, zn))
+        b4 = run(2, qa, dqa, za, ud, end, h6, 1.0, (qn, dqn, wn, zn))
         if nz and not law and z is not None:
             assert dz1 is not None and dz2 is not None and dz3 is not None and dz4 is not None
             z = z + h6 * (dz1 + 2.0 * dz2 + 2.0 * dz3 + dz4)
