@@ -7,8 +7,8 @@ has written it.
 
     python benchmarks/report.py [--only bench_sim.py ...] [--out benchmarks/README.md]
 
-``--only`` runs the scripts named (``bench_sim`` or ``bench_sim.py``) and keeps the other scripts' sections of the page as they
-were (each still dated by its own run).
+``--only`` runs the scripts named (``bench_sim`` or ``bench_sim.py``) and keeps the other
+scripts' sections of the page as they were (each still dated by its own run).
 """
 
 from __future__ import annotations

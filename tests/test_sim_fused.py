@@ -290,7 +290,7 @@ def test_what_the_compiled_law_does_not_compute_runs_in_python(ctrl, monkeypatch
 
 def test_a_law_is_one_compiled_loop_for_the_three_stages(monkeypatch):
     """The stage of RK4 (first, middle, last) is an argument of one loop per law, where there
-    were three loops, each compiled (a third of the compile time: benchmarks/bench_fuse.py).
+    were three loops, each compiled (under half the compile time: benchmarks/bench_fuse.py).
     The loop refuses a stage it does not know, and arrays not of the batch's size."""
     from pelican_pin import AnalyticFace, _laws, _rk4
     from pelican_pin.sim.fused import arm_vector

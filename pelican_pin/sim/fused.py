@@ -183,8 +183,9 @@ class FusedRK4:
             wgt: float,
             outs: tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray],
         ) -> int:
+            u_out = self.u1 if mode == 0 else self.u_later  # the commanded torque: the first's
             return kern(mode, kp, kc, gains, qs, dqs, zs, u, *r, lim, c, wgt, q0, dq0, w0, z0,
-                        *acc, self.ddq, self.pw, *outs, self.u1 if mode == 0 else self.u_later)  # fmt: skip
+                        *acc, self.ddq, self.pw, *outs, u_out)  # fmt: skip
 
         def torque(
             ts: float,
